@@ -1,0 +1,1 @@
+# Benchmarks print figures; they are built but never run by ctest.

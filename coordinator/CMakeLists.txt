@@ -1,0 +1,3 @@
+add_library(mapalign_coordinator STATIC src/coordinator.cpp)
+target_include_directories(mapalign_coordinator PUBLIC include)
+target_link_libraries(mapalign_coordinator PUBLIC mapalign_core)

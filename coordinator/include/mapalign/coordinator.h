@@ -1,0 +1,45 @@
+// Selection and the whole alignment: collects scores, picks the winner, and (as the embedded
+// default) runs every stage in one process.
+#pragma once
+
+#include <vector>
+
+#include "mapalign/core.h"
+#include "mapalign/options.h"
+
+namespace mapalign {
+
+// Which hypotheses to score, in rounds. Without clustering there is one round with every
+// hypothesis. With more than `cluster_threshold` hypotheses, round one scores each DBSCAN
+// cluster's medoid (and every noise point), round two every member of the best cluster.
+class ScoringPlan {
+ public:
+  ScoringPlan(const std::vector<Hypothesis>& hypotheses, const proto::SelectionOptions& options);
+  bool clustered() const { return clustered_; }
+  // Indices into the hypotheses vector, ascending.
+  const std::vector<uint32_t>& first_round() const { return first_round_; }
+  // Given the scores of round one (same order as first_round()), the indices to score next
+  // (empty when not clustered).
+  std::vector<uint32_t> SecondRound(const std::vector<MatchScore>& first_round_scores) const;
+
+ private:
+  bool clustered_ = false;
+  std::vector<uint32_t> first_round_;
+  std::vector<int> cluster_of_;              // per hypothesis, -1 = noise
+  std::vector<std::vector<uint32_t>> members_;  // per cluster
+};
+
+// Argmax with the lowest id winning ties, then (if enabled) refinement of the best few
+// distinct candidates. `scores` may come in any order and from any number of scorers.
+AlignmentResult Select(const Arrangement& src, const Arrangement& dst,
+                       const std::vector<Hypothesis>& hypotheses, const std::vector<MatchScore>& scores,
+                       const proto::AlignOptions& options);
+
+// Hypothesize -> plan -> score (threads) -> select, on already interpreted maps.
+AlignmentResult AlignArrangements(const Arrangement& src, const Arrangement& dst,
+                                  const proto::AlignOptions& options);
+
+// The embedded default: interpret both maps, then AlignArrangements. Times every stage.
+AlignmentResult Align(const MapImage& src, const MapImage& dst, const proto::AlignOptions& options);
+
+}  // namespace mapalign

@@ -1,0 +1,135 @@
+// Plain types shared by every stage of mapalign. No DDS, CGAL or OpenCV types appear here:
+// stages are pure functions of these types, so the same code runs in one process
+// (`mapalign align`) or spread over DDS nodes.
+//
+// Coordinates are image pixels: x = column, y = row, origin at the top-left of the image as
+// stored. A transform maps SOURCE pixels to DESTINATION pixels, [xd, yd, 1]^T = M [xs, ys, 1]^T.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace mapalign {
+
+// An 8-bit gray occupancy map: 255 = free, 0 = occupied, ~127 = unknown.
+struct MapImage {
+  int width = 0;
+  int height = 0;
+  std::vector<uint8_t> pixels;  // row-major, width * height
+  uint8_t at(int x, int y) const { return pixels[static_cast<size_t>(y) * width + x]; }
+};
+
+struct Point {
+  double x = 0;
+  double y = 0;
+};
+
+struct Segment {
+  Point a;
+  Point b;
+};
+
+// A simple polygon with positive shoelace area (counter-clockwise in x-right, y-up terms,
+// clockwise on screen); the closing vertex is not repeated.
+using Polygon = std::vector<Point>;
+
+// A region of the arrangement (a room, a corridor, or an occupied/unexplored area).
+struct Face {
+  Polygon polygon;
+  double area = 0;              // of the polygon, pixels^2
+  double occupancy = 0;         // fraction of its pixels that are occupied or unknown
+  std::array<Point, 4> ombb{};  // oriented minimum bounding box, corners in polygon order
+  Point center;                 // a representative point used for association
+  double area_weight = 0;       // area / total area of all faces of the arrangement
+  std::vector<int> neighbors;   // indices of faces sharing an edge, ascending
+};
+
+// A map interpreted as regions: the pruned 2D arrangement of its wall lines.
+struct Arrangement {
+  int image_width = 0;
+  int image_height = 0;
+  std::vector<double> orientations_deg;  // dominant wall orientations found
+  std::vector<Segment> lines;            // the detected wall lines, clipped
+  std::vector<Segment> walls;            // arrangement edges kept after pruning
+  std::vector<Face> faces;               // bounded faces, in a deterministic order
+  std::vector<Point> wall_points;        // sampled wall pixels, for refinement/verification
+};
+
+// A 2D affine transform, row-major 2x3: [a b tx; c d ty].
+struct Transform {
+  std::array<double, 6> m{1, 0, 0, 0, 1, 0};
+  Point Apply(Point p) const { return {m[0] * p.x + m[1] * p.y + m[2], m[3] * p.x + m[4] * p.y + m[5]}; }
+};
+
+Transform Compose(const Transform& outer, const Transform& inner);  // outer after inner
+bool Invert(const Transform& t, Transform* inverse);
+
+// The similarity closest to an affine transform, in the terms users read.
+struct Similarity {
+  double scale = 1;
+  double rotation_deg = 0;  // image axes, y down: positive = clockwise on screen
+  double tx = 0;
+  double ty = 0;
+};
+Similarity ToSimilarity(const Transform& t);
+Transform FromSimilarity(const Similarity& s);
+
+// A candidate transform. `id` is stable: its position in the deterministic generation order,
+// so that any split of the scoring work designates the same winner.
+struct Hypothesis {
+  uint32_t id = 0;
+  Transform transform;
+  int src_face = -1;
+  int dst_face = -1;
+};
+
+struct MatchScore {
+  uint32_t hypothesis_id = 0;
+  double score = 0;
+};
+
+// Wall-clock time of each stage, milliseconds.
+struct StageTimes {
+  double interpret_src_ms = 0;
+  double interpret_dst_ms = 0;
+  double hypothesize_ms = 0;
+  double score_ms = 0;
+  double select_ms = 0;
+  double total_ms = 0;
+};
+
+struct AlignmentResult {
+  bool aligned = false;
+  std::string reason;  // why not aligned
+  Transform transform;
+  double score = 0;                // match score of the chosen transform
+  uint32_t hypothesis_id = 0;      // the hypothesis the chosen transform came from
+  uint64_t hypotheses_generated = 0;
+  uint64_t hypotheses_kept = 0;    // after rejection
+  uint64_t hypotheses_scored = 0;
+  uint32_t src_faces = 0;
+  uint32_t dst_faces = 0;
+  StageTimes times;
+};
+
+// What failed and where. The CLI maps `kind` to its exit code.
+class Error : public std::runtime_error {
+ public:
+  enum class Kind { kUsage, kConfig, kInput, kInternal };
+  Error(Kind kind, const std::string& message) : std::runtime_error(message), kind_(kind) {}
+  Kind kind() const { return kind_; }
+
+ private:
+  Kind kind_;
+};
+
+// Polygon helpers used by several stages.
+double SignedArea(const Polygon& polygon);
+bool Contains(const Polygon& polygon, Point p);  // boundary counts as inside
+Point VertexMean(const Polygon& polygon);
+Polygon TransformPolygon(const Polygon& polygon, const Transform& t);
+
+}  // namespace mapalign

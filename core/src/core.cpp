@@ -1,0 +1,92 @@
+#include "mapalign/core.h"
+
+#include <cmath>
+
+namespace mapalign {
+
+Transform Compose(const Transform& o, const Transform& i) {
+  const auto& a = o.m;
+  const auto& b = i.m;
+  return Transform{{a[0] * b[0] + a[1] * b[3], a[0] * b[1] + a[1] * b[4], a[0] * b[2] + a[1] * b[5] + a[2],
+                    a[3] * b[0] + a[4] * b[3], a[3] * b[1] + a[4] * b[4], a[3] * b[2] + a[4] * b[5] + a[5]}};
+}
+
+bool Invert(const Transform& t, Transform* inverse) {
+  const auto& m = t.m;
+  const double det = m[0] * m[4] - m[1] * m[3];
+  if (!std::isfinite(det) || std::abs(det) < 1e-12) return false;
+  const double a = m[4] / det, b = -m[1] / det, c = -m[3] / det, d = m[0] / det;
+  inverse->m = {a, b, -(a * m[2] + b * m[5]), c, d, -(c * m[2] + d * m[5])};
+  return true;
+}
+
+Similarity ToSimilarity(const Transform& t) {
+  // Least-squares similarity [p -q; q p] nearest to the linear part.
+  const auto& m = t.m;
+  const double p = 0.5 * (m[0] + m[4]);
+  const double q = 0.5 * (m[3] - m[1]);
+  Similarity s;
+  s.scale = std::hypot(p, q);
+  s.rotation_deg = std::atan2(q, p) * 180.0 / M_PI;
+  s.tx = m[2];
+  s.ty = m[5];
+  return s;
+}
+
+Transform FromSimilarity(const Similarity& s) {
+  const double r = s.rotation_deg * M_PI / 180.0;
+  const double c = s.scale * std::cos(r), n = s.scale * std::sin(r);
+  return Transform{{c, -n, s.tx, n, c, s.ty}};
+}
+
+double SignedArea(const Polygon& poly) {
+  double twice = 0;
+  const size_t n = poly.size();
+  for (size_t i = 0; i < n; ++i) {
+    const Point& p = poly[i];
+    const Point& q = poly[(i + 1) % n];
+    twice += p.x * q.y - q.x * p.y;
+  }
+  return 0.5 * twice;
+}
+
+bool Contains(const Polygon& poly, Point p) {
+  const size_t n = poly.size();
+  bool inside = false;
+  for (size_t i = 0, j = n - 1; i < n; j = i++) {
+    const Point& a = poly[i];
+    const Point& b = poly[j];
+    // On-boundary check: collinear and within the segment's box.
+    const double cross = (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x);
+    if (std::abs(cross) <= 1e-9 * (std::abs(b.x - a.x) + std::abs(b.y - a.y) + 1) &&
+        p.x >= std::min(a.x, b.x) - 1e-9 && p.x <= std::max(a.x, b.x) + 1e-9 &&
+        p.y >= std::min(a.y, b.y) - 1e-9 && p.y <= std::max(a.y, b.y) + 1e-9) {
+      return true;
+    }
+    if ((a.y > p.y) != (b.y > p.y) && p.x < (b.x - a.x) * (p.y - a.y) / (b.y - a.y) + a.x) {
+      inside = !inside;
+    }
+  }
+  return inside;
+}
+
+Point VertexMean(const Polygon& poly) {
+  Point c;
+  if (poly.empty()) return c;
+  for (const Point& p : poly) {
+    c.x += p.x;
+    c.y += p.y;
+  }
+  c.x /= poly.size();
+  c.y /= poly.size();
+  return c;
+}
+
+Polygon TransformPolygon(const Polygon& poly, const Transform& t) {
+  Polygon out;
+  out.reserve(poly.size());
+  for (const Point& p : poly) out.push_back(t.Apply(p));
+  return out;
+}
+
+}  // namespace mapalign

@@ -1,0 +1,142 @@
+#include "mapalign/options.h"
+
+#include <google/protobuf/io/tokenizer.h>
+#include <google/protobuf/text_format.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "mapalign/core.h"
+
+namespace mapalign {
+
+proto::AlignOptions DefaultOptions() {
+  proto::AlignOptions o;
+  auto* in = o.mutable_interpreter();
+  in->set_max_pixels(50000000);
+  in->set_occupied_below(200);
+  in->set_wall_below(100);
+  in->set_free_erode_kernel(9);
+  in->set_free_median_blur(5);
+  in->set_orientation_box_blur(11);
+  in->set_orientation_gaussian_blur(11);
+  in->set_orientation_sobel_kernel(11);
+  in->set_orientation_bins(900);
+  in->set_orientation_smoothing(21);
+  in->set_manhattan(true);
+  in->set_projection_smoothing(11);
+  in->set_peak_window(15);
+  in->set_peak_min_fraction(0.15);
+  in->set_line_clip_margin(20);
+  in->set_prune_edge_radius(2);
+  in->set_prune_distance_threshold(0.075);
+  in->set_max_face_occupancy(0.5);
+  in->set_center(proto::InterpreterOptions::VERTEX_MEAN);
+  in->set_wall_point_spacing(4);
+
+  auto* hy = o.mutable_hypothesizer();
+  hy->set_max_axis_scale_mismatch(0.3);
+  hy->set_min_scale(0.5);
+  hy->set_max_scale(2.0);
+  hy->set_model(proto::HypothesizerOptions::AFFINE);
+
+  o.mutable_scorer()->set_threads(0);
+
+  auto* se = o.mutable_selection();
+  se->set_cluster_threshold(3000);
+  se->set_dbscan_eps(0.051);
+  se->set_dbscan_min_samples(2);
+
+  auto* re = o.mutable_refinement();
+  re->set_enabled(false);
+  re->set_candidates(5);
+  re->set_gate_px(15);
+  re->set_iterations(40);
+  re->set_trim_fraction(0.8);
+  return o;
+}
+
+namespace {
+
+class ErrorCollector : public google::protobuf::io::ErrorCollector {
+ public:
+  explicit ErrorCollector(std::string path) : path_(std::move(path)) {}
+  void AddError(int line, int column, const std::string& message) override {
+    if (first_.empty()) {
+      first_ = path_ + ":" + std::to_string(line + 1) + ":" + std::to_string(column + 1) + ": " + message;
+    }
+  }
+  void AddWarning(int, int, const std::string&) override {}
+  const std::string& first() const { return first_; }
+
+ private:
+  std::string path_;
+  std::string first_;
+};
+
+void Require(bool ok, const std::string& where, const std::string& field, const std::string& rule) {
+  if (!ok) throw Error(Error::Kind::kConfig, where + ": " + field + " " + rule);
+}
+
+bool Odd(uint32_t k) { return k % 2 == 1; }
+
+}  // namespace
+
+proto::AlignOptions LoadOptions(const std::string& path) {
+  std::ifstream file(path, std::ios::binary);
+  if (!file) throw Error(Error::Kind::kConfig, path + ": cannot read config file");
+  std::stringstream text;
+  text << file.rdbuf();
+
+  proto::AlignOptions options = DefaultOptions();
+  google::protobuf::TextFormat::Parser parser;
+  ErrorCollector errors(path);
+  parser.RecordErrorsTo(&errors);
+  if (!parser.MergeFromString(text.str(), &options)) {
+    throw Error(Error::Kind::kConfig, errors.first().empty() ? path + ": cannot parse config" : errors.first());
+  }
+  ValidateOptions(options, path);
+  return options;
+}
+
+void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
+  const auto& in = o.interpreter();
+  Require(in.max_pixels() > 0, where, "interpreter.max_pixels", "must be > 0");
+  Require(in.occupied_below() >= 1 && in.occupied_below() <= 255, where, "interpreter.occupied_below", "must be in [1, 255]");
+  Require(in.wall_below() >= 1 && in.wall_below() <= 255, where, "interpreter.wall_below", "must be in [1, 255]");
+  Require(Odd(in.free_erode_kernel()), where, "interpreter.free_erode_kernel", "must be odd");
+  Require(Odd(in.free_median_blur()), where, "interpreter.free_median_blur", "must be odd");
+  Require(in.orientation_box_blur() >= 1, where, "interpreter.orientation_box_blur", "must be >= 1");
+  Require(Odd(in.orientation_gaussian_blur()), where, "interpreter.orientation_gaussian_blur", "must be odd");
+  Require(Odd(in.orientation_sobel_kernel()) && in.orientation_sobel_kernel() <= 31, where,
+          "interpreter.orientation_sobel_kernel", "must be odd and <= 31");
+  Require(in.orientation_bins() >= 4, where, "interpreter.orientation_bins", "must be >= 4");
+  Require(in.orientation_smoothing() >= 1, where, "interpreter.orientation_smoothing", "must be >= 1");
+  Require(in.projection_smoothing() >= 1, where, "interpreter.projection_smoothing", "must be >= 1");
+  Require(in.peak_window() >= 1, where, "interpreter.peak_window", "must be >= 1");
+  Require(in.peak_min_fraction() >= 0 && in.peak_min_fraction() < 1, where, "interpreter.peak_min_fraction", "must be in [0, 1)");
+  Require(in.line_clip_margin() >= 0, where, "interpreter.line_clip_margin", "must be >= 0");
+  Require(in.prune_edge_radius() > 0, where, "interpreter.prune_edge_radius", "must be > 0");
+  Require(in.prune_distance_threshold() >= 0, where, "interpreter.prune_distance_threshold", "must be >= 0");
+  Require(in.max_face_occupancy() > 0 && in.max_face_occupancy() <= 1, where, "interpreter.max_face_occupancy", "must be in (0, 1]");
+  Require(in.wall_point_spacing() >= 1, where, "interpreter.wall_point_spacing", "must be >= 1");
+
+  const auto& hy = o.hypothesizer();
+  Require(hy.max_axis_scale_mismatch() > 0, where, "hypothesizer.max_axis_scale_mismatch", "must be > 0");
+  Require(hy.min_scale() > 0 && hy.min_scale() <= hy.max_scale(), where, "hypothesizer.min_scale",
+          "must be > 0 and <= max_scale");
+
+  Require(o.scorer().threads() <= 256, where, "scorer.threads", "must be <= 256");
+
+  const auto& se = o.selection();
+  Require(se.dbscan_eps() > 0, where, "selection.dbscan_eps", "must be > 0");
+  Require(se.dbscan_min_samples() >= 1, where, "selection.dbscan_min_samples", "must be >= 1");
+
+  const auto& re = o.refinement();
+  Require(re.candidates() >= 1, where, "refinement.candidates", "must be >= 1");
+  Require(re.gate_px() > 0, where, "refinement.gate_px", "must be > 0");
+  Require(re.trim_fraction() > 0 && re.trim_fraction() <= 1, where, "refinement.trim_fraction", "must be in (0, 1]");
+}
+
+}  // namespace mapalign

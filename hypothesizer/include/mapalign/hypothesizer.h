@@ -1,0 +1,26 @@
+// Hypothesis generation: two arrangements -> candidate transforms source -> destination.
+#pragma once
+
+#include <vector>
+
+#include "mapalign/core.h"
+#include "mapalign/options.h"
+
+namespace mapalign {
+
+struct HypothesisSet {
+  uint64_t generated = 0;              // before rejection
+  std::vector<Hypothesis> hypotheses;  // kept, ascending id
+};
+
+// Every pair (source face, destination face) x 4 cyclic shifts of the OMBB corners, fitted by
+// least squares, then rejected as method-notes.md section 2 says. Ids follow the generation
+// order (src face, dst face, shift), so they are stable.
+HypothesisSet Hypothesize(const Arrangement& src, const Arrangement& dst,
+                          const proto::HypothesizerOptions& options);
+
+// Least-squares fits of 4+ correspondences (exposed for tests and refinement).
+bool FitAffine(const std::vector<Point>& from, const std::vector<Point>& to, Transform* out);
+bool FitSimilarity(const std::vector<Point>& from, const std::vector<Point>& to, Transform* out);
+
+}  // namespace mapalign

@@ -1,0 +1,11 @@
+# Protobuf: options of every stage and the result record.
+set(MAPALIGN_PROTO_OUT ${CMAKE_CURRENT_BINARY_DIR}/proto)
+file(MAKE_DIRECTORY ${MAPALIGN_PROTO_OUT})
+add_library(mapalign_proto STATIC mapalign.proto)
+protobuf_generate(TARGET mapalign_proto LANGUAGE cpp
+                  IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
+                  PROTOC_OUT_DIR ${MAPALIGN_PROTO_OUT} APPEND_PATH)
+target_include_directories(mapalign_proto SYSTEM PUBLIC ${MAPALIGN_PROTO_OUT})
+target_link_libraries(mapalign_proto PUBLIC protobuf::libprotobuf)
+# Generated code is not ours to keep warning-free.
+target_compile_options(mapalign_proto PRIVATE -Wno-error)

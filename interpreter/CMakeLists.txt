@@ -1,0 +1,3 @@
+add_library(mapalign_interpreter STATIC src/interpreter.cpp)
+target_include_directories(mapalign_interpreter PUBLIC include)
+target_link_libraries(mapalign_interpreter PUBLIC mapalign_core)

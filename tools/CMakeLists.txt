@@ -1,0 +1,2 @@
+add_executable(mapalign mapalign_main.cpp)
+target_link_libraries(mapalign PRIVATE mapalign_coordinator mapalign_interpreter)
