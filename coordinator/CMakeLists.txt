@@ -1,3 +1,5 @@
-add_library(mapalign_coordinator STATIC src/coordinator.cpp)
+# Selection (ScoringPlan, Select), the post-selection refinement, and the embedded pipeline.
+add_library(mapalign_coordinator STATIC src/coordinator.cpp src/refinement.cpp)
 target_include_directories(mapalign_coordinator PUBLIC include)
-target_link_libraries(mapalign_coordinator PUBLIC mapalign_core)
+target_link_libraries(mapalign_coordinator PUBLIC mapalign_core mapalign_hypothesizer
+                      mapalign_scorer mapalign_interpreter)

@@ -1,1 +1,342 @@
 #include "mapalign/coordinator.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <memory>
+
+#include "mapalign/hypothesizer.h"
+#include "mapalign/interpreter.h"
+#include "mapalign/scorer.h"
+#include "refinement.h"
+
+namespace mapalign {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double MsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+// (tx, ty, rotation, scale) of every hypothesis, each standardized by its mean and standard
+// deviation (a constant feature is only centered).
+std::vector<std::array<double, 4>> StandardizedFeatures(const std::vector<Hypothesis>& hypotheses) {
+  const size_t n = hypotheses.size();
+  std::vector<std::array<double, 4>> f(n);
+  for (size_t i = 0; i < n; ++i) {
+    const Similarity s = ToSimilarity(hypotheses[i].transform);
+    f[i] = {s.tx, s.ty, s.rotation_deg * M_PI / 180.0, s.scale};
+  }
+  for (int k = 0; k < 4; ++k) {
+    double mean = 0;
+    for (size_t i = 0; i < n; ++i) mean += f[i][k];
+    mean /= static_cast<double>(n);
+    double var = 0;
+    for (size_t i = 0; i < n; ++i) var += (f[i][k] - mean) * (f[i][k] - mean);
+    const double sd = std::sqrt(var / static_cast<double>(n));
+    const double div = (sd > 0 && std::isfinite(sd)) ? sd : 1.0;
+    for (size_t i = 0; i < n; ++i) f[i][k] = (f[i][k] - mean) / div;
+  }
+  return f;
+}
+
+double Distance(const std::array<double, 4>& a, const std::array<double, 4>& b) {
+  double d = 0;
+  for (int k = 0; k < 4; ++k) d += (a[k] - b[k]) * (a[k] - b[k]);
+  return std::sqrt(d);
+}
+
+// Rotation difference in degrees, wrapped into [0, 180].
+double RotationDifference(double a_deg, double b_deg) {
+  double d = std::fmod(std::abs(a_deg - b_deg), 360.0);
+  return d > 180.0 ? 360.0 - d : d;
+}
+
+// The four corners of the bounding box of the source faces (of the source image when there
+// are no faces): where two transforms are compared.
+std::array<Point, 4> ProbePoints(const Arrangement& src) {
+  double x0 = std::numeric_limits<double>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
+  for (const Face& f : src.faces) {
+    for (const Point& p : f.polygon) {
+      x0 = std::min(x0, p.x);
+      y0 = std::min(y0, p.y);
+      x1 = std::max(x1, p.x);
+      y1 = std::max(y1, p.y);
+    }
+  }
+  if (!(x1 >= x0 && y1 >= y0)) {
+    x0 = 0;
+    y0 = 0;
+    x1 = src.image_width;
+    y1 = src.image_height;
+  }
+  return {Point{x0, y0}, Point{x1, y0}, Point{x1, y1}, Point{x0, y1}};
+}
+
+// Two transforms are the same candidate when they rotate alike (within distinct_deg) and move
+// the corners of the source's extent alike (RMS displacement within distinct_px).
+bool SameCandidate(const Transform& a, const Transform& b, const std::array<Point, 4>& probes,
+                   const proto::RefinementOptions& options) {
+  if (RotationDifference(ToSimilarity(a).rotation_deg, ToSimilarity(b).rotation_deg) >
+      options.distinct_deg()) {
+    return false;
+  }
+  double sum = 0;
+  for (const Point& p : probes) {
+    const Point pa = a.Apply(p), pb = b.Apply(p);
+    sum += (pa.x - pb.x) * (pa.x - pb.x) + (pa.y - pb.y) * (pa.y - pb.y);
+  }
+  return std::sqrt(sum / probes.size()) <= options.distinct_px();
+}
+
+AlignmentResult SelectWith(const Arrangement& src, const Arrangement& dst,
+                           const std::vector<Hypothesis>& hypotheses,
+                           const std::vector<MatchScore>& scores,
+                           const proto::AlignOptions& options, const ScoringContext* context) {
+  AlignmentResult result;
+  result.hypotheses_kept = hypotheses.size();
+  result.src_faces = static_cast<uint32_t>(src.faces.size());
+  result.dst_faces = static_cast<uint32_t>(dst.faces.size());
+
+  std::map<uint32_t, const Hypothesis*> by_id;
+  for (const Hypothesis& h : hypotheses) by_id.emplace(h.id, &h);
+
+  // One score per hypothesis id (a repeated id keeps its first score; scorers agree anyway).
+  std::map<uint32_t, double> score_of;
+  for (const MatchScore& s : scores) {
+    if (by_id.count(s.hypothesis_id)) score_of.emplace(s.hypothesis_id, s.score);
+  }
+  result.hypotheses_scored = score_of.size();
+  if (hypotheses.empty()) {
+    result.reason = "no hypothesis survived generation (src faces " +
+                    std::to_string(src.faces.size()) + ", dst faces " +
+                    std::to_string(dst.faces.size()) + ")";
+    return result;
+  }
+  if (score_of.empty()) {
+    result.reason = "no hypothesis was scored";
+    return result;
+  }
+
+  // Ranked by score, descending; ties -> lowest id. NaN scores rank last.
+  std::vector<std::pair<uint32_t, double>> ranked(score_of.begin(), score_of.end());
+  for (auto& r : ranked) {
+    if (!std::isfinite(r.second)) r.second = -std::numeric_limits<double>::infinity();
+  }
+  std::stable_sort(ranked.begin(), ranked.end(),
+                   [](const auto& a, const auto& b) { return a.second > b.second; });
+  const auto& best = ranked.front();
+  if (!(best.second > 0)) {
+    result.reason = "best match score is " + std::to_string(std::max(best.second, 0.0)) + " over " +
+                    std::to_string(ranked.size()) + " scored hypotheses";
+    return result;
+  }
+
+  result.aligned = true;
+  result.hypothesis_id = best.first;
+  result.transform = by_id.at(best.first)->transform;
+  result.score = best.second;
+
+  const auto& re = options.refinement();
+  if (re.enabled()) {
+    const std::array<Point, 4> probes = ProbePoints(src);
+    std::vector<internal::Candidate> candidates;
+    for (const auto& r : ranked) {
+      if (candidates.size() >= re.candidates()) break;
+      if (!(r.second > 0)) break;
+      const Transform& t = by_id.at(r.first)->transform;
+      bool distinct = true;
+      for (const auto& c : candidates) {
+        if (SameCandidate(c.transform, t, probes, re)) {
+          distinct = false;
+          break;
+        }
+      }
+      if (distinct) candidates.push_back({r.first, t, r.second});
+    }
+    std::unique_ptr<ScoringContext> own;
+    if (context == nullptr) {
+      own = std::make_unique<ScoringContext>(src, dst);
+      context = own.get();
+    }
+    const internal::Candidate chosen =
+        internal::ChooseAmongCandidates(src, dst, *context, candidates, re);
+    result.hypothesis_id = chosen.hypothesis_id;
+    result.transform = chosen.transform;
+    result.score = chosen.score;
+  }
+  return result;
+}
+
+std::vector<Hypothesis> Subset(const std::vector<Hypothesis>& all,
+                               const std::vector<uint32_t>& indices) {
+  std::vector<Hypothesis> out;
+  out.reserve(indices.size());
+  for (uint32_t i : indices) out.push_back(all[i]);
+  return out;
+}
+
+}  // namespace
+
+ScoringPlan::ScoringPlan(const std::vector<Hypothesis>& hypotheses,
+                         const proto::SelectionOptions& options) {
+  const size_t n = hypotheses.size();
+  clustered_ = n > options.cluster_threshold();
+  cluster_of_.assign(n, -1);
+  ids_.resize(n);
+  for (size_t i = 0; i < n; ++i) ids_[i] = hypotheses[i].id;
+  if (!clustered_) {
+    first_round_.resize(n);
+    for (size_t i = 0; i < n; ++i) first_round_[i] = static_cast<uint32_t>(i);
+    return;
+  }
+
+  // DBSCAN in index order: a point is core when at least min_samples points (itself
+  // included) lie within eps; clusters grow from cores in ascending index order, so the
+  // labels are a function of the input order only.
+  const auto f = StandardizedFeatures(hypotheses);
+  const double eps = options.dbscan_eps();
+  const size_t min_samples = std::max<uint32_t>(1, options.dbscan_min_samples());
+  std::vector<std::vector<uint32_t>> neighbors(n);
+  for (size_t i = 0; i < n; ++i) {
+    for (size_t j = i + 1; j < n; ++j) {
+      if (Distance(f[i], f[j]) <= eps) {
+        neighbors[i].push_back(static_cast<uint32_t>(j));
+        neighbors[j].push_back(static_cast<uint32_t>(i));
+      }
+    }
+  }
+  auto is_core = [&](size_t i) { return neighbors[i].size() + 1 >= min_samples; };
+  std::vector<bool> visited(n, false);
+  for (size_t i = 0; i < n; ++i) {
+    if (visited[i] || !is_core(i)) continue;
+    const int label = static_cast<int>(members_.size());
+    members_.emplace_back();
+    std::vector<uint32_t> frontier{static_cast<uint32_t>(i)};
+    visited[i] = true;
+    cluster_of_[i] = label;
+    for (size_t k = 0; k < frontier.size(); ++k) {
+      const uint32_t p = frontier[k];
+      if (!is_core(p)) continue;
+      for (uint32_t q : neighbors[p]) {
+        if (cluster_of_[q] == -1) cluster_of_[q] = label;
+        if (!visited[q]) {
+          visited[q] = true;
+          frontier.push_back(q);
+        }
+      }
+    }
+  }
+  for (size_t i = 0; i < n; ++i) {
+    if (cluster_of_[i] >= 0) members_[cluster_of_[i]].push_back(static_cast<uint32_t>(i));
+  }
+
+  // Medoid: the member with the smallest sum of distances to the others; lowest index on ties.
+  medoids_.resize(members_.size());
+  for (size_t c = 0; c < members_.size(); ++c) {
+    const auto& m = members_[c];
+    double best = std::numeric_limits<double>::infinity();
+    for (uint32_t a : m) {
+      double sum = 0;
+      for (uint32_t b : m) sum += Distance(f[a], f[b]);
+      if (sum < best) {
+        best = sum;
+        medoids_[c] = a;
+      }
+    }
+    first_round_.push_back(medoids_[c]);
+  }
+  for (size_t i = 0; i < n; ++i) {
+    if (cluster_of_[i] == -1) first_round_.push_back(static_cast<uint32_t>(i));
+  }
+  std::sort(first_round_.begin(), first_round_.end());
+}
+
+std::vector<uint32_t> ScoringPlan::SecondRound(
+    const std::vector<MatchScore>& first_round_scores) const {
+  if (!clustered_ || members_.empty()) return {};
+  // Scores are matched to medoids by hypothesis id, so their order does not matter. Best
+  // medoid: highest score, lowest hypothesis id on ties.
+  std::map<uint32_t, int> cluster_of_medoid_id;
+  for (size_t c = 0; c < medoids_.size(); ++c) {
+    cluster_of_medoid_id.emplace(ids_[medoids_[c]], static_cast<int>(c));
+  }
+  int best_cluster = -1;
+  uint32_t best_id = 0;
+  double best_score = -std::numeric_limits<double>::infinity();
+  for (const MatchScore& s : first_round_scores) {
+    const auto it = cluster_of_medoid_id.find(s.hypothesis_id);
+    if (it == cluster_of_medoid_id.end() || !std::isfinite(s.score)) continue;
+    if (best_cluster < 0 || s.score > best_score ||
+        (s.score == best_score && s.hypothesis_id < best_id)) {
+      best_cluster = it->second;
+      best_id = s.hypothesis_id;
+      best_score = s.score;
+    }
+  }
+  if (best_cluster < 0) return {};
+  std::vector<uint32_t> out;
+  for (uint32_t i : members_[best_cluster]) {
+    if (i != medoids_[best_cluster]) out.push_back(i);
+  }
+  return out;
+}
+
+AlignmentResult Select(const Arrangement& src, const Arrangement& dst,
+                       const std::vector<Hypothesis>& hypotheses,
+                       const std::vector<MatchScore>& scores, const proto::AlignOptions& options) {
+  return SelectWith(src, dst, hypotheses, scores, options, nullptr);
+}
+
+AlignmentResult AlignArrangements(const Arrangement& src, const Arrangement& dst,
+                                  const proto::AlignOptions& options) {
+  auto start = Clock::now();
+  const HypothesisSet set = Hypothesize(src, dst, options.hypothesizer());
+  const double hypothesize_ms = MsSince(start);
+
+  start = Clock::now();
+  std::vector<MatchScore> scores;
+  std::unique_ptr<ScoringContext> context;
+  if (!set.hypotheses.empty()) {
+    context = std::make_unique<ScoringContext>(src, dst);
+    const unsigned threads = options.scorer().threads();
+    const ScoringPlan plan(set.hypotheses, options.selection());
+    scores = ScoreAll(*context, Subset(set.hypotheses, plan.first_round()), threads);
+    if (plan.clustered()) {
+      const auto second =
+          ScoreAll(*context, Subset(set.hypotheses, plan.SecondRound(scores)), threads);
+      scores.insert(scores.end(), second.begin(), second.end());
+    }
+  }
+  const double score_ms = MsSince(start);
+
+  start = Clock::now();
+  AlignmentResult result = SelectWith(src, dst, set.hypotheses, scores, options, context.get());
+  result.hypotheses_generated = set.generated;
+  result.times.hypothesize_ms = hypothesize_ms;
+  result.times.score_ms = score_ms;
+  result.times.select_ms = MsSince(start);
+  result.times.total_ms = hypothesize_ms + score_ms + result.times.select_ms;
+  return result;
+}
+
+AlignmentResult Align(const MapImage& src, const MapImage& dst,
+                      const proto::AlignOptions& options) {
+  const auto total_start = Clock::now();
+  auto start = Clock::now();
+  const Arrangement a = Interpret(src, options.interpreter());
+  const double src_ms = MsSince(start);
+  start = Clock::now();
+  const Arrangement b = Interpret(dst, options.interpreter());
+  const double dst_ms = MsSince(start);
+  AlignmentResult result = AlignArrangements(a, b, options);
+  result.times.interpret_src_ms = src_ms;
+  result.times.interpret_dst_ms = dst_ms;
+  result.times.total_ms = MsSince(total_start);
+  return result;
+}
+
+}  // namespace mapalign

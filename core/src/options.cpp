@@ -54,6 +54,8 @@ proto::AlignOptions DefaultOptions() {
   re->set_gate_px(15);
   re->set_iterations(40);
   re->set_trim_fraction(0.8);
+  re->set_distinct_px(8);
+  re->set_distinct_deg(1.5);
   return o;
 }
 
@@ -137,6 +139,8 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
   Require(re.candidates() >= 1, where, "refinement.candidates", "must be >= 1");
   Require(re.gate_px() > 0, where, "refinement.gate_px", "must be > 0");
   Require(re.trim_fraction() > 0 && re.trim_fraction() <= 1, where, "refinement.trim_fraction", "must be in (0, 1]");
+  Require(re.distinct_px() >= 0, where, "refinement.distinct_px", "must be >= 0");
+  Require(re.distinct_deg() >= 0, where, "refinement.distinct_deg", "must be >= 0");
 }
 
 }  // namespace mapalign

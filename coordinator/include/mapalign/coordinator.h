@@ -18,22 +18,25 @@ class ScoringPlan {
   bool clustered() const { return clustered_; }
   // Indices into the hypotheses vector, ascending.
   const std::vector<uint32_t>& first_round() const { return first_round_; }
-  // Given the scores of round one (same order as first_round()), the indices to score next
-  // (empty when not clustered).
+  // Given the scores of round one (matched by hypothesis id, any order), the indices to score
+  // next: the members of the cluster whose medoid scored best (ties -> lowest id), without
+  // the medoid itself, ascending. Empty when not clustered.
   std::vector<uint32_t> SecondRound(const std::vector<MatchScore>& first_round_scores) const;
 
  private:
   bool clustered_ = false;
   std::vector<uint32_t> first_round_;
-  std::vector<int> cluster_of_;              // per hypothesis, -1 = noise
-  std::vector<std::vector<uint32_t>> members_;  // per cluster
+  std::vector<int> cluster_of_;                 // per hypothesis, -1 = noise
+  std::vector<std::vector<uint32_t>> members_;  // per cluster, ascending
+  std::vector<uint32_t> medoids_;               // per cluster, an index into the hypotheses
+  std::vector<uint32_t> ids_;                   // hypothesis id per index
 };
 
 // Argmax with the lowest id winning ties, then (if enabled) refinement of the best few
 // distinct candidates. `scores` may come in any order and from any number of scorers.
 AlignmentResult Select(const Arrangement& src, const Arrangement& dst,
-                       const std::vector<Hypothesis>& hypotheses, const std::vector<MatchScore>& scores,
-                       const proto::AlignOptions& options);
+                       const std::vector<Hypothesis>& hypotheses,
+                       const std::vector<MatchScore>& scores, const proto::AlignOptions& options);
 
 // Hypothesize -> plan -> score (threads) -> select, on already interpreted maps.
 AlignmentResult AlignArrangements(const Arrangement& src, const Arrangement& dst,
