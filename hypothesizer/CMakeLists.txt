@@ -1,3 +1,3 @@
 add_library(mapalign_hypothesizer STATIC src/hypothesizer.cpp)
 target_include_directories(mapalign_hypothesizer PUBLIC include)
-target_link_libraries(mapalign_hypothesizer PUBLIC mapalign_core)
+target_link_libraries(mapalign_hypothesizer PUBLIC mapalign_core PRIVATE Eigen3::Eigen)

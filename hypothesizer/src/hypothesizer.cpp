@@ -1,1 +1,186 @@
 #include "mapalign/hypothesizer.h"
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <limits>
+#include <string>
+
+namespace mapalign {
+namespace {
+
+bool Finite(const Transform& t) {
+  for (double v : t.m) {
+    if (!std::isfinite(v)) return false;
+  }
+  return true;
+}
+
+// Centroids of two point lists of equal size (caller checks sizes).
+void Centroids(const std::vector<Point>& from, const std::vector<Point>& to, Eigen::Vector2d* cf,
+               Eigen::Vector2d* ct) {
+  cf->setZero();
+  ct->setZero();
+  for (size_t n = 0; n < from.size(); ++n) {
+    *cf += Eigen::Vector2d(from[n].x, from[n].y);
+    *ct += Eigen::Vector2d(to[n].x, to[n].y);
+  }
+  *cf /= static_cast<double>(from.size());
+  *ct /= static_cast<double>(to.size());
+}
+
+// The four corners of a w x h image rectangle, in pixel-edge coordinates.
+std::array<Point, 4> ImageCorners(int w, int h) {
+  return {Point{0, 0}, Point{static_cast<double>(w), 0},
+          Point{static_cast<double>(w), static_cast<double>(h)}, Point{0, static_cast<double>(h)}};
+}
+
+// Separating-axis test: does the convex quadrilateral `quad` intersect the axis-aligned
+// rectangle [0, w] x [0, h]? Touching counts as intersecting.
+bool QuadIntersectsRect(const std::array<Point, 4>& quad, double w, double h) {
+  double min_x = quad[0].x, max_x = quad[0].x, min_y = quad[0].y, max_y = quad[0].y;
+  for (const Point& p : quad) {
+    min_x = std::min(min_x, p.x);
+    max_x = std::max(max_x, p.x);
+    min_y = std::min(min_y, p.y);
+    max_y = std::max(max_y, p.y);
+  }
+  if (max_x < 0 || min_x > w || max_y < 0 || min_y > h) return false;
+  const std::array<Point, 4> rect = {Point{0, 0}, Point{w, 0}, Point{w, h}, Point{0, h}};
+  for (int e = 0; e < 4; ++e) {
+    const Point& a = quad[e];
+    const Point& b = quad[(e + 1) % 4];
+    const double nx = -(b.y - a.y), ny = b.x - a.x;  // an edge normal
+    double qmin = std::numeric_limits<double>::infinity(), qmax = -qmin;
+    double rmin = qmin, rmax = -qmin;
+    for (int v = 0; v < 4; ++v) {
+      const double q = nx * quad[v].x + ny * quad[v].y;
+      const double r = nx * rect[v].x + ny * rect[v].y;
+      qmin = std::min(qmin, q);
+      qmax = std::max(qmax, q);
+      rmin = std::min(rmin, r);
+      rmax = std::max(rmax, r);
+    }
+    if (qmax < rmin || rmax < qmin) return false;
+  }
+  return true;
+}
+
+void CheckOptions(const proto::HypothesizerOptions& o) {
+  if (!(o.max_axis_scale_mismatch() > 0)) {
+    throw Error(Error::Kind::kConfig, "hypothesizer.max_axis_scale_mismatch must be > 0, got " +
+                                          std::to_string(o.max_axis_scale_mismatch()));
+  }
+  if (!(o.min_scale() > 0) || !(o.min_scale() <= o.max_scale())) {
+    throw Error(Error::Kind::kConfig,
+                "hypothesizer.min_scale must be > 0 and <= max_scale, got min_scale " +
+                    std::to_string(o.min_scale()) + ", max_scale " + std::to_string(o.max_scale()));
+  }
+}
+
+void CheckArrangement(const Arrangement& a, const char* which) {
+  if (a.image_width <= 0 || a.image_height <= 0) {
+    throw Error(Error::Kind::kInput,
+                std::string("hypothesizer: ") + which + " arrangement has no image size (" +
+                    std::to_string(a.image_width) + "x" + std::to_string(a.image_height) + ")");
+  }
+}
+
+}  // namespace
+
+bool FitAffine(const std::vector<Point>& from, const std::vector<Point>& to, Transform* out) {
+  if (from.size() != to.size() || from.size() < 3) return false;
+  Eigen::Vector2d cf, ct;
+  Centroids(from, to, &cf, &ct);
+  // Centered normal equations: A = (sum dt df^T) (sum df df^T)^-1, t = ct - A cf.
+  Eigen::Matrix2d sff = Eigen::Matrix2d::Zero(), stf = Eigen::Matrix2d::Zero();
+  for (size_t n = 0; n < from.size(); ++n) {
+    const Eigen::Vector2d df = Eigen::Vector2d(from[n].x, from[n].y) - cf;
+    const Eigen::Vector2d dt = Eigen::Vector2d(to[n].x, to[n].y) - ct;
+    sff += df * df.transpose();
+    stf += dt * df.transpose();
+  }
+  const double det = sff.determinant();
+  const double scale = sff.trace();
+  if (!std::isfinite(det) || !(scale > 0) || det <= 1e-12 * scale * scale) return false;
+  const Eigen::Matrix2d a = stf * sff.inverse();
+  const Eigen::Vector2d t = ct - a * cf;
+  Transform result{{a(0, 0), a(0, 1), t(0), a(1, 0), a(1, 1), t(1)}};
+  if (!Finite(result)) return false;
+  *out = result;
+  return true;
+}
+
+bool FitSimilarity(const std::vector<Point>& from, const std::vector<Point>& to, Transform* out) {
+  if (from.size() != to.size() || from.size() < 2) return false;
+  Eigen::Vector2d cf, ct;
+  Centroids(from, to, &cf, &ct);
+  // Umeyama in 2D without reflection: the linear part is [p -q; q p] with
+  // p + iq = sum conj(df) dt / sum |df|^2 (complex least squares).
+  double sp = 0, sq = 0, norm = 0;
+  for (size_t n = 0; n < from.size(); ++n) {
+    const Eigen::Vector2d df = Eigen::Vector2d(from[n].x, from[n].y) - cf;
+    const Eigen::Vector2d dt = Eigen::Vector2d(to[n].x, to[n].y) - ct;
+    sp += df.x() * dt.x() + df.y() * dt.y();
+    sq += df.x() * dt.y() - df.y() * dt.x();
+    norm += df.squaredNorm();
+  }
+  if (!(norm > 0) || !std::isfinite(norm)) return false;
+  const double p = sp / norm, q = sq / norm;
+  Transform result{
+      {p, -q, ct.x() - (p * cf.x() - q * cf.y()), q, p, ct.y() - (q * cf.x() + p * cf.y())}};
+  if (!Finite(result)) return false;
+  *out = result;
+  return true;
+}
+
+HypothesisSet Hypothesize(const Arrangement& src, const Arrangement& dst,
+                          const proto::HypothesizerOptions& options) {
+  CheckOptions(options);
+  CheckArrangement(src, "source");
+  CheckArrangement(dst, "destination");
+  const uint64_t ns = src.faces.size(), nd = dst.faces.size();
+  if (ns * nd * 4 > std::numeric_limits<uint32_t>::max()) {
+    throw Error(Error::Kind::kInput, "hypothesizer: too many face pairs (" + std::to_string(ns) +
+                                         " x " + std::to_string(nd) +
+                                         ") for 32-bit hypothesis ids");
+  }
+  const bool affine = options.model() == proto::HypothesizerOptions::AFFINE;
+  const std::array<Point, 4> src_rect = ImageCorners(src.image_width, src.image_height);
+  const double dst_w = dst.image_width, dst_h = dst.image_height;
+
+  HypothesisSet set;
+  std::vector<Point> from(4), to(4);
+  for (uint64_t i = 0; i < ns; ++i) {
+    const Face& fs = src.faces[i];
+    for (uint64_t j = 0; j < nd; ++j) {
+      const Face& fd = dst.faces[j];
+      for (int n = 0; n < 4; ++n) to[n] = fd.ombb[n];
+      for (uint32_t k = 0; k < 4; ++k) {
+        ++set.generated;
+        for (int n = 0; n < 4; ++n) from[n] = fs.ombb[(n + k) % 4];
+        Transform t;
+        const bool ok = affine ? FitAffine(from, to, &t) : FitSimilarity(from, to, &t);
+        if (!ok || !Finite(t)) continue;
+        const auto& m = t.m;
+        const double det = m[0] * m[4] - m[1] * m[3];
+        if (!(det > 0)) continue;  // reflection or degenerate
+        const double sx = std::hypot(m[0], m[3]), sy = std::hypot(m[1], m[4]);
+        const double mean = 0.5 * (sx + sy);
+        if (!(std::abs(sx - sy) / mean < options.max_axis_scale_mismatch())) continue;
+        if (mean < options.min_scale() || mean > options.max_scale()) continue;
+        std::array<Point, 4> quad;
+        for (int n = 0; n < 4; ++n) quad[n] = t.Apply(src_rect[n]);
+        if (!QuadIntersectsRect(quad, dst_w, dst_h)) continue;
+        Hypothesis h;
+        h.id = static_cast<uint32_t>((i * nd + j) * 4 + k);
+        h.transform = t;
+        h.src_face = static_cast<int>(i);
+        h.dst_face = static_cast<int>(j);
+        set.hypotheses.push_back(h);
+      }
+    }
+  }
+  return set;
+}
+
+}  // namespace mapalign

@@ -23,13 +23,15 @@ class ScoringContext {
   double MatchScore(const Transform& transform) const;
 
  private:
+  friend std::vector<mapalign::MatchScore> ScoreAll(const ScoringContext&,
+                                                    const std::vector<Hypothesis>&, unsigned);
   struct Impl;
   Impl* impl_;
 };
 
 // Scores every hypothesis with `threads` threads (0 = all cores). The result is in the
 // order of `hypotheses` and does not depend on the thread count.
-std::vector<MatchScore> ScoreAll(const ScoringContext& context, const std::vector<Hypothesis>& hypotheses,
-                                 unsigned threads);
+std::vector<MatchScore> ScoreAll(const ScoringContext& context,
+                                 const std::vector<Hypothesis>& hypotheses, unsigned threads);
 
 }  // namespace mapalign
