@@ -1,16 +1,25 @@
 # One GoogleTest executable per stage folder; tests sit in folders mirroring the stages.
+# LABELS tags every test of the executable (e.g. `ctest -L halmstad`, `ctest -LE halmstad`);
+# TIMEOUT is per test in seconds (default 120).
 function(mapalign_add_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 120)
+  endif()
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} mapalign_test_support GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE MAPALIGN_HALMSTAD_DIR="${MAPALIGN_HALMSTAD_DIR}"
                              MAPALIGN_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
                              MAPALIGN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  set(props TIMEOUT ${T_TIMEOUT})
+  if(T_LABELS)
+    list(APPEND props LABELS "${T_LABELS}")
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${props})
 endfunction()
 
 add_subdirectory(support)
-foreach(dir core interpreter hypothesizer scorer coordinator tools pipeline)
+foreach(dir core configs interpreter hypothesizer scorer coordinator cli pipeline)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

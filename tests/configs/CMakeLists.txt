@@ -1,0 +1,1 @@
+mapalign_add_test(configs_test SOURCES test_configuration_files.cpp LIBS mapalign_core)

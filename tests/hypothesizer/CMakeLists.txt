@@ -1,0 +1,1 @@
+mapalign_add_test(hypothesizer_test SOURCES test_hypothesizer.cpp LIBS mapalign_hypothesizer)

@@ -1,0 +1,1 @@
+mapalign_add_test(scorer_test SOURCES test_scorer.cpp LIBS mapalign_scorer mapalign_hypothesizer)
