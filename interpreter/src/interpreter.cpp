@@ -1,1 +1,381 @@
+// Interpret(): the stages of method-notes.md section 1, in order. Image processing uses OpenCV;
+// the arrangement itself is built in arrangement.cpp (the only CGAL file).
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "arrangement.h"
+#include "geometry.h"
 #include "mapalign/interpreter.h"
+
+namespace mapalign {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+cv::Mat AsMat(const MapImage& map) {
+  // OpenCV only reads through this header; the pixels stay owned by the MapImage.
+  return cv::Mat(map.height, map.width, CV_8UC1, const_cast<uint8_t*>(map.pixels.data()));
+}
+
+int OddAtLeast1(uint32_t k) { return static_cast<int>(std::max<uint32_t>(1, k | 1u)); }
+
+// Distance of every free pixel to the nearest occupied/unknown one, normalized to [0, 1].
+cv::Mat NormalizedDistanceImage(const cv::Mat& gray, const proto::InterpreterOptions& o) {
+  cv::Mat free_mask = gray >= static_cast<double>(o.occupied_below());
+  const int k = OddAtLeast1(o.free_erode_kernel());
+  cv::erode(free_mask, free_mask, cv::Mat::ones(k, k, CV_8U));
+  if (o.free_median_blur() > 1) cv::medianBlur(free_mask, free_mask, OddAtLeast1(o.free_median_blur()));
+  cv::Mat distance;
+  cv::distanceTransform(free_mask, distance, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
+  double max_value = 0;
+  cv::minMaxLoc(distance, nullptr, &max_value);
+  if (max_value > 0) distance /= max_value;
+  return distance;
+}
+
+// Circular moving average of odd width `window`.
+std::vector<double> SmoothCircular(const std::vector<double>& h, int window) {
+  const int n = static_cast<int>(h.size());
+  const int half = window / 2;
+  std::vector<double> out(n, 0.0);
+  for (int i = 0; i < n; ++i) {
+    double sum = 0;
+    for (int d = -half; d <= half; ++d) sum += h[((i + d) % n + n) % n];
+    out[i] = sum / (2 * half + 1);
+  }
+  return out;
+}
+
+// The dominant wall orientations, degrees in [0, 180). Gradients are perpendicular to walls,
+// but with the Manhattan assumption the set {a, a + 90} is the same either way. With it, the
+// histogram is folded onto [0, 90) so that both wall directions vote for the same peak.
+std::vector<double> DominantOrientations(const cv::Mat& gray, const proto::InterpreterOptions& o) {
+  cv::Mat smooth;
+  gray.convertTo(smooth, CV_32F);
+  const int box = static_cast<int>(std::max<uint32_t>(1, o.orientation_box_blur()));
+  cv::blur(smooth, smooth, cv::Size(box, box));
+  const int gauss = OddAtLeast1(o.orientation_gaussian_blur());
+  cv::GaussianBlur(smooth, smooth, cv::Size(gauss, gauss), 0);
+  cv::Mat dx, dy;
+  const int sobel = OddAtLeast1(o.orientation_sobel_kernel());
+  cv::Sobel(smooth, dx, CV_32F, 1, 0, sobel);
+  cv::Sobel(smooth, dy, CV_32F, 0, 1, sobel);
+
+  const int bins = static_cast<int>(o.orientation_bins());
+  const double range = o.manhattan() ? 90.0 : 180.0;
+  const int used_bins = o.manhattan() ? std::max(1, bins / 2) : bins;
+  std::vector<double> histogram(used_bins, 0.0);
+  for (int y = 0; y < gray.rows; ++y) {
+    const float* gx = dx.ptr<float>(y);
+    const float* gy = dy.ptr<float>(y);
+    for (int x = 0; x < gray.cols; ++x) {
+      const double magnitude = std::hypot(gx[x], gy[x]);
+      if (!(magnitude > 0)) continue;
+      double angle = std::atan2(gy[x], gx[x]) * 180.0 / kPi;  // (-180, 180]
+      angle = std::fmod(angle + 360.0, range);
+      int bin = static_cast<int>(angle / range * used_bins);
+      histogram[std::min(bin, used_bins - 1)] += magnitude;
+    }
+  }
+  const double total = std::accumulate(histogram.begin(), histogram.end(), 0.0);
+  if (!(total > 0)) return {};
+  const int window = OddAtLeast1(o.orientation_smoothing());
+  const std::vector<double> smoothed = SmoothCircular(histogram, window);
+  const int best = static_cast<int>(std::max_element(smoothed.begin(), smoothed.end()) - smoothed.begin());
+  const double first = (best + 0.5) * range / used_bins;
+  if (o.manhattan()) return {first, first + 90.0};
+  return {first};
+}
+
+// Offsets (along the normal (-sin a, cos a)) of the wall lines of orientation `angle_deg`: the
+// peaks of the projection of the wall pixels, as method-notes.md describes.
+std::vector<double> ProjectionPeaks(const std::vector<Point>& wall_pixels, double angle_deg,
+                                    double lo, double hi, const proto::InterpreterOptions& o) {
+  const double a = angle_deg * kPi / 180.0;
+  const double nx = -std::sin(a), ny = std::cos(a);
+  const int n = static_cast<int>(std::ceil(hi - lo)) + 1;
+  std::vector<double> projection(n, 0.0);
+  for (const Point& p : wall_pixels) {
+    const int bin = static_cast<int>(std::lround(nx * p.x + ny * p.y - lo));
+    if (bin >= 0 && bin < n) projection[bin] += 1.0;
+  }
+  // Moving average (not circular: the ends are the image borders).
+  const int half = OddAtLeast1(o.projection_smoothing()) / 2;
+  std::vector<double> prefix(n + 1, 0.0);
+  for (int i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + projection[i];
+  std::vector<double> smooth(n);
+  for (int i = 0; i < n; ++i) {
+    const int b = std::max(0, i - half), e = std::min(n, i + half + 1);
+    smooth[i] = (prefix[e] - prefix[b]) / (2 * half + 1);
+  }
+  const double max_value = *std::max_element(smooth.begin(), smooth.end());
+  if (!(max_value > 0)) return {};
+  // A sample is a peak if it is the (first) maximum within +-window; peaks closer than the
+  // window keep the larger; weak peaks are dropped.
+  const int window = static_cast<int>(o.peak_window());
+  std::vector<int> peaks;
+  for (int i = 0; i < n; ++i) {
+    if (smooth[i] < o.peak_min_fraction() * max_value || smooth[i] <= 0) continue;
+    const int b = std::max(0, i - window), e = std::min(n - 1, i + window);
+    int arg = b;
+    for (int j = b; j <= e; ++j) {
+      if (smooth[j] > smooth[arg]) arg = j;
+    }
+    if (arg != i) continue;
+    if (!peaks.empty() && i - peaks.back() < window) {
+      if (smooth[i] > smooth[peaks.back()]) peaks.back() = i;
+      continue;
+    }
+    peaks.push_back(i);
+  }
+  std::vector<double> offsets;
+  offsets.reserve(peaks.size());
+  for (int i : peaks) offsets.push_back(lo + i);
+  return offsets;
+}
+
+std::vector<Point> WallPixels(const cv::Mat& gray, uint32_t wall_below) {
+  std::vector<Point> out;
+  for (int y = 0; y < gray.rows; ++y) {
+    const uint8_t* row = gray.ptr<uint8_t>(y);
+    for (int x = 0; x < gray.cols; ++x) {
+      if (row[x] < wall_below) out.push_back({double(x), double(y)});
+    }
+  }
+  return out;
+}
+
+// The wall lines: peaks of the projections along each dominant orientation, clipped to the
+// image rectangle grown by the margin.
+std::vector<Segment> DetectLines(const std::vector<Point>& wall_pixels, int width, int height,
+                                 const std::vector<double>& orientations,
+                                 const proto::InterpreterOptions& o) {
+  std::vector<Segment> lines;
+  const double m = o.line_clip_margin();
+  const double x0 = -m, y0 = -m, x1 = width - 1 + m, y1 = height - 1 + m;
+  for (double angle : orientations) {
+    const double a = angle * kPi / 180.0;
+    const double nx = -std::sin(a), ny = std::cos(a);
+    double lo = 1e300, hi = -1e300;
+    for (Point c : {Point{0, 0}, Point{double(width - 1), 0}, Point{0, double(height - 1)},
+                    Point{double(width - 1), double(height - 1)}}) {
+      lo = std::min(lo, nx * c.x + ny * c.y);
+      hi = std::max(hi, nx * c.x + ny * c.y);
+    }
+    lo = std::floor(lo);
+    for (double offset : ProjectionPeaks(wall_pixels, angle, lo, hi, o)) {
+      Segment s;
+      if (internal::ClipLineToBox(angle, offset, x0, y0, x1, y1, &s)) lines.push_back(s);
+    }
+  }
+  return lines;
+}
+
+// Mean of the normalized distance image over the pixels within `radius` of the segment
+// (sampled on a 1 px lattice along and across it). Pixels outside the image count as 0:
+// beyond the map there is no open space.
+double MeanDistanceAlong(const cv::Mat& distance, const Segment& s, double radius) {
+  const double dx = s.b.x - s.a.x, dy = s.b.y - s.a.y;
+  const double length = std::hypot(dx, dy);
+  if (!(length > 0)) return 0;
+  const double ux = dx / length, uy = dy / length;
+  const int steps = static_cast<int>(std::floor(length));
+  const int across = static_cast<int>(std::floor(radius));
+  double sum = 0;
+  long count = 0;
+  for (int t = 0; t <= steps; ++t) {
+    for (int k = -across; k <= across; ++k) {
+      const int x = static_cast<int>(std::lround(s.a.x + t * ux - k * uy));
+      const int y = static_cast<int>(std::lround(s.a.y + t * uy + k * ux));
+      ++count;
+      if (x >= 0 && y >= 0 && x < distance.cols && y < distance.rows) sum += distance.at<float>(y, x);
+    }
+  }
+  return count ? sum / count : 0;
+}
+
+// Draws every face into a label image (larger faces first, so that faces inside holes of
+// others overwrite them) and counts, per face, its in-image pixels and its occupied ones.
+void FaceOccupancy(const std::vector<Polygon>& faces, const cv::Mat& gray, uint32_t occupied_below,
+                   std::vector<double>* occupancy) {
+  constexpr int kShift = 4;  // fixed-point sub-pixel precision of fillPoly
+  cv::Mat labels(gray.rows, gray.cols, CV_32S, cv::Scalar(-1));
+  std::vector<int> order(faces.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::vector<double> areas(faces.size());
+  for (size_t i = 0; i < faces.size(); ++i) areas[i] = SignedArea(faces[i]);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return areas[a] > areas[b]; });
+  for (int i : order) {
+    std::vector<cv::Point> pts;
+    for (const Point& p : faces[i]) {
+      pts.emplace_back(static_cast<int>(std::lround(p.x * (1 << kShift))),
+                       static_cast<int>(std::lround(p.y * (1 << kShift))));
+    }
+    const cv::Point* data = pts.data();
+    const int n = static_cast<int>(pts.size());
+    cv::fillPoly(labels, &data, &n, 1, cv::Scalar(i), cv::LINE_8, kShift);
+  }
+  std::vector<long> inside(faces.size(), 0), occupied(faces.size(), 0);
+  for (int y = 0; y < gray.rows; ++y) {
+    const int* l = labels.ptr<int>(y);
+    const uint8_t* g = gray.ptr<uint8_t>(y);
+    for (int x = 0; x < gray.cols; ++x) {
+      if (l[x] < 0) continue;
+      ++inside[l[x]];
+      if (g[x] < occupied_below) ++occupied[l[x]];
+    }
+  }
+  occupancy->assign(faces.size(), 1.0);
+  for (size_t i = 0; i < faces.size(); ++i) {
+    if (inside[i] > 0) (*occupancy)[i] = double(occupied[i]) / inside[i];
+  }
+}
+
+// A point inside the face: the vertex mean when it is inside, otherwise the point of the face's
+// raster farthest from its boundary (deterministic: the first maximum in row-major order).
+Point InteriorPoint(const Polygon& polygon) {
+  const Point mean = VertexMean(polygon);
+  if (Contains(polygon, mean)) return mean;
+  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+  for (const Point& p : polygon) {
+    x0 = std::min(x0, p.x), y0 = std::min(y0, p.y), x1 = std::max(x1, p.x), y1 = std::max(y1, p.y);
+  }
+  const int ox = static_cast<int>(std::floor(x0)) - 1, oy = static_cast<int>(std::floor(y0)) - 1;
+  const int w = static_cast<int>(std::ceil(x1)) - ox + 2, h = static_cast<int>(std::ceil(y1)) - oy + 2;
+  cv::Mat mask(h, w, CV_8U, cv::Scalar(0));
+  std::vector<cv::Point> pts;
+  for (const Point& p : polygon) {
+    pts.emplace_back(static_cast<int>(std::lround(p.x)) - ox, static_cast<int>(std::lround(p.y)) - oy);
+  }
+  cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{pts}, cv::Scalar(255));
+  cv::Mat distance;
+  cv::distanceTransform(mask, distance, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
+  cv::Point best;
+  double best_value = 0;
+  cv::minMaxLoc(distance, nullptr, &best_value, nullptr, &best);
+  if (!(best_value > 0)) return mean;
+  return {double(best.x + ox), double(best.y + oy)};
+}
+
+// One point per cell of a `spacing` grid holding wall pixels: the mean of those pixels. Thin
+// (layout) and thick (sensor) walls both become a line of points about `spacing` apart.
+std::vector<Point> SampleWallPoints(const std::vector<Point>& wall_pixels, int width, int height,
+                                    double spacing) {
+  const int cell = std::max(1, static_cast<int>(spacing));
+  const int cw = (width + cell - 1) / cell, ch = (height + cell - 1) / cell;
+  std::vector<double> sx(size_t(cw) * ch, 0), sy(size_t(cw) * ch, 0);
+  std::vector<int> count(size_t(cw) * ch, 0);
+  for (const Point& p : wall_pixels) {
+    const size_t c = size_t(int(p.y) / cell) * cw + int(p.x) / cell;
+    sx[c] += p.x, sy[c] += p.y, ++count[c];
+  }
+  std::vector<Point> out;
+  for (size_t c = 0; c < count.size(); ++c) {
+    if (count[c] > 0) out.push_back({sx[c] / count[c], sy[c] / count[c]});
+  }
+  return out;
+}
+
+}  // namespace
+
+Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
+  Arrangement arrangement;
+  arrangement.image_width = map.width;
+  arrangement.image_height = map.height;
+  if (map.width <= 0 || map.height <= 0 ||
+      map.pixels.size() != static_cast<size_t>(map.width) * map.height) {
+    throw Error(Error::Kind::kInput, "map image has inconsistent size");
+  }
+  const cv::Mat gray = AsMat(map);
+  const std::vector<Point> wall_pixels = WallPixels(gray, o.wall_below());
+  arrangement.wall_points =
+      SampleWallPoints(wall_pixels, map.width, map.height, o.wall_point_spacing());
+  if (wall_pixels.empty()) return arrangement;
+
+  arrangement.orientations_deg = DominantOrientations(gray, o);
+  arrangement.lines =
+      DetectLines(wall_pixels, map.width, map.height, arrangement.orientations_deg, o);
+  if (arrangement.lines.size() < 4) return arrangement;  // cannot enclose a region
+
+  const cv::Mat distance = NormalizedDistanceImage(gray, o);
+  const double radius = o.prune_edge_radius(), threshold = o.prune_distance_threshold();
+  const internal::Subdivision subdivision =
+      internal::BuildSubdivision(arrangement.lines, [&](const Segment& edge) {
+        return MeanDistanceAlong(distance, edge, radius) > threshold;
+      });
+
+  std::vector<double> occupancy;
+  FaceOccupancy(subdivision.faces, gray, o.occupied_below(), &occupancy);
+  std::vector<int> kept_index(subdivision.faces.size(), -1);
+  double kept_area = 0;
+  for (size_t i = 0; i < subdivision.faces.size(); ++i) {
+    const Polygon& polygon = subdivision.faces[i];
+    if (polygon.size() < 3 || occupancy[i] >= o.max_face_occupancy()) continue;
+    Face face;
+    face.polygon = polygon;
+    face.area = SignedArea(polygon);
+    if (!(face.area > 0)) continue;
+    face.occupancy = occupancy[i];
+    face.ombb = internal::OrientedMinimumBoundingBox(polygon);
+    face.center = o.center() == proto::InterpreterOptions::INTERIOR_POINT ? InteriorPoint(polygon)
+                                                                          : VertexMean(polygon);
+    kept_index[i] = static_cast<int>(arrangement.faces.size());
+    kept_area += face.area;
+    arrangement.faces.push_back(std::move(face));
+  }
+  for (Face& face : arrangement.faces) face.area_weight = face.area / kept_area;
+  for (const internal::SubdivisionEdge& edge : subdivision.edges) {
+    arrangement.walls.push_back(edge.segment);
+    const int l = edge.left >= 0 ? kept_index[edge.left] : -1;
+    const int r = edge.right >= 0 ? kept_index[edge.right] : -1;
+    if (l >= 0 && r >= 0 && l != r) {
+      arrangement.faces[l].neighbors.push_back(r);
+      arrangement.faces[r].neighbors.push_back(l);
+    }
+  }
+  for (Face& face : arrangement.faces) {
+    std::sort(face.neighbors.begin(), face.neighbors.end());
+    face.neighbors.erase(std::unique(face.neighbors.begin(), face.neighbors.end()), face.neighbors.end());
+  }
+  return arrangement;
+}
+
+void WriteArrangementPng(const MapImage& map, const Arrangement& arrangement, const std::string& path) {
+  cv::Mat gray = AsMat(map).clone();
+  cv::Mat canvas;
+  cv::cvtColor(gray, canvas, cv::COLOR_GRAY2BGR);
+  cv::Mat fill = canvas.clone();
+  for (size_t i = 0; i < arrangement.faces.size(); ++i) {
+    // Golden-angle hues give neighbouring indices clearly different colors.
+    cv::Mat hsv(1, 1, CV_8UC3, cv::Scalar(static_cast<int>(i * 137.508) % 180, 160, 230));
+    cv::Mat bgr;
+    cv::cvtColor(hsv, bgr, cv::COLOR_HSV2BGR);
+    const cv::Vec3b c = bgr.at<cv::Vec3b>(0, 0);
+    std::vector<cv::Point> pts;
+    for (const Point& p : arrangement.faces[i].polygon) {
+      pts.emplace_back(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
+    }
+    cv::fillPoly(fill, std::vector<std::vector<cv::Point>>{pts}, cv::Scalar(c[0], c[1], c[2]));
+  }
+  cv::addWeighted(canvas, 0.45, fill, 0.55, 0, canvas);
+  for (const Segment& s : arrangement.walls) {
+    cv::line(canvas, cv::Point(int(std::lround(s.a.x)), int(std::lround(s.a.y))),
+             cv::Point(int(std::lround(s.b.x)), int(std::lround(s.b.y))), cv::Scalar(0, 0, 200), 2);
+  }
+  for (const Face& f : arrangement.faces) {
+    cv::circle(canvas, cv::Point(int(std::lround(f.center.x)), int(std::lround(f.center.y))), 4,
+               cv::Scalar(0, 0, 0), cv::FILLED);
+  }
+  bool ok = false;
+  try {
+    ok = cv::imwrite(path, canvas);
+  } catch (const cv::Exception&) {
+    ok = false;
+  }
+  if (!ok) throw Error(Error::Kind::kInput, path + ": cannot write image");
+}
+
+}  // namespace mapalign

@@ -1,0 +1,136 @@
+// mapalign-interpreter: map samples -> arrangement samples.
+// A request names two map versions and the interpreter options to use; each (map version,
+// options) is interpreted once and published TRANSIENT_LOCAL, so every later request, and
+// every node that joins later, gets it without interpreting again.
+#include <deque>
+#include <map>
+#include <set>
+
+#include "mapalign/interpreter.h"
+#include "mapalign/wire/convert.h"
+#include "mapalign/wire/node.h"
+
+namespace mapalign::wire {
+namespace {
+
+constexpr size_t kMapCache = 64;          // map versions kept for future requests
+constexpr size_t kPublishedKept = 256;    // arrangements kept for late joiners
+
+struct Pending {
+  ArrangementKey key;
+  proto::InterpreterOptions options;
+  double deadline_ms = 0;
+  std::string job_id;
+};
+
+int Run(const Args& args) {
+  const proto::AlignOptions node_options = NodeOptions(args);
+  const int domain = args.GetInt("domain", 0);
+  Limits limits;
+  limits.max_pixels = node_options.interpreter().max_pixels();
+
+  Participant participant(domain);
+  Topic maps_topic(participant, &mapalign_wire_MapSample_desc, kMapsTopic);
+  Topic requests_topic(participant, &mapalign_wire_AlignmentRequest_desc, kRequestsTopic);
+  Topic arrangements_topic(participant, &mapalign_wire_ArrangementSample_desc, kArrangementsTopic);
+  Reader maps(maps_topic);
+  Reader requests(requests_topic);
+  Writer arrangements(arrangements_topic);
+  WaitSet waitset(participant);
+  waitset.Attach(maps);
+  waitset.Attach(requests);
+
+  std::map<std::pair<std::string, uint64_t>, MapImage> map_cache;
+  std::deque<std::pair<std::string, uint64_t>> map_order;
+  std::set<ArrangementKey> published;
+  std::deque<ArrangementKey> published_order;
+  std::deque<Pending> pending;
+  Log("ready on domain " + std::to_string(domain));
+
+  while (!StopRequested()) {
+    waitset.Wait(200);
+    maps.TakeEach<mapalign_wire_MapSample>([&](const auto& s, const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      MapImage map;
+      std::string why;
+      if (!FromWire(s, limits, &map, &why)) return Drop(kMapsTopic, why);
+      const auto id = std::make_pair(std::string(s.map_id), s.version);
+      if (map_cache.count(id)) return;
+      Log("map '" + id.first + "' received (" + std::to_string(map.width) + "x" +
+          std::to_string(map.height) + ")");
+      map_cache.emplace(id, std::move(map));
+      map_order.push_back(id);
+      if (map_order.size() > kMapCache) {
+        map_cache.erase(map_order.front());
+        map_order.pop_front();
+      }
+    });
+    requests.TakeEach<mapalign_wire_AlignmentRequest>([&](const auto& s,
+                                                          const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      Request r;
+      proto::AlignOptions options;
+      std::string why;
+      if (!FromWire(s, limits, &r, &why)) return Drop(kRequestsTopic, why);
+      if (!OptionsFromText(r.config, &options, &why)) {
+        return Drop(kRequestsTopic, "request '" + r.job_id + "': " + why);
+      }
+      const uint64_t config = InterpreterConfigVersion(options.interpreter());
+      for (const auto& [id, version] : {std::make_pair(r.src_map_id, r.src_version),
+                                        std::make_pair(r.dst_map_id, r.dst_version)}) {
+        const ArrangementKey key{id, version, config};
+        if (published.count(key)) continue;
+        bool queued = false;
+        for (const Pending& p : pending) queued = queued || p.key == key;
+        if (!queued) pending.push_back({key, options.interpreter(), NowMs() + r.timeout_ms, r.job_id});
+      }
+    });
+
+    // Interpret what can be (one at a time: the reader buffers what arrives meanwhile).
+    for (auto it = pending.begin(); it != pending.end() && !StopRequested();) {
+      const auto map_it = map_cache.find({it->key.map_id, it->key.version});
+      if (map_it == map_cache.end()) {
+        if (NowMs() > it->deadline_ms) {
+          Log("gave up on map " + it->key.ToString() + " of job '" + it->job_id +
+              "': it never arrived");
+          it = pending.erase(it);
+        } else {
+          ++it;
+        }
+        continue;
+      }
+      const double start = NowMs();
+      try {
+        const Arrangement a = Interpret(map_it->second, it->options);
+        const double ms = NowMs() - start;
+        ArrangementOut out(it->key, a, ms);
+        arrangements.Write(out.sample());
+        Log("arrangement " + it->key.ToString() + " published: " + std::to_string(a.faces.size()) +
+            " faces, " + std::to_string(static_cast<int>(ms)) + " ms");
+      } catch (const std::exception& e) {  // a bad map must not take the node down
+        ArrangementOut out(it->key, std::string(e.what()).substr(0, 1000));
+        arrangements.Write(out.sample());
+        Log("interpreting map " + it->key.ToString() + " failed: " + e.what());
+      }
+      published.insert(it->key);
+      published_order.push_back(it->key);
+      if (published_order.size() > kPublishedKept) {
+        ArrangementOut old(published_order.front(), std::string());
+        arrangements.Unregister(old.sample());
+        published.erase(published_order.front());
+        published_order.pop_front();
+      }
+      it = pending.erase(it);
+    }
+  }
+  Log("stopping");
+  return 0;
+}
+
+}  // namespace
+}  // namespace mapalign::wire
+
+int main(int argc, char** argv) {
+  return mapalign::wire::RunNode("mapalign-interpreter", argc, argv, mapalign::wire::Run,
+                                 {"config", "domain"});
+}
