@@ -29,6 +29,7 @@ set(MAPALIGN_HALMSTAD_DIR "${CMAKE_SOURCE_DIR}/../shared/halmstad" CACHE PATH
     "Directory of the Halmstad development maps (gt.json); tests skip if absent")
 
 add_subdirectory(idl)
+add_subdirectory(wire)
 add_subdirectory(core)
 add_subdirectory(interpreter)
 add_subdirectory(hypothesizer)

@@ -1,3 +1,7 @@
 add_library(mapalign_hypothesizer STATIC src/hypothesizer.cpp)
 target_include_directories(mapalign_hypothesizer PUBLIC include)
 target_link_libraries(mapalign_hypothesizer PUBLIC mapalign_core PRIVATE Eigen3::Eigen)
+
+# The DDS node (issue 3): converts wire <-> core types and calls the stage.
+add_executable(mapalign-hypothesizer src/hypothesizer_main.cpp)
+target_link_libraries(mapalign-hypothesizer PRIVATE mapalign_hypothesizer mapalign_wire)

@@ -9,3 +9,12 @@ target_include_directories(mapalign_proto SYSTEM PUBLIC ${MAPALIGN_PROTO_OUT})
 target_link_libraries(mapalign_proto PUBLIC protobuf::libprotobuf)
 # Generated code is not ours to keep warning-free.
 target_compile_options(mapalign_proto PRIVATE -Wno-error)
+
+# DDS: the wire types of the distributed pipeline, compiled by idlc (mapalign.c/.h); the
+# generated .c is compiled once, here, and wrapped by wire/ (the only code that includes it).
+idlc_generate(TARGET mapalign_idl FILES mapalign.idl)
+add_library(mapalign_dds_types STATIC ${CMAKE_CURRENT_BINARY_DIR}/mapalign.c)
+add_dependencies(mapalign_dds_types mapalign_idl_generate)
+target_include_directories(mapalign_dds_types SYSTEM PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(mapalign_dds_types PUBLIC CycloneDDS::ddsc)
+target_compile_options(mapalign_dds_types PRIVATE -Wno-error)

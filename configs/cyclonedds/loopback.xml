@@ -1,0 +1,25 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- mapalign on one machine (tests, `mapalign launch`): loopback only, unicast discovery.
+     Use: export CYCLONEDDS_URI=file://$PWD/configs/cyclonedds/loopback.xml -->
+<CycloneDDS xmlns="https://cdds.io/config">
+  <Domain Id="any">
+    <General>
+      <Interfaces><NetworkInterface address="127.0.0.1"/></Interfaces>
+      <AllowMulticast>false</AllowMulticast>
+      <!-- Maps and arrangements are MBs: large datagrams and fragments avoid retransmits. -->
+      <MaxMessageSize>65500B</MaxMessageSize>
+      <FragmentSize>64000B</FragmentSize>
+    </General>
+    <Discovery>
+      <ParticipantIndex>auto</ParticipantIndex>
+      <!-- The default (9) allows only 9 processes per host and domain. -->
+      <MaxAutoParticipantIndex>60</MaxAutoParticipantIndex>
+      <Peers><Peer address="127.0.0.1"/></Peers>
+    </Discovery>
+    <Internal>
+      <!-- max only: a min above net.core.rmem_max would make participant creation fail. -->
+      <SocketReceiveBufferSize max="8MB"/>
+      <Watermarks><WhcHigh>8MB</WhcHigh></Watermarks>
+    </Internal>
+  </Domain>
+</CycloneDDS>

@@ -1,0 +1,193 @@
+// mapalign-hypothesizer: a request + the arrangements of its two maps -> the generated
+// hypothesis set, published as round-0 batches (ids stable: the generation order) for the
+// coordinator, which plans and distributes the scoring.
+#include <algorithm>
+#include <deque>
+#include <map>
+#include <memory>
+#include <set>
+
+#include "mapalign/hypothesizer.h"
+#include "mapalign/wire/convert.h"
+#include "mapalign/wire/node.h"
+
+namespace mapalign::wire {
+namespace {
+
+constexpr size_t kArrangementCache = 64;
+constexpr size_t kHypothesesPerBatch = 20000;  // ~1.2 MB per sample
+constexpr size_t kJobsRemembered = 4096;       // finished job ids, so a repeat is ignored
+
+struct Job {
+  Request request;
+  proto::AlignOptions options;
+  ArrangementKey src, dst;
+  double deadline_ms = 0;
+};
+
+int Run(const Args& args) {
+  const proto::AlignOptions node_options = NodeOptions(args);
+  const int domain = args.GetInt("domain", 0);
+  Limits limits;
+  limits.max_pixels = node_options.interpreter().max_pixels();
+
+  Participant participant(domain);
+  Topic requests_topic(participant, &mapalign_wire_AlignmentRequest_desc, kRequestsTopic);
+  Topic arrangements_topic(participant, &mapalign_wire_ArrangementSample_desc, kArrangementsTopic);
+  Topic hypotheses_topic(participant, &mapalign_wire_HypothesisBatch_desc, kHypothesesTopic);
+  Topic results_topic(participant, &mapalign_wire_AlignmentResultSample_desc, kResultsTopic);
+  Reader requests(requests_topic);
+  Reader arrangements(arrangements_topic);
+  Reader results(results_topic);
+  Writer hypotheses(hypotheses_topic);
+  WaitSet waitset(participant);
+  waitset.Attach(requests);
+  waitset.Attach(arrangements);
+  waitset.Attach(results);
+
+  std::map<ArrangementKey, std::shared_ptr<const ArrangementIn>> cache;
+  std::deque<ArrangementKey> cache_order;
+  std::map<std::string, Job> jobs;
+  std::set<std::string> done;
+  std::deque<std::string> done_order;
+  std::map<std::string, std::vector<Batch>> published;  // keys to unregister once finished
+  Log("ready on domain " + std::to_string(domain));
+
+  auto remember_done = [&](const std::string& job_id) {
+    if (!done.insert(job_id).second) return;
+    done_order.push_back(job_id);
+    if (done_order.size() > kJobsRemembered) {
+      done.erase(done_order.front());
+      done_order.pop_front();
+    }
+  };
+
+  while (!StopRequested()) {
+    waitset.Wait(200);
+    requests.TakeEach<mapalign_wire_AlignmentRequest>([&](const auto& s,
+                                                          const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      Job job;
+      std::string why;
+      if (!FromWire(s, limits, &job.request, &why)) return Drop(kRequestsTopic, why);
+      if (!OptionsFromText(job.request.config, &job.options, &why)) {
+        return Drop(kRequestsTopic, "request '" + job.request.job_id + "': " + why);
+      }
+      const Request& r = job.request;
+      if (done.count(r.job_id) || jobs.count(r.job_id)) return;
+      const uint64_t config = InterpreterConfigVersion(job.options.interpreter());
+      job.src = {r.src_map_id, r.src_version, config};
+      job.dst = {r.dst_map_id, r.dst_version, config};
+      job.deadline_ms = NowMs() + r.timeout_ms;
+      jobs.emplace(r.job_id, std::move(job));
+    });
+    arrangements.TakeEach<mapalign_wire_ArrangementSample>([&](const auto& s,
+                                                               const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      auto in = std::make_shared<ArrangementIn>();
+      std::string why;
+      if (!FromWire(s, limits, in.get(), &why)) return Drop(kArrangementsTopic, why);
+      const ArrangementKey key = in->key;
+      if (cache.count(key) == 0) cache_order.push_back(key);
+      cache[key] = std::move(in);
+      if (cache_order.size() > kArrangementCache) {
+        cache.erase(cache_order.front());
+        cache_order.pop_front();
+      }
+    });
+    results.TakeEach<mapalign_wire_AlignmentResultSample>([&](const auto& s,
+                                                              const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      Result r;
+      std::string why;
+      if (!FromWire(s, limits, &r, &why)) return Drop(kResultsTopic, why);
+      // The job is over: late joiners need its hypotheses no more.
+      remember_done(r.job_id);
+      jobs.erase(r.job_id);
+      auto it = published.find(r.job_id);
+      if (it == published.end()) return;
+      for (const Batch& b : it->second) {
+        BatchOut key(b);
+        hypotheses.Unregister(key.sample());
+      }
+      published.erase(it);
+    });
+
+    for (auto it = jobs.begin(); it != jobs.end() && !StopRequested();) {
+      Job& job = it->second;
+      const auto src = cache.find(job.src), dst = cache.find(job.dst);
+      if (src == cache.end() || dst == cache.end()) {
+        if (NowMs() > job.deadline_ms) {
+          Log("job '" + it->first + "': gave up waiting for its arrangements");
+          remember_done(it->first);
+          it = jobs.erase(it);
+        } else {
+          ++it;
+        }
+        continue;
+      }
+      Batch head;
+      head.job_id = job.request.job_id;
+      head.round = 0;
+      head.src_map_id = job.src.map_id;
+      head.src_version = job.src.version;
+      head.dst_map_id = job.dst.map_id;
+      head.dst_version = job.dst.version;
+      head.interpreter_config = job.src.interpreter_config;
+      std::vector<Batch> batches;
+      if (!src->second->error.empty() || !dst->second->error.empty()) {
+        // The coordinator reports the interpretation error itself; an empty set lets it finish.
+        head.error = "interpretation failed";
+        batches.push_back(head);
+      } else {
+        const double start = NowMs();
+        HypothesisSet set;
+        try {
+          set = Hypothesize(src->second->arrangement, dst->second->arrangement,
+                            job.options.hypothesizer());
+        } catch (const std::exception& e) {
+          head.error = std::string("hypothesizing failed: ") + e.what();
+          head.error = head.error.substr(0, 1000);
+        }
+        head.generated = set.generated;
+        head.hypothesize_ms = NowMs() - start;
+        const size_t n = set.hypotheses.size();
+        const size_t count = std::max<size_t>(1, (n + kHypothesesPerBatch - 1) / kHypothesesPerBatch);
+        for (size_t b = 0; b < count; ++b) {
+          Batch batch = head;
+          batch.batch_index = static_cast<uint32_t>(b);
+          batch.batch_count = static_cast<uint32_t>(count);
+          const size_t lo = b * kHypothesesPerBatch, hi = std::min(n, lo + kHypothesesPerBatch);
+          if (lo < hi) {
+            batch.hypotheses.assign(set.hypotheses.begin() + lo, set.hypotheses.begin() + hi);
+          }
+          batches.push_back(std::move(batch));
+        }
+        Log("job '" + head.job_id + "': " + std::to_string(n) + " hypotheses kept of " +
+            std::to_string(set.generated) + " generated, " +
+            std::to_string(static_cast<int>(head.hypothesize_ms)) + " ms, " +
+            std::to_string(count) + " batches");
+      }
+      auto& keys = published[head.job_id];
+      for (const Batch& b : batches) {
+        BatchOut out(b);
+        hypotheses.Write(out.sample());
+        Batch key = b;
+        key.hypotheses.clear();
+        keys.push_back(std::move(key));
+      }
+      remember_done(it->first);
+      it = jobs.erase(it);
+    }
+  }
+  Log("stopping");
+  return 0;
+}
+
+}  // namespace
+}  // namespace mapalign::wire
+
+int main(int argc, char** argv) {
+  return mapalign::wire::RunNode("mapalign-hypothesizer", argc, argv, mapalign::wire::Run,
+                                 {"config", "domain"});
+}

@@ -1,0 +1,167 @@
+// mapalign-scorer: scores the hypothesis batches the coordinator assigns to it. Run any number,
+// on any host. It announces itself on mapalign/scorers (AUTOMATIC liveliness, 1 s lease: a
+// killed scorer is noticed in about a second and its batches go to others) and takes from
+// mapalign/work only the batches naming it.
+#include <unistd.h>
+
+#include <deque>
+#include <map>
+#include <memory>
+#include <set>
+#include <tuple>
+
+#include "mapalign/scorer.h"
+#include "mapalign/wire/convert.h"
+#include "mapalign/wire/node.h"
+
+namespace mapalign::wire {
+namespace {
+
+constexpr size_t kArrangementCache = 32;
+constexpr size_t kContextCache = 4;
+
+using BatchId = std::tuple<std::string, uint32_t, uint32_t>;  // job, round, index
+
+// A ScoringContext and the arrangements it was built from (kept alive beside it).
+struct PairContext {
+  std::shared_ptr<const ArrangementIn> src, dst;
+  std::unique_ptr<ScoringContext> context;
+};
+
+std::string HostName() {
+  char buf[256] = {0};
+  if (gethostname(buf, sizeof buf - 1) != 0) return "unknown";
+  return buf;
+}
+
+int Run(const Args& args) {
+  const proto::AlignOptions node_options = NodeOptions(args);
+  const int domain = args.GetInt("domain", 0);
+  Limits limits;
+  limits.max_pixels = node_options.interpreter().max_pixels();
+  ScorerInfo me;
+  me.host = HostName();
+  me.pid = static_cast<int32_t>(getpid());
+  me.scorer_id = args.Get("id", me.host + ":" + std::to_string(me.pid));
+  const int capacity = args.GetInt("capacity", 2);
+  if (capacity < 1 || static_cast<uint32_t>(capacity) > limits.max_capacity) {
+    throw Error(Error::Kind::kUsage, "--capacity must be 1.." + std::to_string(limits.max_capacity));
+  }
+  me.capacity = static_cast<uint32_t>(capacity);
+  me.threads = node_options.scorer().threads();
+  SetProcessName("mapalign-scorer " + me.scorer_id);
+
+  Participant participant(domain);
+  Topic arrangements_topic(participant, &mapalign_wire_ArrangementSample_desc, kArrangementsTopic);
+  Topic work_topic(participant, &mapalign_wire_HypothesisBatch_desc, kWorkTopic);
+  Topic scores_topic(participant, &mapalign_wire_ScoreBatch_desc, kScoresTopic);
+  Topic scorers_topic(participant, &mapalign_wire_ScorerStatus_desc, kScorersTopic);
+  Reader arrangements(arrangements_topic);
+  Reader work(work_topic);
+  Writer scores(scores_topic);
+  Writer status(scorers_topic);
+  WaitSet waitset(participant);
+  waitset.Attach(arrangements);
+  waitset.Attach(work);
+
+  std::map<ArrangementKey, std::shared_ptr<const ArrangementIn>> cache;
+  std::deque<ArrangementKey> cache_order;
+  std::deque<std::pair<ArrangementKey, ArrangementKey>> context_order;
+  std::map<std::pair<ArrangementKey, ArrangementKey>, PairContext> contexts;
+  std::deque<Batch> queue;
+  std::set<std::tuple<std::string, uint32_t, uint32_t, uint32_t>> seen;  // + attempt
+
+  ScorerOut announce(me);
+  status.Write(announce.sample());
+  Log("ready on domain " + std::to_string(domain) + ", capacity " + std::to_string(me.capacity) +
+      ", threads " + std::to_string(me.threads));
+
+  while (!StopRequested()) {
+    if (queue.empty()) waitset.Wait(200);
+    arrangements.TakeEach<mapalign_wire_ArrangementSample>([&](const auto& s,
+                                                               const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      auto in = std::make_shared<ArrangementIn>();
+      std::string why;
+      if (!FromWire(s, limits, in.get(), &why)) return Drop(kArrangementsTopic, why);
+      const ArrangementKey key = in->key;
+      if (cache.count(key) == 0) cache_order.push_back(key);
+      cache[key] = std::move(in);
+      if (cache_order.size() > kArrangementCache) {
+        cache.erase(cache_order.front());
+        cache_order.pop_front();
+      }
+    });
+    work.TakeEach<mapalign_wire_HypothesisBatch>([&](const auto& s, const dds_sample_info_t& info) {
+      if (!info.valid_data) {
+        // The coordinator withdrew the batch (job over, or it is gone): forget it.
+        if (info.instance_state != DDS_IST_ALIVE && s.job_id != nullptr) {
+          const BatchId id{s.job_id, s.round, s.batch_index};
+          for (auto it = queue.begin(); it != queue.end();) {
+            it = BatchId{it->job_id, it->round, it->batch_index} == id ? queue.erase(it) : it + 1;
+          }
+        }
+        return;
+      }
+      Batch b;
+      std::string why;
+      if (!FromWire(s, limits, &b, &why)) return Drop(kWorkTopic, why);
+      if (b.round == 0) return Drop(kWorkTopic, "batch " + std::to_string(b.batch_index) +
+                                                    " of job '" + b.job_id + "': round 0 is not work");
+      if (b.scorer_id != me.scorer_id) return;
+      if (!seen.insert({b.job_id, b.round, b.batch_index, b.attempt}).second) return;
+      queue.push_back(std::move(b));
+    });
+    if (queue.empty()) continue;
+
+    // Score the first batch whose arrangements are here.
+    bool scored = false;
+    for (auto it = queue.begin(); it != queue.end(); ++it) {
+      const ArrangementKey src{it->src_map_id, it->src_version, it->interpreter_config};
+      const ArrangementKey dst{it->dst_map_id, it->dst_version, it->interpreter_config};
+      const auto a = cache.find(src), b = cache.find(dst);
+      if (a == cache.end() || b == cache.end()) continue;
+      const auto pair = std::make_pair(src, dst);
+      auto ctx = contexts.find(pair);
+      if (ctx == contexts.end()) {
+        PairContext pc{a->second, b->second, nullptr};
+        pc.context = std::make_unique<ScoringContext>(pc.src->arrangement, pc.dst->arrangement);
+        ctx = contexts.emplace(pair, std::move(pc)).first;
+        context_order.push_back(pair);
+        if (context_order.size() > kContextCache) {
+          contexts.erase(context_order.front());
+          context_order.pop_front();
+          ctx = contexts.find(pair);
+        }
+      }
+      const double start = NowMs();
+      Scores out;
+      out.job_id = it->job_id;
+      out.round = it->round;
+      out.batch_index = it->batch_index;
+      out.scorer_id = me.scorer_id;
+      out.attempt = it->attempt;
+      out.scores = ScoreAll(*ctx->second.context, it->hypotheses, me.threads);
+      ScoresOut sample(out);
+      scores.Write(sample.sample());
+      Log("job '" + out.job_id + "' round " + std::to_string(out.round) + " batch " +
+          std::to_string(out.batch_index) + ": " + std::to_string(out.scores.size()) +
+          " scored in " + std::to_string(static_cast<int>(NowMs() - start)) + " ms");
+      queue.erase(it);
+      scored = true;
+      break;
+    }
+    // Nothing scorable (arrangements not here yet): wait for data instead of spinning.
+    if (!scored) waitset.Wait(20);
+  }
+  Log("stopping");
+  return 0;
+}
+
+}  // namespace
+}  // namespace mapalign::wire
+
+int main(int argc, char** argv) {
+  return mapalign::wire::RunNode("mapalign-scorer", argc, argv, mapalign::wire::Run,
+                                 {"config", "domain", "id", "capacity"});
+}

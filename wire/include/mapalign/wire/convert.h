@@ -1,0 +1,235 @@
+// The one conversion layer between the DDS wire types and the plain types of core.h.
+// Outgoing: *Out classes own the storage a sample points into (no copies of big buffers).
+// Incoming: From* functions validate everything (finite numbers, index ranges, sizes within
+// Limits) and return false with a reason; callers drop the sample with Drop().
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "mapalign/core.h"
+#include "mapalign/options.h"
+#include "mapalign/wire/dds.h"
+
+namespace mapalign::wire {
+
+struct Limits {
+  uint64_t max_pixels = 50000000;
+  uint32_t max_string = 4096;        // ids, error texts
+  uint32_t max_config = 1 << 20;     // text-format options
+  uint32_t max_faces = 200000;
+  uint32_t max_polygon_vertices = 100000;
+  uint32_t max_points = 20000000;    // lines, walls, wall points
+  uint32_t max_batch = 2000000;      // hypotheses per batch
+  uint32_t max_batch_count = 1000000;
+  uint32_t max_capacity = 256;       // batches a scorer takes at once
+};
+
+// Logs a dropped sample (topic, why) and counts it.
+void Drop(const std::string& topic, const std::string& why);
+uint64_t DroppedCount(const std::string& topic);
+
+// A map version: FNV-1a 64 of the size and pixels (same content -> same version).
+uint64_t ContentVersion(const MapImage& map);
+// The interpreter-options part of an arrangement's key: FNV-1a 64 of their text format.
+uint64_t InterpreterConfigVersion(const proto::InterpreterOptions& options);
+
+// What names one arrangement: the map version and the interpreter options it was made with.
+struct ArrangementKey {
+  std::string map_id;
+  uint64_t version = 0;
+  uint64_t interpreter_config = 0;
+  bool operator<(const ArrangementKey& o) const {
+    if (map_id != o.map_id) return map_id < o.map_id;
+    if (version != o.version) return version < o.version;
+    return interpreter_config < o.interpreter_config;
+  }
+  bool operator==(const ArrangementKey& o) const {
+    return map_id == o.map_id && version == o.version && interpreter_config == o.interpreter_config;
+  }
+  std::string ToString() const;
+};
+
+// Text-format options: the complete message (every field printed) and its parsing into an
+// empty message, then ValidateOptions. False with the reason on bad text.
+std::string OptionsToText(const proto::AlignOptions& options);
+bool OptionsFromText(const std::string& text, proto::AlignOptions* out, std::string* why);
+
+// ---- maps
+class MapOut {
+ public:
+  MapOut(const std::string& map_id, uint64_t version, const MapImage& map);  // borrows pixels
+  MapOut(const MapOut&) = delete;
+  MapOut& operator=(const MapOut&) = delete;
+  const mapalign_wire_MapSample* sample() const { return &s_; }
+
+ private:
+  std::string id_;
+  mapalign_wire_MapSample s_{};
+};
+// Also checks that the version is the content's (ContentVersion).
+bool FromWire(const mapalign_wire_MapSample& s, const Limits& limits, MapImage* out,
+              std::string* why);
+
+// ---- arrangements
+class ArrangementOut {
+ public:
+  ArrangementOut(const ArrangementKey& key, const Arrangement& a, double interpret_ms);
+  ArrangementOut(const ArrangementKey& key, const std::string& error);
+  ArrangementOut(const ArrangementOut&) = delete;
+  ArrangementOut& operator=(const ArrangementOut&) = delete;
+  const mapalign_wire_ArrangementSample* sample() const { return &s_; }
+
+ private:
+  void Point();
+  std::string id_, error_;
+  std::vector<double> orientations_;
+  std::vector<mapalign_wire_Segment2> lines_, walls_;
+  std::vector<mapalign_wire_Point2> wall_points_;
+  std::vector<std::vector<mapalign_wire_Point2>> polygons_;
+  std::vector<std::vector<int32_t>> neighbors_;
+  std::vector<mapalign_wire_FaceWire> faces_;
+  mapalign_wire_ArrangementSample s_{};
+};
+// An arrangement as received: either the arrangement or why interpretation failed.
+struct ArrangementIn {
+  ArrangementKey key;
+  std::string error;  // non-empty: interpretation failed
+  Arrangement arrangement;
+  double interpret_ms = 0;
+};
+bool FromWire(const mapalign_wire_ArrangementSample& s, const Limits& limits, ArrangementIn* out,
+              std::string* why);
+
+// ---- requests
+struct Request {
+  std::string job_id;
+  std::string src_map_id;
+  uint64_t src_version = 0;
+  std::string dst_map_id;
+  uint64_t dst_version = 0;
+  std::string config;  // text format; parse with OptionsFromText
+  uint32_t timeout_ms = 0;
+  std::string client;
+};
+class RequestOut {
+ public:
+  explicit RequestOut(const Request& r);
+  RequestOut(const RequestOut&) = delete;
+  RequestOut& operator=(const RequestOut&) = delete;
+  const mapalign_wire_AlignmentRequest* sample() const { return &s_; }
+
+ private:
+  Request r_;
+  mapalign_wire_AlignmentRequest s_{};
+};
+bool FromWire(const mapalign_wire_AlignmentRequest& s, const Limits& limits, Request* out,
+              std::string* why);
+
+// ---- hypothesis batches (round 0 = generated set; 1, 2 = scoring work)
+struct Batch {
+  std::string job_id;
+  uint32_t round = 0;
+  uint32_t batch_index = 0;
+  uint32_t batch_count = 1;
+  std::string scorer_id;
+  uint32_t attempt = 0;
+  std::string src_map_id;
+  uint64_t src_version = 0;
+  std::string dst_map_id;
+  uint64_t dst_version = 0;
+  uint64_t interpreter_config = 0;
+  uint64_t generated = 0;
+  double hypothesize_ms = 0;
+  std::string error;
+  std::vector<Hypothesis> hypotheses;  // src/dst faces sent only in round 0
+};
+class BatchOut {
+ public:
+  explicit BatchOut(const Batch& b);
+  BatchOut(const BatchOut&) = delete;
+  BatchOut& operator=(const BatchOut&) = delete;
+  const mapalign_wire_HypothesisBatch* sample() const { return &s_; }
+
+ private:
+  Batch b_;
+  std::vector<uint32_t> ids_;
+  std::vector<double> matrices_;
+  std::vector<int32_t> src_faces_, dst_faces_;
+  mapalign_wire_HypothesisBatch s_{};
+};
+bool FromWire(const mapalign_wire_HypothesisBatch& s, const Limits& limits, Batch* out,
+              std::string* why);
+
+// ---- scores
+struct Scores {
+  std::string job_id;
+  uint32_t round = 0;
+  uint32_t batch_index = 0;
+  std::string scorer_id;
+  uint32_t attempt = 0;
+  std::vector<MatchScore> scores;
+};
+class ScoresOut {
+ public:
+  explicit ScoresOut(const Scores& s);
+  ScoresOut(const ScoresOut&) = delete;
+  ScoresOut& operator=(const ScoresOut&) = delete;
+  const mapalign_wire_ScoreBatch* sample() const { return &s_; }
+
+ private:
+  Scores sc_;
+  std::vector<uint32_t> ids_;
+  std::vector<double> values_;
+  mapalign_wire_ScoreBatch s_{};
+};
+bool FromWire(const mapalign_wire_ScoreBatch& s, const Limits& limits, Scores* out,
+              std::string* why);
+
+// ---- results
+struct Result {
+  std::string job_id;
+  std::string status;  // "ok", "no_alignment", "error", "timeout"
+  std::string error;
+  Error::Kind error_kind = Error::Kind::kInternal;
+  AlignmentResult result;
+  uint32_t scorers_used = 0;
+};
+class ResultOut {
+ public:
+  explicit ResultOut(const Result& r);
+  ResultOut(const ResultOut&) = delete;
+  ResultOut& operator=(const ResultOut&) = delete;
+  const mapalign_wire_AlignmentResultSample* sample() const { return &s_; }
+
+ private:
+  Result r_;
+  mapalign_wire_AlignmentResultSample s_{};
+};
+bool FromWire(const mapalign_wire_AlignmentResultSample& s, const Limits& limits, Result* out,
+              std::string* why);
+
+// ---- scorers
+struct ScorerInfo {
+  std::string scorer_id;
+  std::string host;
+  int32_t pid = 0;
+  uint32_t capacity = 1;
+  uint32_t threads = 0;
+};
+class ScorerOut {
+ public:
+  explicit ScorerOut(const ScorerInfo& info);
+  ScorerOut(const ScorerOut&) = delete;
+  ScorerOut& operator=(const ScorerOut&) = delete;
+  const mapalign_wire_ScorerStatus* sample() const { return &s_; }
+
+ private:
+  ScorerInfo i_;
+  mapalign_wire_ScorerStatus s_{};
+};
+bool FromWire(const mapalign_wire_ScorerStatus& s, const Limits& limits, ScorerInfo* out,
+              std::string* why);
+
+}  // namespace mapalign::wire

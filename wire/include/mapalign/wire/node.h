@@ -1,0 +1,43 @@
+// What every pipeline process shares: logging, stop signals, command-line parsing.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "mapalign/core.h"
+#include "mapalign/options.h"
+
+namespace mapalign::wire {
+
+// One line on stderr: "<time> <process>: <message>".
+void SetProcessName(const std::string& name);
+void Log(const std::string& message);
+
+// SIGINT/SIGTERM set a flag instead of killing the process.
+void InstallStopHandler();
+bool StopRequested();
+
+// Milliseconds on a monotonic clock.
+double NowMs();
+
+// "--key value" pairs and bare "--flag"s. Throws Error(kUsage) for anything else or an
+// unknown key (`known` lists keys taking a value; flags are keys mapped to "" in `flags`).
+struct Args {
+  std::map<std::string, std::string> values;
+  std::vector<std::string> positional;
+  std::string Get(const std::string& key, const std::string& fallback) const;
+  int GetInt(const std::string& key, int fallback) const;
+};
+Args ParseArgs(const std::vector<std::string>& argv, const std::vector<std::string>& known,
+               bool allow_positional);
+
+// The options of a node: --config FILE (text format over the defaults) or the defaults.
+proto::AlignOptions NodeOptions(const Args& args);
+
+// The body of a node main(): runs `body`, turns Error into a log line and exit code 2/3.
+int RunNode(const std::string& name, int argc, char** argv, int (*body)(const Args&),
+            const std::vector<std::string>& known_keys);
+
+}  // namespace mapalign::wire

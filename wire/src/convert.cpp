@@ -1,0 +1,558 @@
+#include "mapalign/wire/convert.h"
+
+#include <google/protobuf/text_format.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <mutex>
+
+#include "mapalign/wire/node.h"
+
+namespace mapalign::wire {
+namespace {
+
+std::mutex drop_mutex;
+std::map<std::string, uint64_t>& DropCounts() {
+  static std::map<std::string, uint64_t> counts;
+  return counts;
+}
+
+char* Str(const std::string& s) { return const_cast<char*>(s.c_str()); }
+
+template <class Seq, class T>
+void Borrow(Seq* seq, std::vector<T>& v) {
+  seq->_maximum = seq->_length = static_cast<uint32_t>(v.size());
+  seq->_buffer = v.empty() ? nullptr : v.data();
+  seq->_release = false;
+}
+
+bool Finite(double v) { return std::isfinite(v); }
+
+// Collects the first validation failure.
+struct Checker {
+  std::string* why;
+  bool ok = true;
+  bool operator()(bool condition, const std::string& message) {
+    if (ok && !condition) {
+      ok = false;
+      *why = message;
+    }
+    return ok;
+  }
+};
+
+bool GoodString(const char* s, uint32_t max, bool nonempty) {
+  if (s == nullptr) return !nonempty;
+  const size_t n = strnlen(s, static_cast<size_t>(max) + 1);
+  return n <= max && (!nonempty || n > 0);
+}
+
+std::string S(const char* s) { return s ? std::string(s) : std::string(); }
+
+mapalign_wire_Point2 P(Point p) { return {p.x, p.y}; }
+Point P(const mapalign_wire_Point2& p) { return {p.x, p.y}; }
+bool FiniteP(const mapalign_wire_Point2& p) { return Finite(p.x) && Finite(p.y); }
+
+}  // namespace
+
+void Drop(const std::string& topic, const std::string& why) {
+  uint64_t n;
+  {
+    std::lock_guard<std::mutex> lock(drop_mutex);
+    n = ++DropCounts()[topic];
+  }
+  Log("dropped bad sample on " + topic + ": " + why + " (dropped on this topic: " +
+      std::to_string(n) + ")");
+}
+
+uint64_t DroppedCount(const std::string& topic) {
+  std::lock_guard<std::mutex> lock(drop_mutex);
+  auto it = DropCounts().find(topic);
+  return it == DropCounts().end() ? 0 : it->second;
+}
+
+uint64_t ContentVersion(const MapImage& map) {
+  uint64_t h = 1469598103934665603ull;
+  auto mix = [&h](uint8_t b) {
+    h ^= b;
+    h *= 1099511628211ull;
+  };
+  for (int v : {map.width, map.height})
+    for (int i = 0; i < 4; ++i) mix(static_cast<uint8_t>(v >> (8 * i)));
+  for (uint8_t p : map.pixels) mix(p);
+  return h;
+}
+
+uint64_t InterpreterConfigVersion(const proto::InterpreterOptions& options) {
+  std::string text;
+  google::protobuf::TextFormat::PrintToString(options, &text);
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+std::string ArrangementKey::ToString() const {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "@%016llx/%016llx", static_cast<unsigned long long>(version),
+                static_cast<unsigned long long>(interpreter_config));
+  return "'" + map_id + "'" + buf;
+}
+
+std::string OptionsToText(const proto::AlignOptions& options) {
+  // proto3 prints no zero scalars; parsing into an EMPTY message restores them as zeros, so
+  // the receiver gets exactly these options (doubles print round-trip exact).
+  std::string text;
+  google::protobuf::TextFormat::PrintToString(options, &text);
+  return text;
+}
+
+bool OptionsFromText(const std::string& text, proto::AlignOptions* out, std::string* why) {
+  proto::AlignOptions parsed;
+  if (!google::protobuf::TextFormat::ParseFromString(text, &parsed)) {
+    *why = "config is not a valid text-format AlignOptions";
+    return false;
+  }
+  try {
+    ValidateOptions(parsed, "request config");
+  } catch (const Error& e) {
+    *why = e.what();
+    return false;
+  }
+  *out = parsed;
+  return true;
+}
+
+// ---- maps
+MapOut::MapOut(const std::string& map_id, uint64_t version, const MapImage& map) : id_(map_id) {
+  s_.map_id = Str(id_);
+  s_.version = version;
+  s_.width = map.width;
+  s_.height = map.height;
+  s_.pixels._maximum = s_.pixels._length = static_cast<uint32_t>(map.pixels.size());
+  s_.pixels._buffer = const_cast<uint8_t*>(map.pixels.data());
+  s_.pixels._release = false;
+}
+
+bool FromWire(const mapalign_wire_MapSample& s, const Limits& limits, MapImage* out,
+              std::string* why) {
+  Checker c{why};
+  c(GoodString(s.map_id, limits.max_string, true), "map_id empty or too long");
+  const std::string id = S(s.map_id).substr(0, 64);
+  c(s.width > 0 && s.height > 0,
+    "map '" + id + "': size " + std::to_string(s.width) + "x" + std::to_string(s.height) +
+        " is not positive");
+  if (!c.ok) return false;
+  const uint64_t n = static_cast<uint64_t>(s.width) * static_cast<uint64_t>(s.height);
+  c(n <= limits.max_pixels, "map '" + id + "': " + std::to_string(n) +
+                                " pixels exceed the limit " + std::to_string(limits.max_pixels));
+  c(s.pixels._length == n, "map '" + id + "': " + std::to_string(s.pixels._length) +
+                               " pixels, width*height = " + std::to_string(n));
+  c(Finite(s.resolution) && Finite(s.origin_x) && Finite(s.origin_y),
+    "map '" + id + "': resolution/origin not finite");
+  if (!c.ok) return false;
+  MapImage m;
+  m.width = s.width;
+  m.height = s.height;
+  m.pixels.assign(s.pixels._buffer, s.pixels._buffer + n);
+  if (!c(ContentVersion(m) == s.version, "map '" + id + "': version is not the content's hash"))
+    return false;
+  *out = std::move(m);
+  return true;
+}
+
+// ---- arrangements
+ArrangementOut::ArrangementOut(const ArrangementKey& key, const Arrangement& a,
+                               double interpret_ms)
+    : id_(key.map_id) {
+  orientations_ = a.orientations_deg;
+  for (const auto& l : a.lines) lines_.push_back({P(l.a), P(l.b)});
+  for (const auto& w : a.walls) walls_.push_back({P(w.a), P(w.b)});
+  for (const auto& p : a.wall_points) wall_points_.push_back(P(p));
+  polygons_.resize(a.faces.size());
+  neighbors_.resize(a.faces.size());
+  faces_.resize(a.faces.size());
+  for (size_t i = 0; i < a.faces.size(); ++i) {
+    const Face& f = a.faces[i];
+    for (const auto& p : f.polygon) polygons_[i].push_back(P(p));
+    neighbors_[i].assign(f.neighbors.begin(), f.neighbors.end());
+    mapalign_wire_FaceWire& w = faces_[i];
+    Borrow(&w.polygon, polygons_[i]);
+    Borrow(&w.neighbors, neighbors_[i]);
+    w.area = f.area;
+    w.occupancy = f.occupancy;
+    for (int k = 0; k < 4; ++k) w.ombb[k] = P(f.ombb[k]);
+    w.center = P(f.center);
+    w.area_weight = f.area_weight;
+  }
+  s_.version = key.version;
+  s_.interpreter_config = key.interpreter_config;
+  s_.image_width = a.image_width;
+  s_.image_height = a.image_height;
+  s_.interpret_ms = interpret_ms;
+  Point();
+}
+
+ArrangementOut::ArrangementOut(const ArrangementKey& key, const std::string& error)
+    : id_(key.map_id), error_(error) {
+  s_.version = key.version;
+  s_.interpreter_config = key.interpreter_config;
+  Point();
+}
+
+void ArrangementOut::Point() {
+  s_.map_id = Str(id_);
+  s_.error = Str(error_);
+  Borrow(&s_.orientations_deg, orientations_);
+  Borrow(&s_.lines, lines_);
+  Borrow(&s_.walls, walls_);
+  Borrow(&s_.faces, faces_);
+  Borrow(&s_.wall_points, wall_points_);
+}
+
+bool FromWire(const mapalign_wire_ArrangementSample& s, const Limits& limits, ArrangementIn* out,
+              std::string* why) {
+  Checker c{why};
+  c(GoodString(s.map_id, limits.max_string, true), "map_id empty or too long");
+  c(GoodString(s.error, limits.max_string, false), "error text too long");
+  if (!c.ok) return false;
+  const std::string where = "arrangement '" + S(s.map_id).substr(0, 64) + "'";
+  out->key = {S(s.map_id), s.version, s.interpreter_config};
+  out->error = S(s.error);
+  out->interpret_ms = Finite(s.interpret_ms) ? s.interpret_ms : 0;
+  out->arrangement = Arrangement();
+  if (!out->error.empty()) return true;
+  c(s.image_width > 0 && s.image_height > 0 &&
+        static_cast<uint64_t>(s.image_width) * static_cast<uint64_t>(s.image_height) <=
+            limits.max_pixels,
+    where + ": image size out of range");
+  c(s.faces._length <= limits.max_faces, where + ": too many faces");
+  c(s.lines._length <= limits.max_points && s.walls._length <= limits.max_points &&
+        s.wall_points._length <= limits.max_points && s.orientations_deg._length <= 1000,
+    where + ": too many lines/walls/points");
+  c(Finite(s.interpret_ms), where + ": interpret_ms not finite");
+  if (!c.ok) return false;
+  Arrangement a;
+  a.image_width = s.image_width;
+  a.image_height = s.image_height;
+  for (uint32_t i = 0; i < s.orientations_deg._length; ++i) {
+    const double v = s.orientations_deg._buffer[i];
+    if (!c(Finite(v), where + ": orientation not finite")) return false;
+    a.orientations_deg.push_back(v);
+  }
+  auto segments = [&](const dds_sequence_mapalign_wire_Segment2& seq, std::vector<Segment>* v,
+                      const char* what) {
+    v->reserve(seq._length);
+    for (uint32_t i = 0; i < seq._length; ++i) {
+      const auto& g = seq._buffer[i];
+      if (!c(FiniteP(g.a) && FiniteP(g.b), where + ": " + what + " not finite")) return false;
+      v->push_back({P(g.a), P(g.b)});
+    }
+    return true;
+  };
+  if (!segments(s.lines, &a.lines, "line") || !segments(s.walls, &a.walls, "wall")) return false;
+  a.wall_points.reserve(s.wall_points._length);
+  for (uint32_t i = 0; i < s.wall_points._length; ++i) {
+    if (!c(FiniteP(s.wall_points._buffer[i]), where + ": wall point not finite")) return false;
+    a.wall_points.push_back(P(s.wall_points._buffer[i]));
+  }
+  const uint32_t nf = s.faces._length;
+  a.faces.resize(nf);
+  for (uint32_t i = 0; i < nf; ++i) {
+    const auto& w = s.faces._buffer[i];
+    const std::string fw = where + " face " + std::to_string(i);
+    c(w.polygon._length >= 3 && w.polygon._length <= limits.max_polygon_vertices,
+      fw + ": polygon has " + std::to_string(w.polygon._length) + " vertices");
+    c(Finite(w.area) && w.area >= 0 && Finite(w.occupancy) && Finite(w.area_weight) &&
+          FiniteP(w.center),
+      fw + ": area/occupancy/weight/center not finite");
+    c(w.neighbors._length <= nf, fw + ": too many neighbors");
+    if (!c.ok) return false;
+    Face& f = a.faces[i];
+    for (uint32_t k = 0; k < w.polygon._length; ++k) {
+      if (!c(FiniteP(w.polygon._buffer[k]), fw + ": vertex not finite")) return false;
+      f.polygon.push_back(P(w.polygon._buffer[k]));
+    }
+    for (int k = 0; k < 4; ++k) {
+      if (!c(FiniteP(w.ombb[k]), fw + ": ombb not finite")) return false;
+      f.ombb[k] = P(w.ombb[k]);
+    }
+    for (uint32_t k = 0; k < w.neighbors._length; ++k) {
+      const int32_t n = w.neighbors._buffer[k];
+      if (!c(n >= 0 && static_cast<uint32_t>(n) < nf, fw + ": neighbor index out of range"))
+        return false;
+      f.neighbors.push_back(n);
+    }
+    f.area = w.area;
+    f.occupancy = w.occupancy;
+    f.center = P(w.center);
+    f.area_weight = w.area_weight;
+  }
+  out->arrangement = std::move(a);
+  return true;
+}
+
+// ---- requests
+RequestOut::RequestOut(const Request& r) : r_(r) {
+  s_.job_id = Str(r_.job_id);
+  s_.src_map_id = Str(r_.src_map_id);
+  s_.src_version = r_.src_version;
+  s_.dst_map_id = Str(r_.dst_map_id);
+  s_.dst_version = r_.dst_version;
+  s_.config = Str(r_.config);
+  s_.timeout_ms = r_.timeout_ms;
+  s_.client = Str(r_.client);
+}
+
+bool FromWire(const mapalign_wire_AlignmentRequest& s, const Limits& limits, Request* out,
+              std::string* why) {
+  Checker c{why};
+  c(GoodString(s.job_id, limits.max_string, true), "job_id empty or too long");
+  const std::string where = "request '" + S(s.job_id).substr(0, 64) + "'";
+  c(GoodString(s.src_map_id, limits.max_string, true), where + ": src_map_id empty or too long");
+  c(GoodString(s.dst_map_id, limits.max_string, true), where + ": dst_map_id empty or too long");
+  c(GoodString(s.config, limits.max_config, false), where + ": config too long");
+  c(GoodString(s.client, limits.max_string, false), where + ": client too long");
+  c(s.timeout_ms > 0 && s.timeout_ms <= 24u * 3600 * 1000, where + ": timeout_ms out of range");
+  if (!c.ok) return false;
+  out->job_id = S(s.job_id);
+  out->src_map_id = S(s.src_map_id);
+  out->src_version = s.src_version;
+  out->dst_map_id = S(s.dst_map_id);
+  out->dst_version = s.dst_version;
+  out->config = S(s.config);
+  out->timeout_ms = s.timeout_ms;
+  out->client = S(s.client);
+  return true;
+}
+
+// ---- batches
+BatchOut::BatchOut(const Batch& b) : b_(b) {
+  const bool faces = b_.round == 0;
+  for (const Hypothesis& h : b_.hypotheses) {
+    ids_.push_back(h.id);
+    matrices_.insert(matrices_.end(), h.transform.m.begin(), h.transform.m.end());
+    if (faces) {
+      src_faces_.push_back(h.src_face);
+      dst_faces_.push_back(h.dst_face);
+    }
+  }
+  s_.job_id = Str(b_.job_id);
+  s_.round = b_.round;
+  s_.batch_index = b_.batch_index;
+  s_.batch_count = b_.batch_count;
+  s_.scorer_id = Str(b_.scorer_id);
+  s_.attempt = b_.attempt;
+  s_.src_map_id = Str(b_.src_map_id);
+  s_.src_version = b_.src_version;
+  s_.dst_map_id = Str(b_.dst_map_id);
+  s_.dst_version = b_.dst_version;
+  s_.interpreter_config = b_.interpreter_config;
+  s_.generated = b_.generated;
+  s_.hypothesize_ms = b_.hypothesize_ms;
+  s_.error = Str(b_.error);
+  Borrow(&s_.ids, ids_);
+  Borrow(&s_.matrices, matrices_);
+  Borrow(&s_.src_faces, src_faces_);
+  Borrow(&s_.dst_faces, dst_faces_);
+}
+
+bool FromWire(const mapalign_wire_HypothesisBatch& s, const Limits& limits, Batch* out,
+              std::string* why) {
+  Checker c{why};
+  c(GoodString(s.job_id, limits.max_string, true), "job_id empty or too long");
+  const std::string where = "batch " + std::to_string(s.batch_index) + " of job '" +
+                            S(s.job_id).substr(0, 64) + "'";
+  c(s.round <= 2, where + ": round " + std::to_string(s.round) + " is not 0, 1 or 2");
+  c(s.batch_count > 0 && s.batch_count <= limits.max_batch_count,
+    where + ": batch_count out of range");
+  c(s.batch_index < s.batch_count, where + ": batch_index >= batch_count " +
+                                       std::to_string(s.batch_count));
+  c(GoodString(s.scorer_id, limits.max_string, false), where + ": scorer_id too long");
+  c(GoodString(s.src_map_id, limits.max_string, true) &&
+        GoodString(s.dst_map_id, limits.max_string, true),
+    where + ": map ids empty or too long");
+  c(GoodString(s.error, limits.max_string, false), where + ": error too long");
+  c(s.ids._length <= limits.max_batch, where + ": too many hypotheses");
+  c(static_cast<uint64_t>(s.matrices._length) == 6ull * s.ids._length,
+    where + ": " + std::to_string(s.matrices._length) + " matrix numbers for " +
+        std::to_string(s.ids._length) + " hypotheses");
+  const bool faces = s.round == 0;
+  c(!faces || (s.src_faces._length == s.ids._length && s.dst_faces._length == s.ids._length),
+    where + ": face index count differs from hypothesis count");
+  c(Finite(s.hypothesize_ms), where + ": hypothesize_ms not finite");
+  if (!c.ok) return false;
+  Batch b;
+  b.job_id = S(s.job_id);
+  b.round = s.round;
+  b.batch_index = s.batch_index;
+  b.batch_count = s.batch_count;
+  b.scorer_id = S(s.scorer_id);
+  b.attempt = s.attempt;
+  b.src_map_id = S(s.src_map_id);
+  b.src_version = s.src_version;
+  b.dst_map_id = S(s.dst_map_id);
+  b.dst_version = s.dst_version;
+  b.interpreter_config = s.interpreter_config;
+  b.generated = s.generated;
+  b.hypothesize_ms = s.hypothesize_ms;
+  b.error = S(s.error);
+  b.hypotheses.resize(s.ids._length);
+  for (uint32_t i = 0; i < s.ids._length; ++i) {
+    Hypothesis& h = b.hypotheses[i];
+    h.id = s.ids._buffer[i];
+    for (int k = 0; k < 6; ++k) {
+      const double v = s.matrices._buffer[6 * static_cast<size_t>(i) + k];
+      if (!c(Finite(v), where + ": matrix of hypothesis " + std::to_string(h.id) +
+                            " not finite"))
+        return false;
+      h.transform.m[k] = v;
+    }
+    if (i > 0 && !c(h.id > b.hypotheses[i - 1].id, where + ": ids not ascending")) return false;
+    if (faces) {
+      h.src_face = s.src_faces._buffer[i];
+      h.dst_face = s.dst_faces._buffer[i];
+      if (!c(h.src_face >= 0 && h.dst_face >= 0, where + ": negative face index")) return false;
+    }
+  }
+  *out = std::move(b);
+  return true;
+}
+
+// ---- scores
+ScoresOut::ScoresOut(const Scores& sc) : sc_(sc) {
+  for (const MatchScore& m : sc_.scores) {
+    ids_.push_back(m.hypothesis_id);
+    values_.push_back(m.score);
+  }
+  s_.job_id = Str(sc_.job_id);
+  s_.round = sc_.round;
+  s_.batch_index = sc_.batch_index;
+  s_.scorer_id = Str(sc_.scorer_id);
+  s_.attempt = sc_.attempt;
+  Borrow(&s_.ids, ids_);
+  Borrow(&s_.scores, values_);
+}
+
+bool FromWire(const mapalign_wire_ScoreBatch& s, const Limits& limits, Scores* out,
+              std::string* why) {
+  Checker c{why};
+  c(GoodString(s.job_id, limits.max_string, true), "job_id empty or too long");
+  const std::string where = "scores of batch " + std::to_string(s.batch_index) + " of job '" +
+                            S(s.job_id).substr(0, 64) + "'";
+  c(s.round == 1 || s.round == 2, where + ": round not 1 or 2");
+  c(GoodString(s.scorer_id, limits.max_string, true), where + ": scorer_id empty or too long");
+  c(s.ids._length == s.scores._length && s.ids._length <= limits.max_batch,
+    where + ": " + std::to_string(s.ids._length) + " ids, " + std::to_string(s.scores._length) +
+        " scores");
+  if (!c.ok) return false;
+  Scores sc;
+  sc.job_id = S(s.job_id);
+  sc.round = s.round;
+  sc.batch_index = s.batch_index;
+  sc.scorer_id = S(s.scorer_id);
+  sc.attempt = s.attempt;
+  sc.scores.resize(s.ids._length);
+  for (uint32_t i = 0; i < s.ids._length; ++i) {
+    if (!c(Finite(s.scores._buffer[i]), where + ": score not finite")) return false;
+    sc.scores[i] = {s.ids._buffer[i], s.scores._buffer[i]};
+  }
+  *out = std::move(sc);
+  return true;
+}
+
+// ---- results
+ResultOut::ResultOut(const Result& r) : r_(r) {
+  const AlignmentResult& a = r_.result;
+  s_.job_id = Str(r_.job_id);
+  s_.status = Str(r_.status);
+  s_.error = Str(r_.error);
+  s_.error_kind = static_cast<int32_t>(r_.error_kind);
+  s_.aligned = a.aligned;
+  s_.reason = Str(r_.result.reason);
+  for (int k = 0; k < 6; ++k) s_.matrix[k] = a.transform.m[k];
+  s_.score = a.score;
+  s_.hypothesis_id = a.hypothesis_id;
+  s_.hypotheses_generated = a.hypotheses_generated;
+  s_.hypotheses_kept = a.hypotheses_kept;
+  s_.hypotheses_scored = a.hypotheses_scored;
+  s_.src_faces = a.src_faces;
+  s_.dst_faces = a.dst_faces;
+  const StageTimes& t = a.times;
+  const double times[6] = {t.interpret_src_ms, t.interpret_dst_ms, t.hypothesize_ms,
+                           t.score_ms,         t.select_ms,        t.total_ms};
+  for (int k = 0; k < 6; ++k) s_.times_ms[k] = times[k];
+  s_.scorers_used = r_.scorers_used;
+}
+
+bool FromWire(const mapalign_wire_AlignmentResultSample& s, const Limits& limits, Result* out,
+              std::string* why) {
+  Checker c{why};
+  c(GoodString(s.job_id, limits.max_string, true), "job_id empty or too long");
+  const std::string where = "result of job '" + S(s.job_id).substr(0, 64) + "'";
+  const std::string status = GoodString(s.status, 32, true) ? S(s.status) : "";
+  c(status == "ok" || status == "no_alignment" || status == "error" || status == "timeout",
+    where + ": bad status");
+  c(GoodString(s.error, limits.max_string, false) && GoodString(s.reason, limits.max_string, false),
+    where + ": error/reason too long");
+  c(s.error_kind >= 0 && s.error_kind <= static_cast<int32_t>(Error::Kind::kInternal),
+    where + ": bad error_kind");
+  bool finite = Finite(s.score);
+  for (int k = 0; k < 6; ++k) finite = finite && Finite(s.matrix[k]) && Finite(s.times_ms[k]);
+  c(finite, where + ": numbers not finite");
+  if (!c.ok) return false;
+  Result r;
+  r.job_id = S(s.job_id);
+  r.status = status;
+  r.error = S(s.error);
+  r.error_kind = static_cast<Error::Kind>(s.error_kind);
+  AlignmentResult& a = r.result;
+  a.aligned = s.aligned;
+  a.reason = S(s.reason);
+  for (int k = 0; k < 6; ++k) a.transform.m[k] = s.matrix[k];
+  a.score = s.score;
+  a.hypothesis_id = s.hypothesis_id;
+  a.hypotheses_generated = s.hypotheses_generated;
+  a.hypotheses_kept = s.hypotheses_kept;
+  a.hypotheses_scored = s.hypotheses_scored;
+  a.src_faces = s.src_faces;
+  a.dst_faces = s.dst_faces;
+  a.times = {s.times_ms[0], s.times_ms[1], s.times_ms[2],
+             s.times_ms[3], s.times_ms[4], s.times_ms[5]};
+  r.scorers_used = s.scorers_used;
+  *out = std::move(r);
+  return true;
+}
+
+// ---- scorers
+ScorerOut::ScorerOut(const ScorerInfo& info) : i_(info) {
+  s_.scorer_id = Str(i_.scorer_id);
+  s_.host = Str(i_.host);
+  s_.pid = i_.pid;
+  s_.capacity = i_.capacity;
+  s_.threads = i_.threads;
+}
+
+bool FromWire(const mapalign_wire_ScorerStatus& s, const Limits& limits, ScorerInfo* out,
+              std::string* why) {
+  Checker c{why};
+  c(GoodString(s.scorer_id, limits.max_string, true), "scorer_id empty or too long");
+  const std::string where = "scorer '" + S(s.scorer_id).substr(0, 64) + "'";
+  c(GoodString(s.host, limits.max_string, false), where + ": host too long");
+  c(s.capacity >= 1 && s.capacity <= limits.max_capacity,
+    where + ": capacity " + std::to_string(s.capacity) + " out of range");
+  if (!c.ok) return false;
+  out->scorer_id = S(s.scorer_id);
+  out->host = S(s.host);
+  out->pid = s.pid;
+  out->capacity = s.capacity;
+  out->threads = s.threads;
+  return true;
+}
+
+}  // namespace mapalign::wire

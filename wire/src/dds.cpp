@@ -1,0 +1,153 @@
+#include "mapalign/wire/dds.h"
+
+#include <chrono>
+#include <thread>
+
+#include "mapalign/core.h"
+
+namespace mapalign::wire {
+namespace {
+
+// Owns a dds_qos_t for the duration of an entity creation.
+class Qos {
+ public:
+  Qos() : qos_(dds_create_qos()) {}
+  ~Qos() { dds_delete_qos(qos_); }
+  Qos(const Qos&) = delete;
+  Qos& operator=(const Qos&) = delete;
+  dds_qos_t* get() { return qos_; }
+
+ private:
+  dds_qos_t* qos_;
+};
+
+void Apply(const TopicQos& q, bool reader, dds_qos_t* qos) {
+  // Everything the pipeline sends matters: never best effort. The blocking time bounds how
+  // long a write waits for a slow reader's acknowledgements before failing.
+  dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(10));
+  dds_qset_durability(qos, q.durability == Durability::kTransientLocal
+                               ? DDS_DURABILITY_TRANSIENT_LOCAL
+                               : DDS_DURABILITY_VOLATILE);
+  if (reader ? q.reader_keep_all : q.keep_all) {
+    dds_qset_history(qos, DDS_HISTORY_KEEP_ALL, 0);
+  } else {
+    dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 1);
+  }
+  if (q.liveliness_lease_ms > 0) {
+    dds_qset_liveliness(qos, DDS_LIVELINESS_AUTOMATIC, DDS_MSECS(q.liveliness_lease_ms));
+  }
+}
+
+}  // namespace
+
+void Entity::Reset() {
+  if (handle_ > 0) dds_delete(handle_);
+  handle_ = 0;
+}
+
+dds_entity_t Check(dds_entity_t rc, const std::string& what) {
+  if (rc < 0) {
+    throw Error(Error::Kind::kInternal,
+                "DDS: " + what + " failed: " + dds_strretcode(rc) +
+                    " (is CYCLONEDDS_URI a valid configuration? see configs/cyclonedds/)");
+  }
+  return rc;
+}
+
+TopicQos QosOf(const std::string& topic) {
+  TopicQos q;
+  const std::string t = topic;
+  if (t == kMapsTopic || t == kArrangementsTopic || t == kRequestsTopic || t == kResultsTopic ||
+      t == kHypothesesTopic || t == kWorkTopic) {
+    // Late joiners (a restarted node, a scorer started mid-job) get the last sample per key.
+    q.durability = Durability::kTransientLocal;
+  } else if (t == kScorersTopic) {
+    q.durability = Durability::kTransientLocal;
+    q.liveliness_lease_ms = kScorerLeaseMs;
+  }
+  // kScoresTopic: volatile; a score batch only matters to the coordinator that asked for it.
+  return q;
+}
+
+Participant::Participant(int domain)
+    : entity_(Check(dds_create_participant(static_cast<dds_domainid_t>(domain), nullptr, nullptr),
+                    "creating the participant on domain " + std::to_string(domain))) {}
+
+Topic::Topic(const Participant& participant, const dds_topic_descriptor_t* descriptor,
+             const std::string& name)
+    : name_(name) {
+  Qos qos;
+  Apply(QosOf(name), false, qos.get());
+  entity_ = Entity(Check(dds_create_topic(participant.get(), descriptor, name.c_str(), qos.get(),
+                                          nullptr),
+                         "creating topic " + name));
+}
+
+Writer::Writer(const Topic& topic) : Writer(topic, QosOf(topic.name())) {}
+
+Writer::Writer(const Topic& topic, const TopicQos& q) : topic_(topic.name()) {
+  Qos qos;
+  Apply(q, false, qos.get());
+  const dds_entity_t participant = dds_get_participant(topic.get());
+  entity_ = Entity(Check(dds_create_writer(participant, topic.get(), qos.get(), nullptr),
+                         "creating a writer on " + topic_));
+}
+
+void Writer::Write(const void* sample) {
+  const dds_return_t rc = dds_write(entity_.get(), sample);
+  if (rc < 0) {
+    throw Error(Error::Kind::kInternal,
+                "DDS: writing on " + topic_ + " failed: " + dds_strretcode(rc));
+  }
+}
+
+void Writer::Unregister(const void* key_sample) {
+  (void)dds_unregister_instance(entity_.get(), key_sample);
+}
+
+uint32_t Writer::Matched() const {
+  dds_publication_matched_status_t st{};
+  if (dds_get_publication_matched_status(entity_.get(), &st) < 0) return 0;
+  return st.current_count;
+}
+
+bool Writer::WaitMatched(uint32_t count, int64_t timeout_ms) const {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  while (Matched() < count) {
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
+Reader::Reader(const Topic& topic) : Reader(topic, QosOf(topic.name())) {}
+
+Reader::Reader(const Topic& topic, const TopicQos& q) : topic_(topic.name()) {
+  Qos qos;
+  Apply(q, true, qos.get());
+  const dds_entity_t participant = dds_get_participant(topic.get());
+  entity_ = Entity(Check(dds_create_reader(participant, topic.get(), qos.get(), nullptr),
+                         "creating a reader on " + topic_));
+  Check(dds_set_status_mask(entity_.get(), DDS_DATA_AVAILABLE_STATUS),
+        "setting the status mask of the reader on " + topic_);
+}
+
+uint32_t Reader::Matched() const {
+  dds_subscription_matched_status_t st{};
+  if (dds_get_subscription_matched_status(entity_.get(), &st) < 0) return 0;
+  return st.current_count;
+}
+
+WaitSet::WaitSet(const Participant& participant)
+    : entity_(Check(dds_create_waitset(participant.get()), "creating a waitset")) {}
+
+void WaitSet::Attach(const Reader& reader) {
+  Check(dds_waitset_attach(entity_.get(), reader.get(), reader.get()),
+        "attaching the reader on " + reader.topic() + " to a waitset");
+}
+
+void WaitSet::Wait(int64_t timeout_ms) {
+  (void)dds_waitset_wait(entity_.get(), nullptr, 0, DDS_MSECS(timeout_ms));
+}
+
+}  // namespace mapalign::wire

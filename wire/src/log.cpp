@@ -1,0 +1,123 @@
+#include <signal.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <iostream>
+#include <mutex>
+
+#include "mapalign/wire/node.h"
+
+namespace mapalign::wire {
+namespace {
+std::string& ProcessName() {
+  static std::string name = "mapalign";
+  return name;
+}
+std::mutex log_mutex;
+volatile sig_atomic_t stop_flag = 0;
+void OnStop(int) { stop_flag = 1; }
+}  // namespace
+
+void SetProcessName(const std::string& name) { ProcessName() = name; }
+
+void Log(const std::string& message) {
+  const auto now = std::chrono::system_clock::now();
+  const std::time_t t = std::chrono::system_clock::to_time_t(now);
+  const int ms = static_cast<int>(
+      std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() %
+      1000);
+  std::tm tm{};
+  localtime_r(&t, &tm);
+  char stamp[32];
+  std::snprintf(stamp, sizeof stamp, "%02d:%02d:%02d.%03d", tm.tm_hour, tm.tm_min, tm.tm_sec, ms);
+  std::lock_guard<std::mutex> lock(log_mutex);
+  std::cerr << stamp << ' ' << ProcessName() << '[' << getpid() << "]: " << message << std::endl;
+}
+
+void InstallStopHandler() {
+  struct sigaction sa {};
+  sa.sa_handler = OnStop;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+bool StopRequested() { return stop_flag != 0; }
+
+double NowMs() {
+  return std::chrono::duration<double, std::milli>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+std::string Args::Get(const std::string& key, const std::string& fallback) const {
+  auto it = values.find(key);
+  return it == values.end() ? fallback : it->second;
+}
+
+int Args::GetInt(const std::string& key, int fallback) const {
+  auto it = values.find(key);
+  if (it == values.end()) return fallback;
+  try {
+    size_t used = 0;
+    const int v = std::stoi(it->second, &used);
+    if (used == it->second.size()) return v;
+  } catch (const std::exception&) {
+  }
+  throw Error(Error::Kind::kUsage, "--" + key + " needs an integer, got '" + it->second + "'");
+}
+
+Args ParseArgs(const std::vector<std::string>& argv, const std::vector<std::string>& known,
+               bool allow_positional) {
+  Args args;
+  for (size_t i = 0; i < argv.size(); ++i) {
+    const std::string& a = argv[i];
+    if (a.rfind("--", 0) == 0) {
+      const std::string key = a.substr(2);
+      bool ok = false;
+      for (const auto& k : known) ok = ok || k == key;
+      if (!ok) throw Error(Error::Kind::kUsage, "unknown option " + a);
+      if (i + 1 >= argv.size()) throw Error(Error::Kind::kUsage, a + " needs a value");
+      args.values[key] = argv[++i];
+    } else if (allow_positional) {
+      args.positional.push_back(a);
+    } else {
+      throw Error(Error::Kind::kUsage, "unexpected argument '" + a + "'");
+    }
+  }
+  return args;
+}
+
+proto::AlignOptions NodeOptions(const Args& args) {
+  const std::string path = args.Get("config", "");
+  return path.empty() ? DefaultOptions() : LoadOptions(path);
+}
+
+int RunNode(const std::string& name, int argc, char** argv, int (*body)(const Args&),
+            const std::vector<std::string>& known_keys) {
+  SetProcessName(name);
+  try {
+    std::vector<std::string> v(argv + 1, argv + argc);
+    for (const auto& a : v) {
+      if (a == "--help" || a == "-h") {
+        std::cout << "usage: " << name;
+        for (const auto& k : known_keys) std::cout << " [--" << k << " VALUE]";
+        std::cout << "\n";
+        return 0;
+      }
+    }
+    const Args args = ParseArgs(v, known_keys, false);
+    InstallStopHandler();
+    return body(args);
+  } catch (const Error& e) {
+    Log(std::string("error: ") + e.what());
+    return e.kind() == Error::Kind::kUsage ? 2 : 3;
+  } catch (const std::exception& e) {
+    Log(std::string("internal error: ") + e.what());
+    return 4;
+  }
+}
+
+}  // namespace mapalign::wire
