@@ -1,0 +1,102 @@
+// The embedded pipeline (Align) recovers known similarities between synthetic floor plans:
+// the destination is a drawn plan, the source a warped (rotated, scaled, shifted), noisy and
+// cropped copy of it. Required: within 1 px and 0.3 deg. The pixel error is the RMS over the
+// kept room corners, in pixels of the coarser of the two maps (a source drawn at half the
+// plan's resolution cannot place a corner better than its own pixel).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <ostream>
+#include <string>
+
+#include "floor_plan.h"
+#include "mapalign/coordinator.h"
+#include "mapalign/options.h"
+
+namespace mapalign {
+namespace {
+
+using testing::Distortion;
+using testing::FloorPlan;
+
+struct Case {
+  std::string name;
+  Distortion distortion;  // destination (the plan) -> source pixels
+};
+
+double RotationError(double a_deg, double b_deg) {
+  const double d = std::fmod(std::abs(a_deg - b_deg), 360.0);
+  return d > 180 ? 360 - d : d;
+}
+
+// RMS over the room corners inside the kept part of the plan: the estimate maps the corner's
+// source position back to the plan.
+double CornerRms(const FloorPlan& plan, const Distortion& d, const Transform& estimate) {
+  const Transform forward = FromSimilarity(d.similarity);
+  const bool cropped = d.keep.x1 > d.keep.x0 && d.keep.y1 > d.keep.y0;
+  double sum = 0;
+  int n = 0;
+  for (const testing::Rect& r : plan.rooms) {
+    for (const Point p : {Point{double(r.x0), double(r.y0)}, Point{double(r.x1), double(r.y0)},
+                          Point{double(r.x1), double(r.y1)}, Point{double(r.x0), double(r.y1)}}) {
+      if (cropped && (p.x < d.keep.x0 || p.x > d.keep.x1 || p.y < d.keep.y0 || p.y > d.keep.y1)) {
+        continue;
+      }
+      const Point back = estimate.Apply(forward.Apply(p));
+      sum += (back.x - p.x) * (back.x - p.x) + (back.y - p.y) * (back.y - p.y);
+      ++n;
+    }
+  }
+  return n ? std::sqrt(sum / n) : INFINITY;
+}
+
+void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
+
+class AlignSynthetic : public ::testing::TestWithParam<Case> {};
+
+TEST_P(AlignSynthetic, RecoversTheKnownSimilarity) {
+  const Case& c = GetParam();
+  const FloorPlan plan = testing::OfficePlan();
+  const MapImage dst = testing::Draw(plan);
+  const MapImage src = testing::Distort(dst, c.distortion);
+  proto::AlignOptions options = DefaultOptions();
+  options.mutable_scorer()->set_threads(2);
+  const AlignmentResult r = Align(src, dst, options);
+  ASSERT_TRUE(r.aligned) << r.reason;
+
+  Transform truth;
+  ASSERT_TRUE(Invert(FromSimilarity(c.distortion.similarity), &truth));
+  const Similarity got = ToSimilarity(r.transform), want = ToSimilarity(truth);
+  EXPECT_LE(RotationError(got.rotation_deg, want.rotation_deg), 0.3)
+      << "rotation " << got.rotation_deg << " want " << want.rotation_deg;
+  const double coarse_px = std::max(1.0, want.scale);  // plan pixels per coarser-map pixel
+  EXPECT_LE(CornerRms(plan, c.distortion, r.transform) / coarse_px, 1.0)
+      << "scale " << got.scale << " want " << want.scale << ", t (" << got.tx << ", " << got.ty
+      << ") want (" << want.tx << ", " << want.ty << ")";
+}
+
+Distortion Make(Similarity s, int width, int height, double noise, testing::Rect keep) {
+  Distortion d;
+  d.similarity = s;
+  d.width = width;
+  d.height = height;
+  d.noise_fraction = noise;
+  d.keep = keep;
+  d.seed = 3;
+  return d;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Warps, AlignSynthetic,
+    ::testing::Values(Case{"Shift", Make({1.0, 0, 35, -20}, 700, 520, 0, {})},
+                      Case{"Rotate30", Make({1.0, 30, 250, -150}, 900, 800, 0, {})},
+                      Case{"ScaleHalf", Make({0.55, 0, 20, 30}, 400, 330, 0, {})},
+                      Case{"ScaleDouble", Make({1.9, -12, -50, 200}, 1450, 1250, 0, {})},
+                      Case{"RotateScaleNoise", Make({1.4, 75, 700, 40}, 1000, 1100, 0.003, {})},
+                      Case{"Cropped",
+                           Make({0.8, 17, 150, -20}, 700, 560, 0.002, {0, 0, 470, 480})}),
+    [](const ::testing::TestParamInfo<Case>& info) { return info.param.name; });
+
+}  // namespace
+}  // namespace mapalign
