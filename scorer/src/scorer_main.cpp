@@ -4,10 +4,12 @@
 // mapalign/work only the batches naming it.
 #include <unistd.h>
 
+#include <chrono>
 #include <deque>
 #include <map>
 #include <memory>
 #include <set>
+#include <thread>
 #include <tuple>
 
 #include "mapalign/scorer.h"
@@ -49,6 +51,8 @@ int Run(const Args& args) {
   }
   me.capacity = static_cast<uint32_t>(capacity);
   me.threads = node_options.scorer().threads();
+  // Testing and benchmarking knob: wait this long before each batch, as a slow host would.
+  const int delay_ms = args.GetInt("delay-ms", 0);
   SetProcessName("mapalign-scorer " + me.scorer_id);
 
   Participant participant(domain);
@@ -134,6 +138,7 @@ int Run(const Args& args) {
           ctx = contexts.find(pair);
         }
       }
+      if (delay_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
       const double start = NowMs();
       Scores out;
       out.job_id = it->job_id;
@@ -163,5 +168,5 @@ int Run(const Args& args) {
 
 int main(int argc, char** argv) {
   return mapalign::wire::RunNode("mapalign-scorer", argc, argv, mapalign::wire::Run,
-                                 {"config", "domain", "id", "capacity"});
+                                 {"config", "domain", "id", "capacity", "delay-ms"});
 }

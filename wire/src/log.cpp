@@ -32,8 +32,11 @@ void Log(const std::string& message) {
   localtime_r(&t, &tm);
   char stamp[32];
   std::snprintf(stamp, sizeof stamp, "%02d:%02d:%02d.%03d", tm.tm_hour, tm.tm_min, tm.tm_sec, ms);
+  // One write per line, so that lines of processes sharing a terminal do not interleave.
+  const std::string line = std::string(stamp) + ' ' + ProcessName() + '[' +
+                           std::to_string(getpid()) + "]: " + message + '\n';
   std::lock_guard<std::mutex> lock(log_mutex);
-  std::cerr << stamp << ' ' << ProcessName() << '[' << getpid() << "]: " << message << std::endl;
+  (void)!write(STDERR_FILENO, line.data(), line.size());
 }
 
 void InstallStopHandler() {

@@ -1,0 +1,301 @@
+// The distributed pipeline end to end: real processes on loopback DDS, each test on its own
+// domain. Every result is compared with `mapalign align` on the same files and config: same
+// JSON except the wall times (same matrix bits, same score, same counts).
+#include <dds/dds.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <set>
+#include <thread>
+
+#include "cluster.h"
+#include "mapalign/wire/convert.h"
+#include "mapalign/wire/dds.h"
+
+namespace mapalign::testing {
+namespace {
+
+// One scorer batch takes at least this long in the tests that need a job in flight.
+const std::vector<std::string> kSlowScorer{"--capacity", "1", "--delay-ms", "250"};
+
+std::string Align(Cluster& c, const std::pair<std::string, std::string>& pair) {
+  const Finished f = c.RunCli({"align", pair.first, pair.second});
+  EXPECT_EQ(f.exit_code, 0) << f.err << f.out;  // the synthetic pairs align
+  return WithoutTimes(f.out);
+}
+
+std::vector<std::string> Submit(const Cluster& c, const std::pair<std::string, std::string>& pair,
+                                double timeout_s = 40) {
+  return {"submit", pair.first, pair.second, "--domain", std::to_string(c.domain()),
+          "--timeout", std::to_string(timeout_s)};
+}
+
+TEST(Pipeline, SubmitPrintsTheSameResultAsAlign) {
+  Cluster c(41, "end_to_end");
+  const auto pair = WritePair(c.dir(), 0);
+  const std::string want = Align(c, pair);
+  c.StartPipeline(1);
+  const Finished got = c.RunCli(Submit(c, pair));
+  ASSERT_EQ(got.exit_code, 0) << got.err << c.Log("coordinator");
+  EXPECT_EQ(WithoutTimes(got.out), want);
+  EXPECT_NE(got.out.find("\"times_ms\""), std::string::npos);
+}
+
+TEST(Pipeline, KilledScorerMidJobGivesTheIdenticalResult) {
+  Cluster c(42, "kill_scorer");
+  const auto pair = WritePair(c.dir(), 1);
+  const std::string want = Align(c, pair);
+  c.Start("mapalign-coordinator", {}, "coordinator");
+  c.Start("mapalign-interpreter", {}, "interpreter");
+  c.Start("mapalign-hypothesizer", {}, "hypothesizer");
+  const pid_t victim = c.Start("mapalign-scorer", kSlowScorer, "scorer1");
+  c.Start("mapalign-scorer", kSlowScorer, "scorer2");
+  const pid_t submit = c.StartCli(Submit(c, pair), "submit");
+  // Kill it once it has finished one batch and holds the next.
+  ASSERT_TRUE(c.WaitForLog("scorer1", " scored in ", 1, 30)) << c.Log("coordinator");
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // inside its next batch
+  c.Kill(victim, SIGKILL);
+  const Finished got = c.Wait(submit, 60);
+  ASSERT_EQ(got.exit_code, 0) << got.err << c.Log("coordinator");
+  EXPECT_EQ(WithoutTimes(got.out), want);
+  const std::string log = c.Log("coordinator");
+  EXPECT_EQ(Count(log, "lost: reassigning 1 batches"), 1) << log;
+  EXPECT_GE(Count(log, "reassigned to"), 1) << log;
+}
+
+TEST(Pipeline, ScorerStartedAfterTheRequestTakesPart) {
+  Cluster c(43, "late_scorer");
+  const auto pair = WritePair(c.dir(), 2);
+  const std::string want = Align(c, pair);
+  c.StartPipeline(1, kSlowScorer);
+  const pid_t submit = c.StartCli(Submit(c, pair), "submit");
+  ASSERT_TRUE(c.WaitForLog("scorer1", " scored in ", 1, 30)) << c.Log("coordinator");
+  c.Start("mapalign-scorer", kSlowScorer, "scorer2");
+  const Finished got = c.Wait(submit, 60);
+  ASSERT_EQ(got.exit_code, 0) << got.err << c.Log("coordinator");
+  EXPECT_EQ(WithoutTimes(got.out), want);
+  EXPECT_GE(Count(c.Log("scorer2"), " scored in "), 1) << c.Log("coordinator");
+  EXPECT_EQ(Count(c.Log("coordinator"), "scored by 2 scorers"), 1) << c.Log("coordinator");
+}
+
+TEST(Pipeline, TwentyConcurrentJobsEachGetExactlyOneResult) {
+  Cluster c(44, "twenty_jobs");
+  std::vector<std::pair<std::string, std::string>> pairs;
+  std::vector<std::string> want;
+  for (int k = 0; k < 4; ++k) {
+    pairs.push_back(WritePair(c.dir(), k));
+    want.push_back(Align(c, pairs.back()));
+  }
+  c.StartPipeline(2);
+  std::vector<pid_t> submits;
+  for (int i = 0; i < 20; ++i) {
+    submits.push_back(c.StartCli(Submit(c, pairs[i % 4], 60), "submit" + std::to_string(i)));
+  }
+  for (int i = 0; i < 20; ++i) {
+    const Finished got = c.Wait(submits[i], 80);
+    ASSERT_EQ(got.exit_code, 0) << "job " << i << ": " << got.err << c.Log("coordinator");
+    EXPECT_EQ(WithoutTimes(got.out), want[i % 4]) << "job " << i;
+  }
+  const std::string log = c.Log("coordinator");
+  EXPECT_EQ(Count(log, "' ok: score"), 20) << log;
+  EXPECT_EQ(Count(log, "' from mapalign submit"), 20) << log;
+}
+
+// Writes one raw sample on `topic` once `readers` readers match.
+template <class T>
+void Inject(const wire::Participant& p, const dds_topic_descriptor_t* desc, const char* name,
+            const T& sample, uint32_t readers) {
+  wire::Topic topic(p, desc, name);
+  wire::Writer writer(topic);
+  ASSERT_TRUE(writer.WaitMatched(readers, 10000)) << name;
+  writer.Write(&sample);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // delivered before the writer goes
+}
+
+TEST(Pipeline, MalformedSamplesAreDroppedAndTheProcessesKeepWorking) {
+  Cluster c(45, "malformed");
+  const auto pair = WritePair(c.dir(), 3);
+  const std::string want = Align(c, pair);
+  c.StartPipeline(1);
+  for (const char* node : {"coordinator", "interpreter", "hypothesizer", "scorer1"}) {
+    ASSERT_TRUE(c.WaitForLog(node, "ready on domain", 1, 20)) << node;
+  }
+  wire::Participant p(c.domain());
+  char id[] = "bad", empty[] = "", text[] = "this is { not a config";
+  uint8_t pixels[5] = {0};
+  double nan = std::nan("");
+
+  mapalign_wire_MapSample map{};  // 10x10 declared, 5 pixels sent
+  map.map_id = id;
+  map.width = map.height = 10;
+  map.pixels._buffer = pixels;
+  map.pixels._length = map.pixels._maximum = 5;
+  Inject(p, &mapalign_wire_MapSample_desc, wire::kMapsTopic, map, 1);
+
+  mapalign_wire_AlignmentRequest request{};  // config is not text-format options
+  request.job_id = id;
+  request.src_map_id = request.dst_map_id = id;
+  request.config = text;
+  request.client = empty;
+  request.timeout_ms = 1000;
+  Inject(p, &mapalign_wire_AlignmentRequest_desc, wire::kRequestsTopic, request, 3);
+
+  mapalign_wire_Point2 two[2] = {{0, 0}, {nan, 1}};
+  mapalign_wire_FaceWire face{};  // a 2-vertex polygon
+  face.polygon._buffer = two;
+  face.polygon._length = face.polygon._maximum = 2;
+  mapalign_wire_ArrangementSample arrangement{};
+  arrangement.map_id = id;
+  arrangement.error = empty;
+  arrangement.image_width = arrangement.image_height = 10;
+  arrangement.faces._buffer = &face;
+  arrangement.faces._length = arrangement.faces._maximum = 1;
+  Inject(p, &mapalign_wire_ArrangementSample_desc, wire::kArrangementsTopic, arrangement, 3);
+
+  uint32_t ids[2] = {1, 2};
+  double matrices[3] = {1, 0, 0};
+  mapalign_wire_HypothesisBatch batch{};  // 2 ids, 3 matrix numbers
+  batch.job_id = batch.src_map_id = batch.dst_map_id = id;
+  batch.scorer_id = batch.error = empty;
+  batch.batch_count = 1;
+  batch.ids._buffer = ids;
+  batch.ids._length = batch.ids._maximum = 2;
+  batch.matrices._buffer = matrices;
+  batch.matrices._length = batch.matrices._maximum = 3;
+  Inject(p, &mapalign_wire_HypothesisBatch_desc, wire::kHypothesesTopic, batch, 1);
+  batch.round = 7;  // no such round
+  Inject(p, &mapalign_wire_HypothesisBatch_desc, wire::kWorkTopic, batch, 1);
+
+  double one_score[1] = {nan};
+  mapalign_wire_ScoreBatch scores{};  // 2 ids, 1 score
+  scores.job_id = scores.scorer_id = id;
+  scores.round = 1;
+  scores.ids._buffer = ids;
+  scores.ids._length = scores.ids._maximum = 2;
+  scores.scores._buffer = one_score;
+  scores.scores._length = scores.scores._maximum = 1;
+  Inject(p, &mapalign_wire_ScoreBatch_desc, wire::kScoresTopic, scores, 1);
+
+  mapalign_wire_ScorerStatus status{};  // capacity 0
+  status.scorer_id = id;
+  status.host = empty;
+  Inject(p, &mapalign_wire_ScorerStatus_desc, wire::kScorersTopic, status, 1);
+
+  mapalign_wire_AlignmentResultSample result{};  // no such status
+  result.job_id = id;
+  result.status = text;
+  result.error = result.reason = empty;
+  Inject(p, &mapalign_wire_AlignmentResultSample_desc, wire::kResultsTopic, result, 1);
+
+  const std::map<std::string, std::vector<std::string>> expected{
+      {"interpreter", {"maps", "requests"}},
+      {"hypothesizer", {"requests", "arrangements", "results"}},
+      {"scorer1", {"arrangements", "work"}},
+      {"coordinator", {"requests", "arrangements", "hypotheses", "scores", "scorers"}}};
+  for (const auto& [node, topics] : expected) {
+    for (const std::string& topic : topics) {
+      EXPECT_TRUE(c.WaitForLog(node, "dropped bad sample on mapalign/" + topic, 1, 5))
+          << node << " did not drop the bad sample on " << topic << ":\n" << c.Log(node);
+    }
+  }
+  // Still working, with the same result as ever.
+  const Finished got = c.RunCli(Submit(c, pair));
+  ASSERT_EQ(got.exit_code, 0) << got.err << c.Log("coordinator");
+  EXPECT_EQ(WithoutTimes(got.out), want);
+}
+
+TEST(Pipeline, RequestForAMapThatNeverArrivesTimesOutAloneWithAClearError) {
+  Cluster c(46, "missing_map");
+  const auto pair = WritePair(c.dir(), 4);
+  const std::string want = Align(c, pair);
+  c.StartPipeline(1);
+  wire::Participant p(c.domain());
+  wire::Topic requests_topic(p, &mapalign_wire_AlignmentRequest_desc, wire::kRequestsTopic);
+  wire::Topic results_topic(p, &mapalign_wire_AlignmentResultSample_desc, wire::kResultsTopic);
+  wire::Reader results(results_topic);
+  wire::Writer requests(requests_topic);
+  ASSERT_TRUE(requests.WaitMatched(3, 20000));
+  wire::Request r;
+  r.job_id = "orphan";
+  r.src_map_id = "never-published.png";
+  r.dst_map_id = "never-published-either.png";
+  r.config = wire::OptionsToText(DefaultOptions());
+  r.timeout_ms = 2000;
+  wire::RequestOut out(r);
+  requests.Write(out.sample());
+
+  // Meanwhile a good job completes as usual.
+  const Finished got = c.RunCli(Submit(c, pair));
+  ASSERT_EQ(got.exit_code, 0) << got.err << c.Log("coordinator");
+  EXPECT_EQ(WithoutTimes(got.out), want);
+
+  wire::Result result;
+  bool found = false;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (!found && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    results.TakeEach<mapalign_wire_AlignmentResultSample>([&](const auto& s, const auto& info) {
+      std::string why;
+      if (info.valid_data && std::string(s.job_id) == "orphan") {
+        found = wire::FromWire(s, wire::Limits(), &result, &why);
+      }
+    });
+  }
+  ASSERT_TRUE(found) << c.Log("coordinator");
+  EXPECT_EQ(result.status, "timeout");
+  EXPECT_NE(result.error.find("'never-published.png'"), std::string::npos) << result.error;
+  EXPECT_NE(result.error.find("never arrived"), std::string::npos) << result.error;
+}
+
+TEST(Pipeline, BuiltinPublicationTopicListsEveryPipelineTopicWithItsType) {
+  Cluster c(47, "builtin_topics");
+  const auto pair = WritePair(c.dir(), 5);
+  c.StartPipeline(1, kSlowScorer);
+  const pid_t submit = c.StartCli(Submit(c, pair), "submit");  // its writers: maps, requests
+
+  wire::Participant p(c.domain());
+  const dds_entity_t reader =
+      dds_create_reader(p.get(), DDS_BUILTIN_TOPIC_DCPSPUBLICATION, nullptr, nullptr);
+  ASSERT_GT(reader, 0);
+  const std::map<std::string, std::string> want{
+      {wire::kMapsTopic, "mapalign::wire::MapSample"},
+      {wire::kArrangementsTopic, "mapalign::wire::ArrangementSample"},
+      {wire::kRequestsTopic, "mapalign::wire::AlignmentRequest"},
+      {wire::kHypothesesTopic, "mapalign::wire::HypothesisBatch"},
+      {wire::kWorkTopic, "mapalign::wire::HypothesisBatch"},
+      {wire::kScoresTopic, "mapalign::wire::ScoreBatch"},
+      {wire::kResultsTopic, "mapalign::wire::AlignmentResultSample"},
+      {wire::kScorersTopic, "mapalign::wire::ScorerStatus"}};
+  std::map<std::string, std::string> seen;
+  std::set<std::string> with_type_info;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (with_type_info.size() < want.size() && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    void* samples[64] = {nullptr};
+    dds_sample_info_t infos[64];
+    const int n = dds_take(reader, samples, infos, 64, 64);
+    for (int i = 0; i < n; ++i) {
+      if (!infos[i].valid_data) continue;
+      auto* e = static_cast<dds_builtintopic_endpoint_t*>(samples[i]);
+      const std::string topic = e->topic_name;
+      if (want.count(topic) == 0) continue;
+      seen[topic] = e->type_name;
+      const dds_typeinfo_t* info = nullptr;
+      if (dds_builtintopic_get_endpoint_type_info(e, &info) == DDS_RETCODE_OK && info != nullptr) {
+        with_type_info.insert(topic);
+      }
+    }
+    if (n > 0) dds_return_loan(reader, samples, n);
+  }
+  for (const auto& [topic, type] : want) {
+    EXPECT_EQ(seen[topic], type) << topic;
+    EXPECT_EQ(with_type_info.count(topic), 1u) << topic << " has no type information";
+  }
+  EXPECT_EQ(c.Wait(submit, 60).exit_code, 0) << c.Log("coordinator");
+}
+
+}  // namespace
+}  // namespace mapalign::testing

@@ -1,0 +1,173 @@
+// `mapalign launch`: the distributed pipeline on one machine in one command. Starts the
+// interpreter, the hypothesizer, N scorers and the coordinator (binaries beside `mapalign`),
+// restarts any that dies unexpectedly, and stops them all on Ctrl-C / SIGTERM.
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <climits>
+#include <cstring>
+#include <memory>
+#include <thread>
+#include <vector>
+
+#include "mapalign/wire/node.h"
+#include "subcommand.h"
+
+namespace mapalign::cli {
+namespace {
+
+struct LaunchFlags {
+  std::string config;
+  int domain = 0;
+  int scorers = 2;
+  int capacity = 2;
+};
+
+struct Child {
+  std::string name;  // for the log
+  std::vector<std::string> argv;
+  pid_t pid = -1;
+  double started_ms = 0;
+  int restarts = 0;
+};
+
+std::string BinDir() {
+  char buf[PATH_MAX] = {0};
+  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n <= 0) throw Error(Error::Kind::kInternal, "cannot find the mapalign executable");
+  std::string path(buf, static_cast<size_t>(n));
+  return path.substr(0, path.rfind('/'));
+}
+
+pid_t Spawn(const Child& c) {
+  const pid_t parent = getpid();
+  const pid_t pid = fork();
+  if (pid < 0) throw Error(Error::Kind::kInternal, std::string("fork: ") + std::strerror(errno));
+  if (pid == 0) {
+    // Children die with the launcher, even when it is killed with SIGKILL.
+    prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (getppid() != parent) _exit(127);
+    std::vector<char*> args;
+    for (const auto& a : c.argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    execv(args[0], args.data());
+    std::fprintf(stderr, "mapalign launch: cannot run %s: %s\n", args[0], std::strerror(errno));
+    _exit(127);
+  }
+  return pid;
+}
+
+int RunLaunch(const LaunchFlags& f) {
+  using wire::Log;
+  wire::SetProcessName("mapalign launch");
+  if (!f.config.empty()) (void)LoadConfig(f.config, -1);  // fail now, not in four children
+  const std::string bin = BinDir();
+  std::vector<Child> children;
+  auto add = [&](const std::string& name, const std::string& exe,
+                 std::vector<std::string> extra) {
+    Child c;
+    c.name = name;
+    c.argv = {bin + "/" + exe, "--domain", std::to_string(f.domain)};
+    if (!f.config.empty()) c.argv.insert(c.argv.end(), {"--config", f.config});
+    c.argv.insert(c.argv.end(), extra.begin(), extra.end());
+    if (access(c.argv[0].c_str(), X_OK) != 0) {
+      throw Error(Error::Kind::kInput, c.argv[0] + ": not found beside mapalign (build it)");
+    }
+    children.push_back(std::move(c));
+  };
+  add("coordinator", "mapalign-coordinator", {});
+  add("interpreter", "mapalign-interpreter", {});
+  add("hypothesizer", "mapalign-hypothesizer", {});
+  for (int i = 0; i < f.scorers; ++i) {
+    add("scorer " + std::to_string(i + 1), "mapalign-scorer",
+        {"--capacity", std::to_string(f.capacity)});
+  }
+  wire::InstallStopHandler();
+  for (Child& c : children) {
+    c.pid = Spawn(c);
+    c.started_ms = wire::NowMs();
+    Log("started " + c.name + " (pid " + std::to_string(c.pid) + ")");
+  }
+  Log("pipeline running on domain " + std::to_string(f.domain) + " with " +
+      std::to_string(f.scorers) + " scorers; Ctrl-C stops it");
+
+  while (!wire::StopRequested()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    int status = 0;
+    pid_t pid;
+    while ((pid = waitpid(-1, &status, WNOHANG)) > 0) {
+      for (Child& c : children) {
+        if (c.pid != pid) continue;
+        const std::string how = WIFSIGNALED(status)
+                                    ? "killed by signal " + std::to_string(WTERMSIG(status))
+                                    : "exited with " + std::to_string(WEXITSTATUS(status));
+        c.pid = -1;
+        if (wire::StopRequested()) break;
+        // A node that fails at once (bad config, no DDS) would only fail again.
+        if (WIFEXITED(status) && WEXITSTATUS(status) == 2) {
+          Log(c.name + " " + how + " (usage/config error): not restarting");
+          continue;
+        }
+        ++c.restarts;
+        Log(c.name + " " + how + ": restarting (restart " + std::to_string(c.restarts) + ")");
+        if (wire::NowMs() - c.started_ms < 1000) {
+          std::this_thread::sleep_for(std::chrono::seconds(1));
+        }
+        c.pid = Spawn(c);
+        c.started_ms = wire::NowMs();
+      }
+    }
+  }
+
+  Log("stopping the pipeline");
+  for (const Child& c : children) {
+    if (c.pid > 0) kill(c.pid, SIGTERM);
+  }
+  const double deadline = wire::NowMs() + 5000;
+  size_t running = children.size();
+  while (running > 0) {
+    running = 0;
+    for (Child& c : children) {
+      if (c.pid <= 0) continue;
+      if (waitpid(c.pid, nullptr, WNOHANG) == c.pid) {
+        c.pid = -1;
+      } else {
+        ++running;
+      }
+    }
+    if (running == 0) break;
+    if (wire::NowMs() > deadline) {
+      for (Child& c : children) {
+        if (c.pid <= 0) continue;
+        Log(c.name + " did not stop within 5 s: killing it");
+        kill(c.pid, SIGKILL);
+        waitpid(c.pid, nullptr, 0);
+        c.pid = -1;
+      }
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  Log("stopped");
+  return kExitOk;
+}
+
+Runner SetupLaunch(CLI::App* cmd) {
+  auto f = std::make_shared<LaunchFlags>();
+  cmd->add_option("--scorers", f->scorers, "how many scorers to run")->check(CLI::Range(0, 64));
+  cmd->add_option("--domain", f->domain, "DDS domain id")->check(CLI::Range(0, 232));
+  cmd->add_option("--config", f->config, "text-format options given to every node");
+  cmd->add_option("--capacity", f->capacity, "batches each scorer takes at once")
+      ->check(CLI::Range(1, 256));
+  return [f] { return RunLaunch(*f); };
+}
+
+}  // namespace
+
+MAPALIGN_REGISTER_SUBCOMMAND(launch, "run the whole DDS pipeline locally until Ctrl-C",
+                             SetupLaunch);
+
+}  // namespace mapalign::cli
