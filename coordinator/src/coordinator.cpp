@@ -163,7 +163,7 @@ AlignmentResult SelectWith(const Arrangement& src, const Arrangement& dst,
       context = own.get();
     }
     const internal::Candidate chosen =
-        internal::ChooseAmongCandidates(src, dst, *context, candidates, re);
+        internal::ChooseAmongCandidates(src, dst, *context, candidates, re, options.scorer().threads());
     result.hypothesis_id = chosen.hypothesis_id;
     result.transform = chosen.transform;
     result.score = chosen.score;

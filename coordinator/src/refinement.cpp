@@ -2,34 +2,49 @@
 
 #include <algorithm>
 #include <cmath>
-#include <unordered_map>
+#include <atomic>
+#include <thread>
 
 #include "mapalign/hypothesizer.h"
 
 namespace mapalign::internal {
 namespace {
 
-// Nearest-neighbour lookups among destination wall points within a fixed radius: a uniform
-// grid with cells as large as the radius, so a query looks at 3x3 cells.
+// Nearest-neighbour lookups among destination wall points within a fixed radius: a dense
+// uniform grid (compressed rows) with cells as large as the largest radius, so a query looks
+// at 3x3 cells. Points are stored in ascending index order per cell.
 class PointGrid {
  public:
   PointGrid(const std::vector<Point>& points, double cell) : points_(points), cell_(cell) {
-    for (uint32_t i = 0; i < points.size(); ++i) cells_[Key(Cell(points[i].x), Cell(points[i].y))].push_back(i);
+    double x0 = 0, y0 = 0, x1 = 1, y1 = 1;
+    for (const Point& p : points) {
+      x0 = std::min(x0, p.x), y0 = std::min(y0, p.y), x1 = std::max(x1, p.x), y1 = std::max(y1, p.y);
+    }
+    ox_ = x0, oy_ = y0;
+    nx_ = static_cast<int>((x1 - x0) / cell_) + 1;
+    ny_ = static_cast<int>((y1 - y0) / cell_) + 1;
+    start_.assign(size_t(nx_) * ny_ + 1, 0);
+    for (const Point& p : points) ++start_[CellIndex(p) + 1];
+    for (size_t c = 1; c < start_.size(); ++c) start_[c] += start_[c - 1];
+    index_.resize(points.size());
+    std::vector<uint32_t> fill(start_.begin(), start_.end() - 1);
+    for (uint32_t i = 0; i < points.size(); ++i) index_[fill[CellIndex(points[i])]++] = i;
   }
 
-  // Index of the nearest point within `radius` (<= cell size), or -1.
+  // Index of the nearest point within `radius` (<= cell size), or -1. Ties go to the lower
+  // index so that the result does not depend on the grid's layout.
   int Nearest(Point p, double radius, double* distance2) const {
-    const int64_t cx = Cell(p.x), cy = Cell(p.y);
+    const int cx = static_cast<int>(std::floor((p.x - ox_) / cell_));
+    const int cy = static_cast<int>(std::floor((p.y - oy_) / cell_));
     int best = -1;
     double best_d2 = radius * radius;
-    for (int64_t dy = -1; dy <= 1; ++dy) {
-      for (int64_t dx = -1; dx <= 1; ++dx) {
-        const auto it = cells_.find(Key(cx + dx, cy + dy));
-        if (it == cells_.end()) continue;
-        for (uint32_t i : it->second) {
+    for (int y = std::max(0, cy - 1); y <= std::min(ny_ - 1, cy + 1); ++y) {
+      for (int x = std::max(0, cx - 1); x <= std::min(nx_ - 1, cx + 1); ++x) {
+        const size_t c = size_t(y) * nx_ + x;
+        for (uint32_t k = start_[c]; k < start_[c + 1]; ++k) {
+          const uint32_t i = index_[k];
           const double ex = points_[i].x - p.x, ey = points_[i].y - p.y;
           const double d2 = ex * ex + ey * ey;
-          // Ties go to the lower index so the result does not depend on the grid's layout.
           if (d2 < best_d2 || (d2 == best_d2 && best >= 0 && static_cast<int>(i) < best)) {
             best_d2 = d2;
             best = static_cast<int>(i);
@@ -42,12 +57,17 @@ class PointGrid {
   }
 
  private:
-  int64_t Cell(double v) const { return static_cast<int64_t>(std::floor(v / cell_)); }
-  static int64_t Key(int64_t x, int64_t y) { return (x << 32) ^ (y & 0xffffffff); }
+  size_t CellIndex(const Point& p) const {
+    const int x = std::clamp(static_cast<int>((p.x - ox_) / cell_), 0, nx_ - 1);
+    const int y = std::clamp(static_cast<int>((p.y - oy_) / cell_), 0, ny_ - 1);
+    return size_t(y) * nx_ + x;
+  }
 
   const std::vector<Point>& points_;
   double cell_;
-  std::unordered_map<int64_t, std::vector<uint32_t>> cells_;
+  double ox_ = 0, oy_ = 0;
+  int nx_ = 1, ny_ = 1;
+  std::vector<uint32_t> start_, index_;
 };
 
 struct Match {
@@ -56,43 +76,49 @@ struct Match {
   uint32_t dst;
 };
 
-// Trimmed similarity ICP of source wall points onto destination wall points. The gate shrinks
-// from `gate_px` to a third of it so that a coarse start is pulled in, then tightened.
+// Trimmed similarity ICP of source wall points onto destination wall points, in three stages of
+// shrinking gate (gate, 2/3, 1/3 of it) so that a coarse start is pulled in, then tightened;
+// a stage ends early once the transform stops moving.
 Transform RefineByWalls(const std::vector<Point>& src_points, const PointGrid& dst_grid,
                         const std::vector<Point>& dst_points, const Transform& start,
                         const proto::RefinementOptions& options) {
   Transform current = start;
   std::vector<Match> matches;
   std::vector<Point> from, to;
-  const uint32_t iterations = options.iterations();
-  for (uint32_t it = 0; it < iterations; ++it) {
-    const double progress = iterations > 1 ? static_cast<double>(it) / (iterations - 1) : 1.0;
-    const double gate = options.gate_px() * (1.0 - progress * 2.0 / 3.0);
-    matches.clear();
-    for (uint32_t i = 0; i < src_points.size(); ++i) {
-      double d2 = 0;
-      const int j = dst_grid.Nearest(current.Apply(src_points[i]), gate, &d2);
-      if (j >= 0) matches.push_back({d2, i, static_cast<uint32_t>(j)});
+  const uint32_t per_stage = std::max<uint32_t>(1, options.iterations() / 3);
+  for (int stage = 0; stage < 3; ++stage) {
+    const double gate = options.gate_px() * (3 - stage) / 3.0;
+    for (uint32_t it = 0; it < per_stage; ++it) {
+      matches.clear();
+      for (uint32_t i = 0; i < src_points.size(); ++i) {
+        double d2 = 0;
+        const int j = dst_grid.Nearest(current.Apply(src_points[i]), gate, &d2);
+        if (j >= 0) matches.push_back({d2, i, static_cast<uint32_t>(j)});
+      }
+      if (matches.size() < 8) return current;
+      const size_t keep =
+          std::max<size_t>(8, static_cast<size_t>(matches.size() * options.trim_fraction()));
+      std::nth_element(matches.begin(), matches.begin() + (keep - 1), matches.end(),
+                       [](const Match& a, const Match& b) {
+                         return a.distance2 < b.distance2 || (a.distance2 == b.distance2 && a.src < b.src);
+                       });
+      matches.resize(keep);
+      std::sort(matches.begin(), matches.end(), [](const Match& a, const Match& b) { return a.src < b.src; });
+      from.clear();
+      to.clear();
+      for (const Match& m : matches) {
+        from.push_back(src_points[m.src]);
+        to.push_back(dst_points[m.dst]);
+      }
+      Transform next;
+      if (!FitSimilarity(from, to, &next)) return current;
+      const bool settled = std::abs(next.m[2] - current.m[2]) < 1e-2 &&
+                           std::abs(next.m[5] - current.m[5]) < 1e-2 &&
+                           std::abs(next.m[0] - current.m[0]) < 1e-5 &&
+                           std::abs(next.m[1] - current.m[1]) < 1e-5;
+      current = next;
+      if (settled) break;
     }
-    if (matches.size() < 8) break;
-    const size_t keep = std::max<size_t>(8, static_cast<size_t>(matches.size() * options.trim_fraction()));
-    std::nth_element(matches.begin(), matches.begin() + (keep - 1), matches.end(), [](const Match& a, const Match& b) {
-      return a.distance2 < b.distance2 || (a.distance2 == b.distance2 && a.src < b.src);
-    });
-    matches.resize(keep);
-    std::sort(matches.begin(), matches.end(), [](const Match& a, const Match& b) { return a.src < b.src; });
-    from.clear();
-    to.clear();
-    for (const Match& m : matches) {
-      from.push_back(src_points[m.src]);
-      to.push_back(dst_points[m.dst]);
-    }
-    Transform next;
-    if (!FitSimilarity(from, to, &next)) break;
-    const bool settled = std::abs(next.m[2] - current.m[2]) < 1e-3 && std::abs(next.m[5] - current.m[5]) < 1e-3 &&
-                         std::abs(next.m[0] - current.m[0]) < 1e-6 && std::abs(next.m[1] - current.m[1]) < 1e-6;
-    current = next;
-    if (settled && progress >= 1.0) break;
   }
   return current;
 }
@@ -116,24 +142,43 @@ double WallAgreement(const std::vector<Point>& src_points, const PointGrid& dst_
 }  // namespace
 
 Candidate ChooseAmongCandidates(const Arrangement& src, const Arrangement& dst, const ScoringContext& context,
-                                const std::vector<Candidate>& ranked, const proto::RefinementOptions& options) {
+                                const std::vector<Candidate>& ranked, const proto::RefinementOptions& options,
+                                unsigned threads) {
   if (ranked.empty()) return Candidate{};
   if (src.wall_points.empty() || dst.wall_points.empty()) return ranked.front();
   const PointGrid dst_grid(dst.wall_points, options.gate_px());
-  Candidate best = ranked.front();
-  double best_quality = -1;
-  for (const Candidate& candidate : ranked) {
-    Candidate refined = candidate;
-    refined.transform = RefineByWalls(src.wall_points, dst_grid, dst.wall_points, candidate.transform, options);
-    refined.score = context.MatchScore(refined.transform);
-    const double agreement = WallAgreement(src.wall_points, dst_grid, dst, refined.transform, options.gate_px() / 3.0);
-    const double quality = refined.score * agreement;
-    if (quality > best_quality) {
-      best_quality = quality;
-      best = refined;
-    }
+  // Candidates are refined independently (in parallel); the choice is made afterwards in rank
+  // order, so the outcome does not depend on the number of threads.
+  std::vector<Candidate> refined(ranked.size());
+  std::vector<double> quality(ranked.size(), -1);
+  auto refine = [&](size_t k) {
+    const Candidate& candidate = ranked[k];
+    refined[k] = candidate;
+    refined[k].transform =
+        RefineByWalls(src.wall_points, dst_grid, dst.wall_points, candidate.transform, options);
+    refined[k].score = context.MatchScore(refined[k].transform);
+    const double agreement =
+        WallAgreement(src.wall_points, dst_grid, dst, refined[k].transform, options.gate_px() / 3.0);
+    // The better of the two scores: refinement on walls may trade region overlap for wall fit.
+    quality[k] = std::max(candidate.score, refined[k].score) * agreement;
+  };
+  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  threads = std::min<unsigned>(threads, static_cast<unsigned>(ranked.size()));
+  std::vector<std::thread> pool;
+  std::atomic<size_t> next{0};
+  for (unsigned t = 1; t < threads; ++t) {
+    pool.emplace_back([&] {
+      for (size_t k; (k = next++) < ranked.size();) refine(k);
+    });
   }
-  return best;
+  for (size_t k; (k = next++) < ranked.size();) refine(k);
+  for (std::thread& t : pool) t.join();
+
+  size_t best = 0;
+  for (size_t k = 1; k < ranked.size(); ++k) {
+    if (quality[k] > quality[best]) best = k;
+  }
+  return refined[best];
 }
 
 }  // namespace mapalign::internal

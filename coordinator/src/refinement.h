@@ -16,8 +16,11 @@ struct Candidate {
 };
 
 // Given the best distinct hypotheses, best first, refines each and returns the chosen one
-// (transform possibly refined, score re-evaluated with `context`).
+// (transform refined, score re-evaluated with `context`): the one whose refined transform has
+// the best product of match score and wall agreement (ties -> the better ranked). Uses up to
+// `threads` threads (0 = all cores); the result does not depend on it.
 Candidate ChooseAmongCandidates(const Arrangement& src, const Arrangement& dst, const ScoringContext& context,
-                                const std::vector<Candidate>& ranked, const proto::RefinementOptions& options);
+                                const std::vector<Candidate>& ranked, const proto::RefinementOptions& options,
+                                unsigned threads);
 
 }  // namespace mapalign::internal

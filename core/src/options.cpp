@@ -34,6 +34,8 @@ proto::AlignOptions DefaultOptions() {
   in->set_max_face_occupancy(0.5);
   in->set_center(proto::InterpreterOptions::VERTEX_MEAN);
   in->set_wall_point_spacing(4);
+  in->set_orientation_downsample(4);
+  in->set_distance_downsample(1);
 
   auto* hy = o.mutable_hypothesizer();
   hy->set_max_axis_scale_mismatch(0.3);
@@ -49,8 +51,8 @@ proto::AlignOptions DefaultOptions() {
   se->set_dbscan_min_samples(2);
 
   auto* re = o.mutable_refinement();
-  re->set_enabled(false);
-  re->set_candidates(5);
+  re->set_enabled(true);
+  re->set_candidates(8);
   re->set_gate_px(15);
   re->set_iterations(40);
   re->set_trim_fraction(0.8);
@@ -123,6 +125,10 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
   Require(in.prune_distance_threshold() >= 0, where, "interpreter.prune_distance_threshold", "must be >= 0");
   Require(in.max_face_occupancy() > 0 && in.max_face_occupancy() <= 1, where, "interpreter.max_face_occupancy", "must be in (0, 1]");
   Require(in.wall_point_spacing() >= 1, where, "interpreter.wall_point_spacing", "must be >= 1");
+  Require(in.orientation_downsample() >= 1 && in.orientation_downsample() <= 16, where,
+          "interpreter.orientation_downsample", "must be in [1, 16]");
+  Require(in.distance_downsample() >= 1 && in.distance_downsample() <= 16, where,
+          "interpreter.distance_downsample", "must be in [1, 16]");
 
   const auto& hy = o.hypothesizer();
   Require(hy.max_axis_scale_mismatch() > 0, where, "hypothesizer.max_axis_scale_mismatch", "must be > 0");

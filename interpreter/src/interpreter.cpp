@@ -15,6 +15,12 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
+// Compact on purpose: a sensor map has a few hundred thousand wall pixels, and on this kind of
+// machine first-touching fresh memory costs more than the arithmetic done on it.
+struct WallPixel {
+  int32_t x, y;
+};
+
 cv::Mat AsMat(const MapImage& map) {
   // OpenCV only reads through this header; the pixels stay owned by the MapImage.
   return cv::Mat(map.height, map.width, CV_8UC1, const_cast<uint8_t*>(map.pixels.data()));
@@ -22,18 +28,49 @@ cv::Mat AsMat(const MapImage& map) {
 
 int OddAtLeast1(uint32_t k) { return static_cast<int>(std::max<uint32_t>(1, k | 1u)); }
 
-// Distance of every free pixel to the nearest occupied/unknown one, normalized to [0, 1].
-cv::Mat NormalizedDistanceImage(const cv::Mat& gray, const proto::InterpreterOptions& o) {
+// Distance of every free pixel to the nearest occupied/unknown one, normalized to [0, 1], on an
+// image shrunk by `factor` (normalized distances hardly depend on the resolution; the
+// transform's cost does).
+struct DistanceImage {
+  cv::Mat normalized;  // CV_32F
+  int factor = 1;
+  // Bilinear, at the full-resolution pixel (x, y); 0 beyond the image.
+  float at(int x, int y) const {
+    if (factor == 1) {
+      if (x < 0 || y < 0 || x >= normalized.cols || y >= normalized.rows) return 0.f;
+      return normalized.at<float>(y, x);
+    }
+    const float fx = (x + 0.5f) / factor - 0.5f, fy = (y + 0.5f) / factor - 0.5f;
+    const int x0 = static_cast<int>(std::floor(fx)), y0 = static_cast<int>(std::floor(fy));
+    const float ax = fx - x0, ay = fy - y0;
+    auto v = [this](int u, int w) {
+      u = std::clamp(u, 0, normalized.cols - 1), w = std::clamp(w, 0, normalized.rows - 1);
+      return normalized.at<float>(w, u);
+    };
+    if (x < 0 || y < 0 || x >= normalized.cols * factor || y >= normalized.rows * factor) return 0.f;
+    return (1 - ay) * ((1 - ax) * v(x0, y0) + ax * v(x0 + 1, y0)) +
+           ay * ((1 - ax) * v(x0, y0 + 1) + ax * v(x0 + 1, y0 + 1));
+  }
+};
+
+DistanceImage NormalizedDistanceImage(const cv::Mat& gray, const proto::InterpreterOptions& o) {
+  DistanceImage out;
+  out.factor = static_cast<int>(std::max<uint32_t>(1, o.distance_downsample()));
   cv::Mat free_mask = gray >= static_cast<double>(o.occupied_below());
   const int k = OddAtLeast1(o.free_erode_kernel());
   cv::erode(free_mask, free_mask, cv::Mat::ones(k, k, CV_8U));
   if (o.free_median_blur() > 1) cv::medianBlur(free_mask, free_mask, OddAtLeast1(o.free_median_blur()));
-  cv::Mat distance;
-  cv::distanceTransform(free_mask, distance, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
+  if (out.factor > 1) {
+    cv::resize(free_mask, free_mask,
+               cv::Size((gray.cols + out.factor - 1) / out.factor, (gray.rows + out.factor - 1) / out.factor),
+               0, 0, cv::INTER_AREA);
+    free_mask = free_mask >= 128;
+  }
+  cv::distanceTransform(free_mask, out.normalized, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
   double max_value = 0;
-  cv::minMaxLoc(distance, nullptr, &max_value);
-  if (max_value > 0) distance /= max_value;
-  return distance;
+  cv::minMaxLoc(out.normalized, nullptr, &max_value);
+  if (max_value > 0) out.normalized /= max_value;
+  return out;
 }
 
 // Circular moving average of odd width `window`.
@@ -53,14 +90,21 @@ std::vector<double> SmoothCircular(const std::vector<double>& h, int window) {
 // but with the Manhattan assumption the set {a, a + 90} is the same either way. With it, the
 // histogram is folded onto [0, 90) so that both wall directions vote for the same peak.
 std::vector<double> DominantOrientations(const cv::Mat& gray, const proto::InterpreterOptions& o) {
-  cv::Mat smooth;
-  gray.convertTo(smooth, CV_32F);
-  const int box = static_cast<int>(std::max<uint32_t>(1, o.orientation_box_blur()));
+  // Kernels shrink with the image so that they cover the same extent of the map.
+  const int factor = static_cast<int>(std::max<uint32_t>(1, o.orientation_downsample()));
+  auto scaled = [factor](uint32_t k) { return std::max<uint32_t>(1, (k + factor - 1) / factor); };
+  cv::Mat small = gray, smooth;
+  if (factor > 1) {
+    cv::resize(gray, small, cv::Size(std::max(1, gray.cols / factor), std::max(1, gray.rows / factor)),
+               0, 0, cv::INTER_AREA);
+  }
+  small.convertTo(smooth, CV_32F);
+  const int box = static_cast<int>(scaled(o.orientation_box_blur()));
   cv::blur(smooth, smooth, cv::Size(box, box));
-  const int gauss = OddAtLeast1(o.orientation_gaussian_blur());
+  const int gauss = OddAtLeast1(scaled(o.orientation_gaussian_blur()));
   cv::GaussianBlur(smooth, smooth, cv::Size(gauss, gauss), 0);
   cv::Mat dx, dy;
-  const int sobel = OddAtLeast1(o.orientation_sobel_kernel());
+  const int sobel = std::min(31, OddAtLeast1(std::max<uint32_t>(3, scaled(o.orientation_sobel_kernel()))));
   cv::Sobel(smooth, dx, CV_32F, 1, 0, sobel);
   cv::Sobel(smooth, dy, CV_32F, 0, 1, sobel);
 
@@ -68,10 +112,10 @@ std::vector<double> DominantOrientations(const cv::Mat& gray, const proto::Inter
   const double range = o.manhattan() ? 90.0 : 180.0;
   const int used_bins = o.manhattan() ? std::max(1, bins / 2) : bins;
   std::vector<double> histogram(used_bins, 0.0);
-  for (int y = 0; y < gray.rows; ++y) {
+  for (int y = 0; y < dx.rows; ++y) {
     const float* gx = dx.ptr<float>(y);
     const float* gy = dy.ptr<float>(y);
-    for (int x = 0; x < gray.cols; ++x) {
+    for (int x = 0; x < dx.cols; ++x) {
       const double magnitude = std::hypot(gx[x], gy[x]);
       if (!(magnitude > 0)) continue;
       double angle = std::atan2(gy[x], gx[x]) * 180.0 / kPi;  // (-180, 180]
@@ -92,13 +136,13 @@ std::vector<double> DominantOrientations(const cv::Mat& gray, const proto::Inter
 
 // Offsets (along the normal (-sin a, cos a)) of the wall lines of orientation `angle_deg`: the
 // peaks of the projection of the wall pixels, as method-notes.md describes.
-std::vector<double> ProjectionPeaks(const std::vector<Point>& wall_pixels, double angle_deg,
+std::vector<double> ProjectionPeaks(const std::vector<WallPixel>& wall_pixels, double angle_deg,
                                     double lo, double hi, const proto::InterpreterOptions& o) {
   const double a = angle_deg * kPi / 180.0;
   const double nx = -std::sin(a), ny = std::cos(a);
   const int n = static_cast<int>(std::ceil(hi - lo)) + 1;
   std::vector<double> projection(n, 0.0);
-  for (const Point& p : wall_pixels) {
+  for (const WallPixel& p : wall_pixels) {
     const int bin = static_cast<int>(std::lround(nx * p.x + ny * p.y - lo));
     if (bin >= 0 && bin < n) projection[bin] += 1.0;
   }
@@ -137,12 +181,12 @@ std::vector<double> ProjectionPeaks(const std::vector<Point>& wall_pixels, doubl
   return offsets;
 }
 
-std::vector<Point> WallPixels(const cv::Mat& gray, uint32_t wall_below) {
-  std::vector<Point> out;
+std::vector<WallPixel> WallPixels(const cv::Mat& gray, uint32_t wall_below) {
+  std::vector<WallPixel> out;
   for (int y = 0; y < gray.rows; ++y) {
     const uint8_t* row = gray.ptr<uint8_t>(y);
     for (int x = 0; x < gray.cols; ++x) {
-      if (row[x] < wall_below) out.push_back({double(x), double(y)});
+      if (row[x] < wall_below) out.push_back({x, y});
     }
   }
   return out;
@@ -150,7 +194,7 @@ std::vector<Point> WallPixels(const cv::Mat& gray, uint32_t wall_below) {
 
 // The wall lines: peaks of the projections along each dominant orientation, clipped to the
 // image rectangle grown by the margin.
-std::vector<Segment> DetectLines(const std::vector<Point>& wall_pixels, int width, int height,
+std::vector<Segment> DetectLines(const std::vector<WallPixel>& wall_pixels, int width, int height,
                                  const std::vector<double>& orientations,
                                  const proto::InterpreterOptions& o) {
   std::vector<Segment> lines;
@@ -177,7 +221,7 @@ std::vector<Segment> DetectLines(const std::vector<Point>& wall_pixels, int widt
 // Mean of the normalized distance image over the pixels within `radius` of the segment
 // (sampled on a 1 px lattice along and across it). Pixels outside the image count as 0:
 // beyond the map there is no open space.
-double MeanDistanceAlong(const cv::Mat& distance, const Segment& s, double radius) {
+double MeanDistanceAlong(const DistanceImage& distance, const Segment& s, double radius) {
   const double dx = s.b.x - s.a.x, dy = s.b.y - s.a.y;
   const double length = std::hypot(dx, dy);
   if (!(length > 0)) return 0;
@@ -191,47 +235,41 @@ double MeanDistanceAlong(const cv::Mat& distance, const Segment& s, double radiu
       const int x = static_cast<int>(std::lround(s.a.x + t * ux - k * uy));
       const int y = static_cast<int>(std::lround(s.a.y + t * uy + k * ux));
       ++count;
-      if (x >= 0 && y >= 0 && x < distance.cols && y < distance.rows) sum += distance.at<float>(y, x);
+      sum += distance.at(x, y);
     }
   }
   return count ? sum / count : 0;
 }
 
-// Draws every face into a label image (larger faces first, so that faces inside holes of
-// others overwrite them) and counts, per face, its in-image pixels and its occupied ones.
-void FaceOccupancy(const std::vector<Polygon>& faces, const cv::Mat& gray, uint32_t occupied_below,
-                   std::vector<double>* occupancy) {
-  constexpr int kShift = 4;  // fixed-point sub-pixel precision of fillPoly
-  cv::Mat labels(gray.rows, gray.cols, CV_32S, cv::Scalar(-1));
-  std::vector<int> order(faces.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::vector<double> areas(faces.size());
-  for (size_t i = 0; i < faces.size(); ++i) areas[i] = SignedArea(faces[i]);
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return areas[a] > areas[b]; });
-  for (int i : order) {
-    std::vector<cv::Point> pts;
-    for (const Point& p : faces[i]) {
-      pts.emplace_back(static_cast<int>(std::lround(p.x * (1 << kShift))),
-                       static_cast<int>(std::lround(p.y * (1 << kShift))));
+// Occupancy of a face over its in-image pixels (pixel centers inside its outer boundary), by
+// scanlines; 1 when the face covers no pixel of the image (beyond the map nothing is free).
+double FaceOccupancy(const Polygon& polygon, const cv::Mat& gray, uint32_t occupied_below) {
+  double y_min = 1e300, y_max = -1e300;
+  for (const Point& p : polygon) y_min = std::min(y_min, p.y), y_max = std::max(y_max, p.y);
+  const int y0 = std::max(0, static_cast<int>(std::ceil(y_min)));
+  const int y1 = std::min(gray.rows - 1, static_cast<int>(std::floor(y_max)));
+  long inside = 0, occupied = 0;
+  std::vector<double> crossings;
+  const size_t n = polygon.size();
+  for (int y = y0; y <= y1; ++y) {
+    crossings.clear();
+    for (size_t i = 0; i < n; ++i) {
+      const Point& a = polygon[i];
+      const Point& b = polygon[(i + 1) % n];
+      if ((a.y <= y && y < b.y) || (b.y <= y && y < a.y)) {
+        crossings.push_back(a.x + (y - a.y) * (b.x - a.x) / (b.y - a.y));
+      }
     }
-    const cv::Point* data = pts.data();
-    const int n = static_cast<int>(pts.size());
-    cv::fillPoly(labels, &data, &n, 1, cv::Scalar(i), cv::LINE_8, kShift);
-  }
-  std::vector<long> inside(faces.size(), 0), occupied(faces.size(), 0);
-  for (int y = 0; y < gray.rows; ++y) {
-    const int* l = labels.ptr<int>(y);
-    const uint8_t* g = gray.ptr<uint8_t>(y);
-    for (int x = 0; x < gray.cols; ++x) {
-      if (l[x] < 0) continue;
-      ++inside[l[x]];
-      if (g[x] < occupied_below) ++occupied[l[x]];
+    std::sort(crossings.begin(), crossings.end());
+    const uint8_t* row = gray.ptr<uint8_t>(y);
+    for (size_t k = 0; k + 1 < crossings.size(); k += 2) {
+      const int xa = std::max(0, static_cast<int>(std::ceil(crossings[k])));
+      const int xb = std::min(gray.cols - 1, static_cast<int>(std::floor(crossings[k + 1])));
+      for (int x = xa; x <= xb; ++x) occupied += row[x] < occupied_below ? 1 : 0;
+      inside += std::max(0, xb - xa + 1);
     }
   }
-  occupancy->assign(faces.size(), 1.0);
-  for (size_t i = 0; i < faces.size(); ++i) {
-    if (inside[i] > 0) (*occupancy)[i] = double(occupied[i]) / inside[i];
-  }
+  return inside > 0 ? double(occupied) / inside : 1.0;
 }
 
 // A point inside the face: the vertex mean when it is inside, otherwise the point of the face's
@@ -262,14 +300,14 @@ Point InteriorPoint(const Polygon& polygon) {
 
 // One point per cell of a `spacing` grid holding wall pixels: the mean of those pixels. Thin
 // (layout) and thick (sensor) walls both become a line of points about `spacing` apart.
-std::vector<Point> SampleWallPoints(const std::vector<Point>& wall_pixels, int width, int height,
+std::vector<Point> SampleWallPoints(const std::vector<WallPixel>& wall_pixels, int width, int height,
                                     double spacing) {
   const int cell = std::max(1, static_cast<int>(spacing));
   const int cw = (width + cell - 1) / cell, ch = (height + cell - 1) / cell;
   std::vector<double> sx(size_t(cw) * ch, 0), sy(size_t(cw) * ch, 0);
   std::vector<int> count(size_t(cw) * ch, 0);
-  for (const Point& p : wall_pixels) {
-    const size_t c = size_t(int(p.y) / cell) * cw + int(p.x) / cell;
+  for (const WallPixel& p : wall_pixels) {
+    const size_t c = size_t(p.y / cell) * cw + p.x / cell;
     sx[c] += p.x, sy[c] += p.y, ++count[c];
   }
   std::vector<Point> out;
@@ -290,7 +328,7 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
     throw Error(Error::Kind::kInput, "map image has inconsistent size");
   }
   const cv::Mat gray = AsMat(map);
-  const std::vector<Point> wall_pixels = WallPixels(gray, o.wall_below());
+  const std::vector<WallPixel> wall_pixels = WallPixels(gray, o.wall_below());
   arrangement.wall_points =
       SampleWallPoints(wall_pixels, map.width, map.height, o.wall_point_spacing());
   if (wall_pixels.empty()) return arrangement;
@@ -300,25 +338,25 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
       DetectLines(wall_pixels, map.width, map.height, arrangement.orientations_deg, o);
   if (arrangement.lines.size() < 4) return arrangement;  // cannot enclose a region
 
-  const cv::Mat distance = NormalizedDistanceImage(gray, o);
+  const DistanceImage distance = NormalizedDistanceImage(gray, o);
   const double radius = o.prune_edge_radius(), threshold = o.prune_distance_threshold();
   const internal::Subdivision subdivision =
       internal::BuildSubdivision(arrangement.lines, [&](const Segment& edge) {
         return MeanDistanceAlong(distance, edge, radius) > threshold;
       });
 
-  std::vector<double> occupancy;
-  FaceOccupancy(subdivision.faces, gray, o.occupied_below(), &occupancy);
   std::vector<int> kept_index(subdivision.faces.size(), -1);
   double kept_area = 0;
   for (size_t i = 0; i < subdivision.faces.size(); ++i) {
     const Polygon& polygon = subdivision.faces[i];
-    if (polygon.size() < 3 || occupancy[i] >= o.max_face_occupancy()) continue;
+    if (polygon.size() < 3) continue;
+    const double face_occupancy = FaceOccupancy(polygon, gray, o.occupied_below());
+    if (face_occupancy >= o.max_face_occupancy()) continue;
     Face face;
     face.polygon = polygon;
     face.area = SignedArea(polygon);
     if (!(face.area > 0)) continue;
-    face.occupancy = occupancy[i];
+    face.occupancy = face_occupancy;
     face.ombb = internal::OrientedMinimumBoundingBox(polygon);
     face.center = o.center() == proto::InterpreterOptions::INTERIOR_POINT ? InteriorPoint(polygon)
                                                                           : VertexMean(polygon);
