@@ -1,0 +1,23 @@
+// Runs the real `mapalign` binary and captures what it prints.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace mapalign::testing {
+
+struct CommandResult {
+  int exit_code = -1;  // -1 when killed by a signal (a crash)
+  std::string out;
+  std::string err;
+};
+
+// Runs MAPALIGN_BIN_DIR/mapalign with `args` (each passed as one word, no shell expansion).
+CommandResult RunMapalign(const std::vector<std::string>& args);
+
+// A fresh directory under the temp dir for one test's files.
+std::string TempDir(const std::string& name);
+
+std::string ReadFile(const std::string& path);
+
+}  // namespace mapalign::testing

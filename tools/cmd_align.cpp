@@ -1,0 +1,54 @@
+// `mapalign align SRC DST`: the embedded pipeline on two map files, one JSON object out.
+#include <chrono>
+#include <cstdio>
+#include <memory>
+
+#include "mapalign/coordinator.h"
+#include "mapalign/interpreter.h"
+#include "overlay.h"
+#include "result_json.h"
+#include "subcommand.h"
+
+namespace mapalign::cli {
+namespace {
+
+struct AlignFlags {
+  std::string src, dst, config, json, overlay;
+  int threads = -1;
+};
+
+int RunAlign(const AlignFlags& f) {
+  const proto::AlignOptions options = LoadConfig(f.config, f.threads);
+  const auto start = std::chrono::steady_clock::now();
+  const uint64_t max_pixels = options.interpreter().max_pixels();
+  const MapImage src = LoadMap(f.src, max_pixels);
+  const MapImage dst = LoadMap(f.dst, max_pixels);
+  AlignmentResult result = Align(src, dst, options);
+  // Total includes loading the two files.
+  result.times.total_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  const std::string json = AlignmentJson(result, f.src, f.dst);
+  std::printf("%s\n", json.c_str());
+  std::fflush(stdout);
+  if (!f.json.empty()) WriteTextFile(f.json, json + "\n");
+  if (!f.overlay.empty()) WriteOverlayPng(src, dst, result, f.overlay);
+  return result.aligned ? kExitOk : kExitNoAlignment;
+}
+
+Runner SetupAlign(CLI::App* cmd) {
+  auto f = std::make_shared<AlignFlags>();
+  cmd->add_option("SRC", f->src, "source map (PNG/PGM)")->required();
+  cmd->add_option("DST", f->dst, "destination map (PNG/PGM)")->required();
+  cmd->add_option("--config", f->config, "text-format options (configs/default.textproto)");
+  cmd->add_option("--json", f->json, "also write the JSON result to this file");
+  cmd->add_option("--overlay", f->overlay, "write a PNG of the warped source over the destination");
+  cmd->add_option("--threads", f->threads, "scorer threads (0 = all cores); overrides the config")
+      ->check(CLI::Range(0, 256));
+  return [f] { return RunAlign(*f); };
+}
+
+}  // namespace
+
+MAPALIGN_REGISTER_SUBCOMMAND(align, "align SRC to DST; prints one JSON object", SetupAlign);
+
+}  // namespace mapalign::cli

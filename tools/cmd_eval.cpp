@@ -1,0 +1,134 @@
+// `mapalign eval --gt GT.json`: aligns every selected ground-truth pair, each map interpreted
+// once, writes results.jsonl for evaluate.py and prints evaluate.py's table.
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <memory>
+
+#include "evaluation.h"
+#include "mapalign/coordinator.h"
+#include "mapalign/interpreter.h"
+#include "result_json.h"
+#include "subcommand.h"
+
+namespace mapalign::cli {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct EvalFlags {
+  std::string gt, pairs = "all", out, config;
+  int threads = -1;
+  bool quiet = false;
+};
+
+double SecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+int RunEval(const EvalFlags& f) {
+  const proto::AlignOptions options = LoadConfig(f.config, f.threads);
+  const GroundTruth gt = LoadGroundTruth(f.gt);
+  const std::vector<GtPair> pairs = SelectPairs(gt, f.pairs);
+  if (pairs.empty()) throw Error(Error::Kind::kInput, f.gt + ": no pair of kind " + f.pairs);
+
+  std::unique_ptr<std::ofstream> out;
+  if (!f.out.empty()) {
+    out = std::make_unique<std::ofstream>(f.out, std::ios::binary | std::ios::trunc);
+    if (!*out) throw Error(Error::Kind::kInput, f.out + ": cannot open for writing");
+  }
+  const bool progress = isatty(fileno(stderr));
+
+  std::map<std::string, Arrangement> cache;
+  std::vector<double> interpret_seconds;
+  auto arrangement = [&](const std::string& name) -> const Arrangement& {
+    auto it = cache.find(name);
+    if (it != cache.end()) return it->second;
+    const auto start = Clock::now();
+    const MapImage map = LoadMap(gt.MapPath(name), options.interpreter().max_pixels());
+    Arrangement a = Interpret(map, options.interpreter());
+    interpret_seconds.push_back(SecondsSince(start));
+    return cache.emplace(name, std::move(a)).first->second;
+  };
+
+  std::vector<Verdict> verdicts;
+  std::vector<double> pair_seconds;
+  std::string slowest;
+  for (size_t k = 0; k < pairs.size(); ++k) {
+    const GtPair& p = pairs[k];
+    if (progress) {
+      std::fprintf(stderr, "\r\033[K[%zu/%zu] %s -> %s", k + 1, pairs.size(), p.src.c_str(),
+                   p.dst.c_str());
+      std::fflush(stderr);
+    }
+    const Arrangement& src = arrangement(p.src);
+    const Arrangement& dst = arrangement(p.dst);
+    const auto start = Clock::now();
+    const AlignmentResult r = AlignArrangements(src, dst, options);
+    const double seconds = SecondsSince(start);
+    if (pair_seconds.empty() ||
+        seconds > *std::max_element(pair_seconds.begin(), pair_seconds.end())) {
+      slowest = p.src + "->" + p.dst;
+    }
+    pair_seconds.push_back(seconds);
+    std::optional<Transform> estimate;
+    if (r.aligned) estimate = r.transform;
+    verdicts.push_back(Judge(p, estimate));
+    if (out) {
+      *out << "{\"src\":" << JsonString(p.src) << ",\"dst\":" << JsonString(p.dst)
+           << ",\"matrix\":" << (r.aligned ? MatrixJson(r.transform) : "null")
+           << ",\"score\":" << JsonNumber(r.score) << ",\"seconds\":" << JsonNumber(seconds)
+           << "}\n";
+      out->flush();
+    }
+  }
+  if (progress) std::fprintf(stderr, "\r\033[K");
+  if (out) {
+    out->close();
+    if (!*out) throw Error(Error::Kind::kInput, f.out + ": write failed");
+  }
+
+  char extra[512];
+  std::snprintf(extra, sizeof(extra),
+                "seconds per pair (maps interpreted once): median %.3f, max %.3f (%s); "
+                "interpretation per map: median %.3f, max %.3f (%zu maps)\n",
+                Median(pair_seconds), *std::max_element(pair_seconds.begin(), pair_seconds.end()),
+                slowest.c_str(), Median(interpret_seconds),
+                interpret_seconds.empty()
+                    ? 0.0
+                    : *std::max_element(interpret_seconds.begin(), interpret_seconds.end()),
+                interpret_seconds.size());
+  std::fputs(Report(verdicts, f.quiet, extra).c_str(), stdout);
+  return kExitOk;
+}
+
+Runner SetupEval(CLI::App* cmd) {
+  auto f = std::make_shared<EvalFlags>();
+  cmd->add_option("--gt", f->gt, "ground truth (e.g. /work/shared/halmstad/gt.json)")->required();
+  cmd->add_option("--pairs", f->pairs, "which pairs")
+      ->check(CLI::IsMember({"sensor-layout", "sensor-sensor", "all"}));
+  cmd->add_option("--out", f->out, "write results.jsonl lines {src, dst, matrix} here");
+  cmd->add_option("--config", f->config, "text-format options (configs/default.textproto)");
+  cmd->add_option("--threads", f->threads, "scorer threads (0 = all cores); overrides the config")
+      ->check(CLI::Range(0, 256));
+  cmd->add_flag("--quiet", f->quiet, "no per-pair lines, only the table");
+  return [f] { return RunEval(*f); };
+}
+
+}  // namespace
+
+MAPALIGN_REGISTER_SUBCOMMAND(eval, "align every ground-truth pair and print the success table",
+                             SetupEval);
+
+}  // namespace mapalign::cli

@@ -1,0 +1,43 @@
+// `mapalign interpret MAP`: the arrangement of one map as JSON (and a PNG to look at).
+#include <cstdio>
+#include <memory>
+
+#include "mapalign/interpreter.h"
+#include "result_json.h"
+#include "subcommand.h"
+
+namespace mapalign::cli {
+namespace {
+
+struct InterpretFlags {
+  std::string map, config, json, png;
+};
+
+int RunInterpret(const InterpretFlags& f) {
+  const proto::AlignOptions options = LoadConfig(f.config, -1);
+  const MapImage map = LoadMap(f.map, options.interpreter().max_pixels());
+  const Arrangement arrangement = Interpret(map, options.interpreter());
+  const std::string json = ArrangementJson(arrangement, f.map);
+  std::printf("%s\n", json.c_str());
+  std::fflush(stdout);
+  if (!f.json.empty()) WriteTextFile(f.json, json + "\n");
+  if (!f.png.empty()) WriteArrangementPng(map, arrangement, f.png);
+  return kExitOk;
+}
+
+Runner SetupInterpret(CLI::App* cmd) {
+  auto f = std::make_shared<InterpretFlags>();
+  cmd->add_option("MAP", f->map, "map (PNG/PGM)")->required();
+  cmd->add_option("--config", f->config, "text-format options (configs/default.textproto)");
+  cmd->add_option("--json", f->json, "also write the JSON arrangement to this file");
+  cmd->add_option("--png", f->png, "write a picture of the faces and walls");
+  return [f] { return RunInterpret(*f); };
+}
+
+}  // namespace
+
+MAPALIGN_REGISTER_SUBCOMMAND(interpret,
+                             "interpret MAP into regions; prints the arrangement as JSON",
+                             SetupInterpret);
+
+}  // namespace mapalign::cli

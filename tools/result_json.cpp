@@ -1,0 +1,129 @@
+#include "result_json.h"
+
+#include <cmath>
+#include <cstdio>
+
+namespace mapalign::cli {
+namespace {
+
+std::string PointJson(const Point& p) {
+  return "[" + JsonNumber(p.x) + "," + JsonNumber(p.y) + "]";
+}
+
+std::string SegmentJson(const Segment& s) {
+  return "[" + JsonNumber(s.a.x) + "," + JsonNumber(s.a.y) + "," + JsonNumber(s.b.x) + "," +
+         JsonNumber(s.b.y) + "]";
+}
+
+template <typename T, typename F>
+std::string ArrayJson(const T& items, F item_json) {
+  std::string out = "[";
+  bool first = true;
+  for (const auto& item : items) {
+    if (!first) out += ",";
+    first = false;
+    out += item_json(item);
+  }
+  return out + "]";
+}
+
+}  // namespace
+
+std::string JsonNumber(double value) {
+  if (!std::isfinite(value)) return "null";
+  char buffer[40];
+  std::snprintf(buffer, sizeof(buffer), "%.17g", value);
+  return buffer;
+}
+
+std::string JsonString(const std::string& text) {
+  std::string out = "\"";
+  for (const char c : text) {
+    switch (c) {
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
+      case '\r':
+        out += "\\r";
+        break;
+      default:
+        if (static_cast<unsigned char>(c) < 0x20) {
+          char buffer[8];
+          std::snprintf(buffer, sizeof(buffer), "\\u%04x", c);
+          out += buffer;
+        } else {
+          out += c;
+        }
+    }
+  }
+  return out + "\"";
+}
+
+std::string MatrixJson(const Transform& t) {
+  const auto& m = t.m;
+  return "[[" + JsonNumber(m[0]) + "," + JsonNumber(m[1]) + "," + JsonNumber(m[2]) + "],[" +
+         JsonNumber(m[3]) + "," + JsonNumber(m[4]) + "," + JsonNumber(m[5]) + "],[0,0,1]]";
+}
+
+std::string AlignmentJson(const AlignmentResult& r, const std::string& src_path,
+                          const std::string& dst_path) {
+  std::string out = "{";
+  out += "\"status\":" + JsonString(r.aligned ? "ok" : "no_alignment");
+  out += ",\"reason\":" + JsonString(r.reason);
+  out += ",\"src\":" + JsonString(src_path);
+  out += ",\"dst\":" + JsonString(dst_path);
+  if (r.aligned) {
+    const Similarity s = ToSimilarity(r.transform);
+    out += ",\"matrix\":" + MatrixJson(r.transform);
+    out += ",\"similarity\":{\"scale\":" + JsonNumber(s.scale) +
+           ",\"rotation_deg\":" + JsonNumber(s.rotation_deg) + ",\"tx\":" + JsonNumber(s.tx) +
+           ",\"ty\":" + JsonNumber(s.ty) + "}";
+  } else {
+    out += ",\"matrix\":null,\"similarity\":null";
+  }
+  out += ",\"score\":" + JsonNumber(r.score);
+  out += ",\"hypothesis_id\":" + std::to_string(r.hypothesis_id);
+  out += ",\"hypotheses\":{\"generated\":" + std::to_string(r.hypotheses_generated) +
+         ",\"kept\":" + std::to_string(r.hypotheses_kept) +
+         ",\"scored\":" + std::to_string(r.hypotheses_scored) + "}";
+  out += ",\"faces\":{\"src\":" + std::to_string(r.src_faces) +
+         ",\"dst\":" + std::to_string(r.dst_faces) + "}";
+  const StageTimes& t = r.times;
+  out += ",\"times_ms\":{\"interpret_src\":" + JsonNumber(t.interpret_src_ms) +
+         ",\"interpret_dst\":" + JsonNumber(t.interpret_dst_ms) +
+         ",\"hypothesize\":" + JsonNumber(t.hypothesize_ms) +
+         ",\"score\":" + JsonNumber(t.score_ms) + ",\"select\":" + JsonNumber(t.select_ms) +
+         ",\"total\":" + JsonNumber(t.total_ms) + "}";
+  return out + "}";
+}
+
+std::string ArrangementJson(const Arrangement& a, const std::string& map_path) {
+  std::string out = "{";
+  out += "\"map\":" + JsonString(map_path);
+  out += ",\"width\":" + std::to_string(a.image_width);
+  out += ",\"height\":" + std::to_string(a.image_height);
+  out += ",\"orientations_deg\":" + ArrayJson(a.orientations_deg, JsonNumber);
+  out += ",\"lines\":" + ArrayJson(a.lines, SegmentJson);
+  out += ",\"walls\":" + ArrayJson(a.walls, SegmentJson);
+  out += ",\"faces\":" + ArrayJson(a.faces, [](const Face& f) {
+           return "{\"polygon\":" + ArrayJson(f.polygon, PointJson) +
+                  ",\"area\":" + JsonNumber(f.area) + ",\"occupancy\":" + JsonNumber(f.occupancy) +
+                  ",\"center\":" + PointJson(f.center) +
+                  ",\"ombb\":" + ArrayJson(f.ombb, PointJson) +
+                  ",\"weight\":" + JsonNumber(f.area_weight) + ",\"neighbors\":" +
+                  ArrayJson(f.neighbors, [](int n) { return std::to_string(n); }) + "}";
+         });
+  out += ",\"wall_points\":" + std::to_string(a.wall_points.size());
+  return out + "}";
+}
+
+}  // namespace mapalign::cli
