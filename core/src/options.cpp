@@ -36,6 +36,7 @@ proto::AlignOptions DefaultOptions() {
   in->set_wall_point_spacing(4);
   in->set_orientation_downsample(4);
   in->set_distance_downsample(1);
+  in->set_orientation_refine_deg(1.0);
 
   auto* hy = o.mutable_hypothesizer();
   hy->set_max_axis_scale_mismatch(0.3);
@@ -129,6 +130,8 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
           "interpreter.orientation_downsample", "must be in [1, 16]");
   Require(in.distance_downsample() >= 1 && in.distance_downsample() <= 16, where,
           "interpreter.distance_downsample", "must be in [1, 16]");
+  Require(in.orientation_refine_deg() >= 0 && in.orientation_refine_deg() <= 45, where,
+          "interpreter.orientation_refine_deg", "must be in [0, 45]");
 
   const auto& hy = o.hypothesizer();
   Require(hy.max_axis_scale_mismatch() > 0, where, "hypothesizer.max_axis_scale_mismatch", "must be > 0");

@@ -2,6 +2,7 @@
 // the arrangement itself is built in arrangement.cpp (the only CGAL file).
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -132,6 +133,45 @@ std::vector<double> DominantOrientations(const cv::Mat& gray, const proto::Inter
   const double first = (best + 0.5) * range / used_bins;
   if (o.manhattan()) return {first, first + 90.0};
   return {first};
+}
+
+// Sharpness of the wall projections at `angle_deg` (and at +90 degrees when Manhattan): the sum
+// of squared 1 px bin counts, largest when the walls are exactly parallel to the projection.
+double ProjectionSharpness(const std::vector<WallPixel>& wall_pixels, double angle_deg, bool manhattan,
+                           std::vector<int>* bins) {
+  double total = 0;
+  for (int k = 0; k < (manhattan ? 2 : 1); ++k) {
+    const double a = (angle_deg + 90.0 * k) * kPi / 180.0;
+    const double nx = -std::sin(a), ny = std::cos(a);
+    int lo = std::numeric_limits<int>::max(), hi = std::numeric_limits<int>::min();
+    for (const WallPixel& p : wall_pixels) {
+      const int b = static_cast<int>(std::lround(nx * p.x + ny * p.y));
+      lo = std::min(lo, b), hi = std::max(hi, b);
+    }
+    bins->assign(size_t(hi - lo) + 1, 0);
+    for (const WallPixel& p : wall_pixels) ++(*bins)[std::lround(nx * p.x + ny * p.y) - lo];
+    for (int c : *bins) total += double(c) * c;
+  }
+  return total;
+}
+
+// The histogram's angle is only as fine as its blurred, shrunk image allows: search +-range
+// around it for the sharpest projections, coarse to fine (a deviation from the reference).
+double RefineOrientation(const std::vector<WallPixel>& wall_pixels, double coarse_deg, double range,
+                         bool manhattan) {
+  std::vector<int> bins;
+  double best = coarse_deg;
+  double best_value = ProjectionSharpness(wall_pixels, best, manhattan, &bins);
+  for (double step : {range / 4, range / 20}) {
+    const double centre = best;
+    for (int k = -4; k <= 4; ++k) {
+      if (k == 0) continue;
+      const double angle = centre + k * step;
+      const double value = ProjectionSharpness(wall_pixels, angle, manhattan, &bins);
+      if (value > best_value) best_value = value, best = angle;
+    }
+  }
+  return best;
 }
 
 // Offsets (along the normal (-sin a, cos a)) of the wall lines of orientation `angle_deg`: the
@@ -334,6 +374,13 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
   if (wall_pixels.empty()) return arrangement;
 
   arrangement.orientations_deg = DominantOrientations(gray, o);
+  if (!arrangement.orientations_deg.empty() && o.orientation_refine_deg() > 0) {
+    const double refined = RefineOrientation(wall_pixels, arrangement.orientations_deg[0],
+                                             o.orientation_refine_deg(), o.manhattan());
+    const double normalized = std::fmod(refined + 180.0, 180.0);
+    arrangement.orientations_deg = o.manhattan() ? std::vector<double>{normalized, normalized + 90.0}
+                                                 : std::vector<double>{normalized};
+  }
   arrangement.lines =
       DetectLines(wall_pixels, map.width, map.height, arrangement.orientations_deg, o);
   if (arrangement.lines.size() < 4) return arrangement;  // cannot enclose a region

@@ -1,0 +1,129 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "floor_plan.h"
+#include "mapalign/interpreter.h"
+#include "mapalign/options.h"
+
+namespace mapalign {
+namespace {
+
+proto::InterpreterOptions Options() { return DefaultOptions().interpreter(); }
+
+double Distance(Point a, Point b) { return std::hypot(a.x - b.x, a.y - b.y); }
+
+TEST(InterpreterTest, TwoRoomPlanGivesTwoRoomFacesAfterPruning) {
+  const testing::FloorPlan plan = testing::TwoRoomPlan();
+  const Arrangement a = Interpret(testing::Draw(plan), Options());
+  ASSERT_EQ(a.faces.size(), plan.rooms.size());
+  // Each room is one face whose box matches the room (walls are a few pixels thick; the lines
+  // run along the wall centres, so allow the wall thickness).
+  for (const testing::Rect& room : plan.rooms) {
+    const Point centre{(room.x0 + room.x1) / 2.0, (room.y0 + room.y1) / 2.0};
+    int matches = 0;
+    for (const Face& f : a.faces) {
+      if (Contains(f.polygon, centre)) {
+        ++matches;
+        const double room_area = double(room.x1 - room.x0) * (room.y1 - room.y0);
+        EXPECT_NEAR(f.area, room_area, 0.15 * room_area);
+        EXPECT_LT(f.occupancy, 0.5);
+      }
+    }
+    EXPECT_EQ(matches, 1) << "room at " << room.x0 << "," << room.y0;
+  }
+  double total_weight = 0;
+  for (const Face& f : a.faces) total_weight += f.area_weight;
+  EXPECT_NEAR(total_weight, 1.0, 1e-12);
+  // The two rooms share a wall: they are neighbours.
+  EXPECT_EQ(a.faces[0].neighbors, std::vector<int>{1});
+  EXPECT_EQ(a.faces[1].neighbors, std::vector<int>{0});
+}
+
+TEST(InterpreterTest, WithoutPruningOpenSpaceSplitsRooms) {
+  // Pruning is what merges the pieces a room is cut into by lines of other walls.
+  proto::InterpreterOptions no_pruning = Options();
+  no_pruning.set_prune_distance_threshold(1e9);
+  const testing::FloorPlan plan = testing::OfficePlan();
+  const Arrangement pruned = Interpret(testing::Draw(plan), Options());
+  const Arrangement unpruned = Interpret(testing::Draw(plan), no_pruning);
+  EXPECT_GT(unpruned.faces.size(), pruned.faces.size());
+  EXPECT_EQ(pruned.faces.size(), plan.rooms.size());
+}
+
+TEST(InterpreterTest, FindsDominantOrientationOfRotatedPlan) {
+  testing::Distortion d;
+  d.similarity = {1.0, 20.0, 120, -40};
+  d.width = 520;
+  d.height = 460;
+  const MapImage rotated = testing::Distort(testing::Draw(testing::OfficePlan()), d);
+  const Arrangement a = Interpret(rotated, Options());
+  ASSERT_EQ(a.orientations_deg.size(), 2u);
+  // Walls at 20 and 110 degrees (modulo 90 they are one orientation).
+  const double mod = std::fmod(a.orientations_deg[0], 90.0);
+  EXPECT_NEAR(mod, 20.0, 0.5);
+  EXPECT_NEAR(a.orientations_deg[1] - a.orientations_deg[0], 90.0, 1e-9);
+}
+
+TEST(InterpreterTest, FaceCentersAndBoxesAreConsistent) {
+  proto::InterpreterOptions interior = Options();
+  interior.set_center(proto::InterpreterOptions::INTERIOR_POINT);
+  const Arrangement a = Interpret(testing::Draw(testing::OfficePlan()), interior);
+  ASSERT_FALSE(a.faces.empty());
+  for (const Face& f : a.faces) {
+    EXPECT_TRUE(Contains(f.polygon, f.center));
+    const Polygon box(f.ombb.begin(), f.ombb.end());
+    EXPECT_GE(SignedArea(box), f.area - 1e-6);  // the box encloses the face
+    for (const Point& p : f.polygon) EXPECT_TRUE(Contains(box, p) || Distance(p, box[0]) < 1e-6);
+  }
+}
+
+TEST(InterpreterTest, WallPointsLieOnWalls) {
+  const MapImage map = testing::Draw(testing::TwoRoomPlan());
+  const Arrangement a = Interpret(map, Options());
+  ASSERT_GT(a.wall_points.size(), 50u);
+  for (const Point& p : a.wall_points) {
+    const int x = static_cast<int>(std::lround(p.x)), y = static_cast<int>(std::lround(p.y));
+    ASSERT_TRUE(x >= 0 && y >= 0 && x < map.width && y < map.height);
+    EXPECT_LT(map.at(x, y), 100) << p.x << "," << p.y;
+  }
+}
+
+TEST(InterpreterTest, DegenerateMapsGiveNoFacesAndNoError) {
+  MapImage tiny{1, 1, {255}};
+  EXPECT_TRUE(Interpret(tiny, Options()).faces.empty());
+  MapImage free_map{64, 48, std::vector<uint8_t>(64 * 48, 255)};
+  EXPECT_TRUE(Interpret(free_map, Options()).faces.empty());
+  MapImage occupied{64, 48, std::vector<uint8_t>(64 * 48, 0)};
+  EXPECT_TRUE(Interpret(occupied, Options()).faces.empty());
+  MapImage unknown{64, 48, std::vector<uint8_t>(64 * 48, 127)};
+  EXPECT_TRUE(Interpret(unknown, Options()).faces.empty());
+}
+
+TEST(InterpreterTest, InconsistentImageIsAnInputError) {
+  MapImage broken{10, 10, std::vector<uint8_t>(5, 0)};
+  try {
+    Interpret(broken, Options());
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), Error::Kind::kInput);
+  }
+}
+
+TEST(InterpreterTest, SameMapGivesIdenticalArrangement) {
+  const MapImage map = testing::Draw(testing::OfficePlan());
+  const Arrangement a = Interpret(map, Options()), b = Interpret(map, Options());
+  ASSERT_EQ(a.faces.size(), b.faces.size());
+  for (size_t i = 0; i < a.faces.size(); ++i) {
+    ASSERT_EQ(a.faces[i].polygon.size(), b.faces[i].polygon.size());
+    for (size_t k = 0; k < a.faces[i].polygon.size(); ++k) {
+      EXPECT_EQ(a.faces[i].polygon[k].x, b.faces[i].polygon[k].x);
+      EXPECT_EQ(a.faces[i].polygon[k].y, b.faces[i].polygon[k].y);
+    }
+    EXPECT_EQ(a.faces[i].center.x, b.faces[i].center.x);
+    EXPECT_EQ(a.faces[i].area_weight, b.faces[i].area_weight);
+  }
+}
+
+}  // namespace
+}  // namespace mapalign

@@ -1,0 +1,87 @@
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "floor_plan.h"
+#include "mapalign/interpreter.h"
+
+namespace mapalign {
+namespace {
+
+namespace fs = std::filesystem;
+
+class LoadMapTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("mapalign_load_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  std::string Write(const std::string& name, const std::string& bytes) {
+    const std::string path = (dir_ / name).string();
+    std::ofstream(path, std::ios::binary) << bytes;
+    return path;
+  }
+
+  // The error message of LoadMap, which must be an input error naming the file.
+  std::string InputError(const std::string& path, uint64_t max_pixels = 50000000) {
+    try {
+      LoadMap(path, max_pixels);
+    } catch (const Error& e) {
+      EXPECT_EQ(e.kind(), Error::Kind::kInput);
+      EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+      return e.what();
+    }
+    ADD_FAILURE() << "no error for " << path;
+    return "";
+  }
+
+  fs::path dir_;
+};
+
+TEST_F(LoadMapTest, RoundTripsAGrayPng) {
+  const MapImage map = testing::Draw(testing::TwoRoomPlan());
+  const std::string path = (dir_ / "plan.png").string();
+  testing::WritePng(map, path);
+  const MapImage loaded = LoadMap(path, 50000000);
+  EXPECT_EQ(loaded.width, map.width);
+  EXPECT_EQ(loaded.height, map.height);
+  EXPECT_EQ(loaded.pixels, map.pixels);
+}
+
+TEST_F(LoadMapTest, ReadsPgm) {
+  const std::string path = Write("m.pgm", std::string("P5\n# comment\n3 2\n255\n") +
+                                              std::string("\x00\x7f\xff\xff\x7f\x00", 6));
+  const MapImage m = LoadMap(path, 100);
+  EXPECT_EQ(m.width, 3);
+  EXPECT_EQ(m.height, 2);
+  EXPECT_EQ(m.pixels, (std::vector<uint8_t>{0, 127, 255, 255, 127, 0}));
+}
+
+TEST_F(LoadMapTest, RejectsBadFilesNamingThem) {
+  EXPECT_NE(InputError((dir_ / "missing.png").string()).find("no such file"), std::string::npos);
+  EXPECT_NE(InputError(Write("empty.png", "")).find("empty"), std::string::npos);
+  EXPECT_NE(InputError(Write("text.png", "hello, not an image")).find("not a PNG"), std::string::npos);
+  InputError(dir_.string());  // a directory
+  // A valid PNG signature and IHDR, then garbage.
+  std::string png("\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR\0\0\0\x10\0\0\0\x10\x08\0\0\0\0garbage", 37);
+  InputError(Write("corrupt.png", png));
+}
+
+TEST_F(LoadMapTest, RejectsHugeHeaderBeforeDecoding) {
+  // The header declares 100000 x 100000 pixels; the file is a few bytes, so an attempt to
+  // decode or allocate would fail differently. The message names the limit.
+  std::string png("\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR\0\x01\x86\xa0\0\x01\x86\xa0\x08\0\0\0\0", 33);
+  const std::string message = InputError(Write("huge.png", png));
+  EXPECT_NE(message.find("max_pixels"), std::string::npos) << message;
+  const std::string pgm = Write("huge.pgm", "P5 70000 70000 255\n");
+  EXPECT_NE(InputError(pgm).find("max_pixels"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace mapalign
