@@ -24,6 +24,8 @@ namespace {
 constexpr size_t kArrangementCache = 64;
 constexpr size_t kResultsKept = 1024;   // results late joiners can still read
 constexpr size_t kJobsRemembered = 4096;
+constexpr size_t kEarlyKept = 256;   // hypothesis batches that came before their request
+constexpr double kEarlyMs = 60000;
 
 struct WorkBatch {
   std::vector<Hypothesis> hypotheses;
@@ -172,7 +174,15 @@ class Coordinator {
       Log("job '" + r.job_id + "' from " + (r.client.empty() ? "?" : r.client) + ": " +
           job.src_key.ToString() + " -> " + job.dst_key.ToString());
       by_id_[r.job_id] = job.seq;
-      jobs_.emplace(job.seq, std::move(job));
+      Job& added = jobs_.emplace(job.seq, std::move(job)).first->second;
+      for (auto e = early_.begin(); e != early_.end();) {
+        if (e->second.job_id == r.job_id) {
+          Adopt(added, std::move(e->second));
+          e = early_.erase(e);
+        } else {
+          ++e;
+        }
+      }
     });
   }
 
@@ -202,21 +212,33 @@ class Coordinator {
       if (!FromWire(s, limits_, &b, &why)) return Drop(kHypothesesTopic, why);
       if (b.round != 0) return Drop(kHypothesesTopic, "batch of job '" + b.job_id + "': round " +
                                                           std::to_string(b.round) + " is not 0");
+      if (done_.count(b.job_id)) return;  // over
       auto j = by_id_.find(b.job_id);
-      if (j == by_id_.end()) return;  // not ours, or over
-      Job& job = jobs_.at(j->second);
-      if (job.round != 0 || job.plan) return;
-      if (b.src_map_id != job.src_key.map_id || b.src_version != job.src_key.version ||
-          b.dst_map_id != job.dst_key.map_id || b.dst_version != job.dst_key.version ||
-          b.interpreter_config != job.src_key.interpreter_config) {
-        return Drop(kHypothesesTopic, "batch of job '" + b.job_id + "' names other maps");
+      if (j == by_id_.end()) {
+        // The hypothesizer can be quicker than the request's way here: keep it for a while.
+        early_.emplace_back(NowMs(), std::move(b));
+        while (!early_.empty() &&
+               (early_.size() > kEarlyKept || NowMs() - early_.front().first > kEarlyMs)) {
+          early_.pop_front();
+        }
+        return;
       }
-      if (!job.generated_batches.empty() &&
-          job.generated_batches.begin()->second.batch_count != b.batch_count) {
-        return Drop(kHypothesesTopic, "batch of job '" + b.job_id + "': batch_count changed");
-      }
-      job.generated_batches[b.batch_index] = std::move(b);
+      Adopt(jobs_.at(j->second), std::move(b));
     });
+  }
+
+  void Adopt(Job& job, Batch b) {
+    if (job.round != 0 || job.plan) return;
+    if (b.src_map_id != job.src_key.map_id || b.src_version != job.src_key.version ||
+        b.dst_map_id != job.dst_key.map_id || b.dst_version != job.dst_key.version ||
+        b.interpreter_config != job.src_key.interpreter_config) {
+      return Drop(kHypothesesTopic, "batch of job '" + b.job_id + "' names other maps");
+    }
+    if (!job.generated_batches.empty() &&
+        job.generated_batches.begin()->second.batch_count != b.batch_count) {
+      return Drop(kHypothesesTopic, "batch of job '" + b.job_id + "': batch_count changed");
+    }
+    job.generated_batches[b.batch_index] = std::move(b);
   }
 
   void TakeScores() {
@@ -491,6 +513,7 @@ class Coordinator {
   std::set<std::string> done_;
   std::deque<std::string> done_order_;
   std::deque<std::string> result_keys_;
+  std::deque<std::pair<double, Batch>> early_;  // round-0 batches of jobs not yet requested
 };
 
 int Run(const Args& args) {

@@ -1,0 +1,217 @@
+#!/usr/bin/env python3
+"""Figures of the distributed pipeline (issue 3), printed one per line.
+
+  bench/pipeline_bench.py [--bin build/bin] [--halmstad ../shared/halmstad] [--domain 90]
+
+1. submit vs align on an F5 pair, processes warm (started, and warmed on another pair; the
+   pair measured is new to them, so nothing is served from a cache), then the same submit
+   again (arrangements cached by the interpreter).
+2. throughput over a batch of F5 pairs submitted together, 1 scorer vs 2 scorers, each scorer
+   single-threaded (scorer { threads: 1 }), a fresh pipeline for each.
+3. kill -9 of a scorer holding a batch -> the coordinator reassigns it: time from the kill to
+   the "lost" and "reassigned" log lines.
+Runs on loopback (configs/cyclonedds/loopback.xml); needs nothing but the built binaries.
+"""
+import argparse
+import datetime
+import os
+import re
+import signal
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+class Pipeline:
+    def __init__(self, bindir, domain, workdir, config, scorers, scorer_args=()):
+        self.bindir, self.domain, self.workdir = bindir, domain, workdir
+        self.procs = []
+        self.logs = {}
+        common = ["--domain", str(domain), "--config", config]
+        self.start("coordinator", ["mapalign-coordinator"] + common)
+        self.start("interpreter", ["mapalign-interpreter"] + common)
+        self.start("hypothesizer", ["mapalign-hypothesizer"] + common)
+        self.scorers = [self.start("scorer%d" % (i + 1),
+                                   ["mapalign-scorer"] + common + list(scorer_args))
+                        for i in range(scorers)]
+        self.wait_log("coordinator", "ready on domain", 1, 20)
+        for i in range(scorers):
+            self.wait_log("coordinator", "joined", i + 1, 20)
+
+    def start(self, name, argv):
+        path = os.path.join(self.workdir, "%s_%d.log" % (name, self.domain))
+        f = open(path, "w")
+        p = subprocess.Popen([os.path.join(self.bindir, argv[0])] + argv[1:],
+                             stdout=subprocess.DEVNULL, stderr=f)
+        self.procs.append(p)
+        self.logs[name] = path
+        return p
+
+    def log(self, name):
+        with open(self.logs[name]) as f:
+            return f.read()
+
+    def wait_log(self, name, text, count, timeout):
+        end = time.time() + timeout
+        while self.log(name).count(text) < count:
+            if time.time() > end:
+                raise RuntimeError("%s: no %r in time:\n%s" % (name, text, self.log(name)))
+            time.sleep(0.01)
+
+    def stop(self):
+        for p in self.procs:
+            if p.poll() is None:
+                p.send_signal(signal.SIGTERM)
+        for p in self.procs:
+            try:
+                p.wait(5)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+
+def run(argv, check=True):
+    start = time.time()
+    r = subprocess.run(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    took = time.time() - start
+    if check and r.returncode not in (0, 4):
+        raise RuntimeError("%s: exit %d: %s" % (" ".join(argv), r.returncode, r.stderr))
+    return took, r
+
+
+def without_times(json_text):
+    return re.sub(r'"times_ms":\{[^}]*\}', "", json_text)
+
+
+def log_time(line):
+    """Wall-clock seconds of a log line's HH:MM:SS.mmm stamp (today)."""
+    hms = line.split(" ", 1)[0]
+    t = datetime.datetime.strptime(hms, "%H:%M:%S.%f").time()
+    return datetime.datetime.combine(datetime.date.today(), t).timestamp()
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--bin", default=os.path.join(ROOT, "build", "bin"))
+    ap.add_argument("--halmstad", default=os.path.join(ROOT, "..", "shared", "halmstad"))
+    ap.add_argument("--domain", type=int, default=90)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--pairs", type=int, default=8, help="pairs in the throughput batch")
+    args = ap.parse_args()
+    os.environ["CYCLONEDDS_URI"] = "file://" + os.path.join(ROOT, "configs/cyclonedds/loopback.xml")
+    maps = os.path.join(args.halmstad, "maps", "F5")
+    if not os.path.exists(os.path.join(maps, "F5_layout.png")):
+        print("skipped: no F5 maps under", maps)
+        return 0
+    mapalign = os.path.join(args.bin, "mapalign")
+    work = tempfile.mkdtemp(prefix="mapalign_pipeline_bench_")
+    default_cfg = os.path.join(ROOT, "configs", "default.textproto")
+    single_cfg = os.path.join(work, "single_thread.textproto")
+    with open(single_cfg, "w") as f:
+        f.write("scorer { threads: 1 }\n")
+    domain = args.domain
+
+    # 1. submit vs align on one F5 pair.
+    src, dst = os.path.join(maps, "F5_01.png"), os.path.join(maps, "F5_layout.png")
+    align_times, align_out = [], None
+    for _ in range(args.repeats):
+        took, r = run([mapalign, "align", src, dst, "--config", default_cfg])
+        align_times.append(took)
+        align_out = r.stdout
+    pipe = Pipeline(args.bin, domain, work, default_cfg, 1)
+    try:
+        run([mapalign, "submit", os.path.join(maps, "F5_02.png"), os.path.join(maps, "F5_03.png"),
+             "--domain", str(domain), "--config", default_cfg])  # warm-up on another pair
+        fresh, cached = [], []
+        for i in range(args.repeats):
+            # A fresh copy each time: same pixels under a new map id, so nothing is cached.
+            copy = os.path.join(work, "F5_01_copy%d.png" % i)
+            with open(src, "rb") as a, open(copy, "wb") as b:
+                b.write(a.read())
+            copy_dst = os.path.join(work, "F5_layout_copy%d.png" % i)
+            with open(dst, "rb") as a, open(copy_dst, "wb") as b:
+                b.write(a.read())
+            took, r = run([mapalign, "submit", copy, copy_dst, "--domain", str(domain),
+                           "--config", default_cfg])
+            fresh.append(took)
+            same = without_times(r.stdout).replace(copy, src).replace(copy_dst, dst) == \
+                without_times(align_out)
+            if not same:
+                print("MISMATCH submit vs align:\n", r.stdout, "\n", align_out)
+            took, r = run([mapalign, "submit", copy, copy_dst, "--domain", str(domain),
+                           "--config", default_cfg])
+            cached.append(took)
+    finally:
+        pipe.stop()
+    a, s, c = statistics.median(align_times), statistics.median(fresh), statistics.median(cached)
+    print("F5_01->F5_layout align wall: %.3f s (median of %d)" % (a, args.repeats))
+    print("F5_01->F5_layout submit wall, warm processes, new maps: %.3f s = %.2fx align" % (s, s / a))
+    print("F5_01->F5_layout submit wall, warm, arrangements cached: %.3f s = %.2fx align" % (c, c / a))
+    print("submit result identical to align (except times_ms): %s" % ("yes" if same else "NO"))
+
+    # 2. throughput, 1 vs 2 single-threaded scorers.
+    names = sorted(n for n in os.listdir(maps) if re.match(r"F5_\d+\.png$", n))
+    batch = [(os.path.join(maps, names[i % len(names)]), dst) for i in range(args.pairs)]
+    rates = {}
+    for scorers in (1, 2):
+        domain += 1
+        pipe = Pipeline(args.bin, domain, work, single_cfg, scorers)
+        try:
+            start = time.time()
+            procs = [subprocess.Popen([mapalign, "submit", s_, d_, "--domain", str(domain),
+                                       "--config", single_cfg, "--timeout", "600"],
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+                     for s_, d_ in batch]
+            codes = [p.wait() for p in procs]
+            took = time.time() - start
+            bad = [c_ for c_ in codes if c_ not in (0, 4)]
+            if bad:
+                print("submit failures with %d scorers: %s" % (scorers, bad))
+            rates[scorers] = len(batch) / took
+            print("throughput, %d pairs, %d scorer(s): %.3f pairs/s (%.2f s)"
+                  % (len(batch), scorers, rates[scorers], took))
+            if scorers == 2:
+                log = pipe.log("coordinator")
+                used = re.findall(r"scored by (\d) scorers", log)
+                print("  jobs scored by 2 scorers: %d of %d" % (used.count("2"), len(used)))
+        finally:
+            pipe.stop()
+    print("throughput 2 scorers / 1 scorer: %.2fx" % (rates[2] / rates[1]))
+
+    # 3. kill -9 -> reassignment.
+    lost, reassigned = [], []
+    for rep in range(args.repeats):
+        domain += 1
+        pipe = Pipeline(args.bin, domain, work, default_cfg, 2,
+                        ["--capacity", "1", "--delay-ms", "400"])
+        try:
+            copy = os.path.join(work, "kill_src%d.png" % rep)
+            with open(src, "rb") as a, open(copy, "wb") as b:
+                b.write(a.read())
+            sub = subprocess.Popen([mapalign, "submit", copy, dst, "--domain", str(domain),
+                                    "--config", default_cfg], stdout=subprocess.DEVNULL,
+                                   stderr=subprocess.DEVNULL)
+            pipe.wait_log("scorer1", " scored in ", 1, 60)
+            time.sleep(0.1)  # inside its next batch
+            killed_at = time.time()
+            pipe.scorers[0].send_signal(signal.SIGKILL)
+            pipe.wait_log("coordinator", "reassigned to", 1, 30)
+            log = pipe.log("coordinator").splitlines()
+            t_lost = next(log_time(l) for l in log if " lost: reassigning" in l)
+            t_re = next(log_time(l) for l in log if "reassigned to" in l)
+            lost.append(t_lost - killed_at)
+            reassigned.append(t_re - killed_at)
+            sub.wait(120)
+        finally:
+            pipe.stop()
+    print("kill -9 -> scorer noticed lost: %s s" % ", ".join("%.2f" % x for x in lost))
+    print("kill -9 -> batch reassigned:    %s s (max %.2f)" %
+          (", ".join("%.2f" % x for x in reassigned), max(reassigned)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
