@@ -13,7 +13,7 @@ namespace mapalign::cli {
 namespace {
 
 struct AlignFlags {
-  std::string src, dst, config, json, overlay;
+  std::string src, dst, config, json, overlay, record;
   int threads = -1;
 };
 
@@ -31,6 +31,7 @@ int RunAlign(const AlignFlags& f) {
   std::printf("%s\n", json.c_str());
   std::fflush(stdout);
   if (!f.json.empty()) WriteTextFile(f.json, json + "\n");
+  if (!f.record.empty()) WriteTextFile(f.record, AlignmentRecordJson(result, f.src, f.dst) + "\n");
   if (!f.overlay.empty()) WriteOverlayPng(src, dst, result, f.overlay);
   return result.aligned ? kExitOk : kExitNoAlignment;
 }
@@ -41,6 +42,8 @@ Runner SetupAlign(CLI::App* cmd) {
   cmd->add_option("DST", f->dst, "destination map (PNG/PGM)")->required();
   cmd->add_option("--config", f->config, "text-format options (configs/default.textproto)");
   cmd->add_option("--json", f->json, "also write the JSON result to this file");
+  cmd->add_option("--record", f->record,
+                  "also write the result as protobuf JSON (AlignmentRecord of idl/mapalign.proto)");
   cmd->add_option("--overlay", f->overlay, "write a PNG of the warped source over the destination");
   cmd->add_option("--threads", f->threads, "scorer threads (0 = all cores); overrides the config")
       ->check(CLI::Range(0, 256));

@@ -1,5 +1,7 @@
 #include "result_json.h"
 
+#include <google/protobuf/util/json_util.h>
+
 #include <cmath>
 #include <cstdio>
 
@@ -104,6 +106,52 @@ std::string AlignmentJson(const AlignmentResult& r, const std::string& src_path,
          ",\"score\":" + JsonNumber(t.score_ms) + ",\"select\":" + JsonNumber(t.select_ms) +
          ",\"total\":" + JsonNumber(t.total_ms) + "}";
   return out + "}";
+}
+
+proto::AlignmentRecord AlignmentRecordOf(const AlignmentResult& r, const std::string& src_path,
+                                         const std::string& dst_path) {
+  proto::AlignmentRecord record;
+  record.set_status(r.aligned ? "ok" : "no_alignment");
+  record.set_reason(r.reason);
+  record.set_src(src_path);
+  record.set_dst(dst_path);
+  if (r.aligned) {
+    for (double v : r.transform.m) record.add_matrix(v);
+    for (double v : {0.0, 0.0, 1.0}) record.add_matrix(v);
+    const Similarity s = ToSimilarity(r.transform);
+    auto* sim = record.mutable_similarity();
+    sim->set_scale(s.scale);
+    sim->set_rotation_deg(s.rotation_deg);
+    sim->set_tx(s.tx);
+    sim->set_ty(s.ty);
+  }
+  record.set_score(r.score);
+  record.set_hypothesis_id(r.hypothesis_id);
+  record.set_hypotheses_generated(r.hypotheses_generated);
+  record.set_hypotheses_kept(r.hypotheses_kept);
+  record.set_hypotheses_scored(r.hypotheses_scored);
+  record.set_src_faces(r.src_faces);
+  record.set_dst_faces(r.dst_faces);
+  auto* t = record.mutable_times_ms();
+  t->set_interpret_src_ms(r.times.interpret_src_ms);
+  t->set_interpret_dst_ms(r.times.interpret_dst_ms);
+  t->set_hypothesize_ms(r.times.hypothesize_ms);
+  t->set_score_ms(r.times.score_ms);
+  t->set_select_ms(r.times.select_ms);
+  t->set_total_ms(r.times.total_ms);
+  return record;
+}
+
+std::string AlignmentRecordJson(const AlignmentResult& r, const std::string& src_path,
+                                const std::string& dst_path) {
+  google::protobuf::util::JsonPrintOptions options;
+  options.always_print_primitive_fields = true;
+  options.preserve_proto_field_names = true;
+  std::string out;
+  const auto status = google::protobuf::util::MessageToJsonString(
+      AlignmentRecordOf(r, src_path, dst_path), &out, options);
+  if (!status.ok()) throw Error(Error::Kind::kInternal, "result record: " + status.ToString());
+  return out;
 }
 
 std::string ArrangementJson(const Arrangement& a, const std::string& map_path) {

@@ -5,6 +5,7 @@
 
 #include <string>
 
+#include "mapalign.pb.h"
 #include "mapalign/core.h"
 
 namespace mapalign::cli {
@@ -24,6 +25,14 @@ std::string MatrixJson(const Transform& transform);
 //  "select","total"}}
 std::string AlignmentJson(const AlignmentResult& result, const std::string& src_path,
                           const std::string& dst_path);
+
+// The same result as the protobuf record (idl/mapalign.proto, AlignmentRecord), and its text in
+// the protobuf JSON mapping (field names as in the .proto, every field printed): the form for
+// programs that read results with protobuf. The matrix is 9 numbers, row-major.
+proto::AlignmentRecord AlignmentRecordOf(const AlignmentResult& result, const std::string& src_path,
+                                         const std::string& dst_path);
+std::string AlignmentRecordJson(const AlignmentResult& result, const std::string& src_path,
+                                const std::string& dst_path);
 
 // The arrangement `mapalign interpret` prints: image size, orientations, lines, walls, faces
 // (polygon, area, occupancy, center, ombb, weight, neighbors), and the wall point count.

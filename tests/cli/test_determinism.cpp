@@ -1,8 +1,11 @@
 // The same pair gives bit-identical results whatever the thread count, run after run.
+#include <google/protobuf/util/json_util.h>
 #include <gtest/gtest.h>
 
 #include <string>
 
+#include "mapalign.pb.h"
+#include "result_json.h"
 #include "run_command.h"
 
 namespace mapalign::testing {
@@ -53,6 +56,26 @@ TEST(AlignOutput, PrintsTheDocumentedFields) {
   const std::string png = ReadFile(dir + "/overlay.png");
   ASSERT_GT(png.size(), 8u);
   EXPECT_EQ(png.substr(1, 3), "PNG");
+}
+
+TEST(AlignOutput, RecordSerializesThroughTheProtobufJsonMapping) {
+  const std::string dir = TempDir("align_record");
+  const CommandResult r = RunMapalign({"align", kScan, kLayout, "--record", dir + "/record.json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  proto::AlignmentRecord record;
+  ASSERT_TRUE(
+      google::protobuf::util::JsonStringToMessage(ReadFile(dir + "/record.json"), &record).ok());
+  EXPECT_EQ(record.status(), "ok");
+  EXPECT_EQ(record.src(), kScan);
+  ASSERT_EQ(record.matrix_size(), 9);
+  EXPECT_EQ(record.matrix(8), 1.0);
+  // The same numbers as the plain JSON (printed round-trip exact there).
+  const std::string first_row = "\"matrix\":[[" + cli::JsonNumber(record.matrix(0)) + "," +
+                                cli::JsonNumber(record.matrix(1)) + "," +
+                                cli::JsonNumber(record.matrix(2)) + "],";
+  EXPECT_NE(r.out.find(first_row), std::string::npos) << first_row << " not in " << r.out;
+  EXPECT_GT(record.src_faces(), 0u);
+  EXPECT_GT(record.times_ms().total_ms(), 0);
 }
 
 }  // namespace
