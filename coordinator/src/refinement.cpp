@@ -139,6 +139,58 @@ double WallAgreement(const std::vector<Point>& src_points, const PointGrid& dst_
   return inside == 0 ? 0.0 : static_cast<double>(agreeing) / static_cast<double>(inside);
 }
 
+// The source's explored rooms: its open faces, with bounding boxes for a quick reject.
+class ExploredRegion {
+ public:
+  explicit ExploredRegion(const Arrangement& a) : faces_(a.faces) {
+    for (const Face& f : faces_) {
+      Box b{1e300, 1e300, -1e300, -1e300};
+      for (const Point& p : f.polygon) {
+        b.x0 = std::min(b.x0, p.x), b.y0 = std::min(b.y0, p.y);
+        b.x1 = std::max(b.x1, p.x), b.y1 = std::max(b.y1, p.y);
+      }
+      boxes_.push_back(b);
+    }
+  }
+  bool Contains(Point p) const {
+    for (size_t i = 0; i < faces_.size(); ++i) {
+      const Box& b = boxes_[i];
+      if (p.x < b.x0 || p.y < b.y0 || p.x > b.x1 || p.y > b.y1) continue;
+      if (mapalign::Contains(faces_[i].polygon, p)) return true;
+    }
+    return false;
+  }
+
+ private:
+  struct Box {
+    double x0, y0, x1, y1;
+  };
+  const std::vector<Face>& faces_;
+  std::vector<Box> boxes_;
+};
+
+// The reverse view: among destination wall points that land inside a room the source explored,
+// the fraction near a source wall. A destination wall crossing an explored room contradicts
+// the transform; this is what a shrunk or grown source, which the region score does not
+// penalize, cannot hide.
+double ReverseWallAgreement(const std::vector<Point>& dst_points, const PointGrid& src_grid,
+                            const ExploredRegion& src_rooms, const Transform& t, double radius) {
+  Transform inverse;
+  if (!Invert(t, &inverse)) return 0.0;
+  uint64_t tested = 0, agreeing = 0;
+  for (const Point& q : dst_points) {
+    const Point p = inverse.Apply(q);
+    double d2 = 0;
+    const bool near_wall = src_grid.Nearest(p, radius, &d2) >= 0;
+    if (near_wall) {
+      ++tested, ++agreeing;
+    } else if (src_rooms.Contains(p)) {
+      ++tested;
+    }
+  }
+  return tested == 0 ? 0.0 : static_cast<double>(agreeing) / static_cast<double>(tested);
+}
+
 }  // namespace
 
 Candidate ChooseAmongCandidates(const Arrangement& src, const Arrangement& dst, const ScoringContext& context,
@@ -147,6 +199,8 @@ Candidate ChooseAmongCandidates(const Arrangement& src, const Arrangement& dst, 
   if (ranked.empty()) return Candidate{};
   if (src.wall_points.empty() || dst.wall_points.empty()) return ranked.front();
   const PointGrid dst_grid(dst.wall_points, options.gate_px());
+  const PointGrid src_grid(src.wall_points, options.gate_px());
+  const ExploredRegion src_rooms(src);
   // Candidates are refined independently (in parallel); the choice is made afterwards in rank
   // order, so the outcome does not depend on the number of threads.
   std::vector<Candidate> refined(ranked.size());
@@ -157,8 +211,14 @@ Candidate ChooseAmongCandidates(const Arrangement& src, const Arrangement& dst, 
     refined[k].transform =
         RefineByWalls(src.wall_points, dst_grid, dst.wall_points, candidate.transform, options);
     refined[k].score = context.MatchScore(refined[k].transform);
-    const double agreement =
-        WallAgreement(src.wall_points, dst_grid, dst, refined[k].transform, options.gate_px() / 3.0);
+    const double radius = options.gate_px() / 3.0;
+    double agreement = WallAgreement(src.wall_points, dst_grid, dst, refined[k].transform, radius);
+    if (options.reverse_check()) {
+      // Wall points are in pixels of their own map: the radius follows the scale back.
+      const double scale = ToSimilarity(refined[k].transform).scale;
+      agreement *= ReverseWallAgreement(dst.wall_points, src_grid, src_rooms, refined[k].transform,
+                                        radius / std::max(scale, 1e-9));
+    }
     // The better of the two scores: refinement on walls may trade region overlap for wall fit.
     quality[k] = std::max(candidate.score, refined[k].score) * agreement;
   };

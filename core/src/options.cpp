@@ -56,9 +56,10 @@ proto::AlignOptions DefaultOptions() {
   re->set_candidates(8);
   re->set_gate_px(15);
   re->set_iterations(40);
-  re->set_trim_fraction(0.8);
+  re->set_trim_fraction(0.9);
   re->set_distinct_px(8);
   re->set_distinct_deg(1.5);
+  re->set_reverse_check(true);
   return o;
 }
 
