@@ -50,21 +50,24 @@ int RunEval(const EvalFlags& f) {
   }
   const bool progress = isatty(fileno(stderr));
 
+  // Each map is interpreted once; a pair's time is what `mapalign align` would spend on it
+  // (interpreting both maps, then hypothesize, score, select), without reading the files.
   std::map<std::string, Arrangement> cache;
-  std::vector<double> interpret_seconds;
+  std::map<std::string, double> interpret_seconds;
   auto arrangement = [&](const std::string& name) -> const Arrangement& {
     auto it = cache.find(name);
     if (it != cache.end()) return it->second;
-    const auto start = Clock::now();
     const MapImage map = LoadMap(gt.MapPath(name), options.interpreter().max_pixels());
+    const auto start = Clock::now();
     Arrangement a = Interpret(map, options.interpreter());
-    interpret_seconds.push_back(SecondsSince(start));
+    interpret_seconds[name] = SecondsSince(start);
     return cache.emplace(name, std::move(a)).first->second;
   };
 
   std::vector<Verdict> verdicts;
-  std::vector<double> pair_seconds;
+  std::vector<double> pair_seconds, align_seconds;
   std::string slowest;
+  double slowest_seconds = -1;
   for (size_t k = 0; k < pairs.size(); ++k) {
     const GtPair& p = pairs[k];
     if (progress) {
@@ -76,15 +79,18 @@ int RunEval(const EvalFlags& f) {
     const Arrangement& dst = arrangement(p.dst);
     const auto start = Clock::now();
     const AlignmentResult r = AlignArrangements(src, dst, options);
-    const double seconds = SecondsSince(start);
-    if (pair_seconds.empty() ||
-        seconds > *std::max_element(pair_seconds.begin(), pair_seconds.end())) {
+    const double align = SecondsSince(start);
+    const double seconds = align + interpret_seconds[p.src] + interpret_seconds[p.dst];
+    if (seconds > slowest_seconds) {
+      slowest_seconds = seconds;
       slowest = p.src + "->" + p.dst;
     }
     pair_seconds.push_back(seconds);
+    align_seconds.push_back(align);
     std::optional<Transform> estimate;
     if (r.aligned) estimate = r.transform;
     verdicts.push_back(Judge(p, estimate));
+    verdicts.back().seconds = seconds;
     if (out) {
       *out << "{\"src\":" << JsonString(p.src) << ",\"dst\":" << JsonString(p.dst)
            << ",\"matrix\":" << (r.aligned ? MatrixJson(r.transform) : "null")
@@ -99,16 +105,14 @@ int RunEval(const EvalFlags& f) {
     if (!*out) throw Error(Error::Kind::kInput, f.out + ": write failed");
   }
 
+  std::vector<double> interpretations;
+  for (const auto& [name, seconds] : interpret_seconds) interpretations.push_back(seconds);
   char extra[512];
   std::snprintf(extra, sizeof(extra),
-                "seconds per pair (maps interpreted once): median %.3f, max %.3f (%s); "
-                "interpretation per map: median %.3f, max %.3f (%zu maps)\n",
-                Median(pair_seconds), *std::max_element(pair_seconds.begin(), pair_seconds.end()),
-                slowest.c_str(), Median(interpret_seconds),
-                interpret_seconds.empty()
-                    ? 0.0
-                    : *std::max_element(interpret_seconds.begin(), interpret_seconds.end()),
-                interpret_seconds.size());
+                "seconds per pair (interpret both maps + align): median %.3f, max %.3f (%s); "
+                "align only: median %.3f; interpretation per map: median %.3f (%zu maps)\n",
+                Median(pair_seconds), slowest_seconds, slowest.c_str(), Median(align_seconds),
+                Median(interpretations), interpretations.size());
   std::fputs(Report(verdicts, f.quiet, extra).c_str(), stdout);
   return kExitOk;
 }

@@ -215,7 +215,7 @@ std::string Report(const std::vector<Verdict>& rows, bool quiet, const std::stri
       out += RightAlign(r.src, 10) + " " + RightAlign(r.dst, 11) + " " + n + " " +
              Fixed(r.e_gt, 6, 1) + " " + Fixed(r.r_d, 6, 0) + " " + Fixed(r.tol, 6, 1) + " " +
              Optional(r.e) + " " + Optional(r.excess) + " " + Optional(r.score, 6, 2) + "  " +
-             verdict + "\n";
+             (r.seconds ? LeftAlign(verdict, 14) + Fixed(*r.seconds, 7, 3) + " s" : verdict) + "\n";
     }
     out += "\n";
   }

@@ -39,13 +39,16 @@ struct Verdict {
   double e_gt = 0, r_d = 0, tol = 0;
   std::optional<double> e, excess, score;
   bool success = false;
+  std::optional<double>
+      seconds;  // time taken for the pair, when measured (printed after the verdict)
 };
 constexpr double kRho = 0.06;
 constexpr double kKappa = 1.0;
 constexpr double kCoarse = 1.5;
 Verdict Judge(const GtPair& pair, const std::optional<Transform>& estimate);
 
-// evaluate.py's print_report: per-pair lines (unless quiet), the table by environment (with
+// evaluate.py's print_report: per-pair lines (unless quiet; a pair's seconds, when set, follow
+// its verdict), the table by environment (with
 // the coarse rows), and the last line "sensor->layout 17/22 77.3% ; ...". `extra` is printed
 // just before the last line.
 std::string Report(const std::vector<Verdict>& rows, bool quiet, const std::string& extra);

@@ -4,6 +4,7 @@ mapalign_add_test(cli_test SOURCES run_command.cpp test_bad_input.cpp test_deter
                   test_eval.cpp LIBS mapalign_cli)
 add_dependencies(cli_test mapalign)
 # The real maps (skipped when MAPALIGN_HALMSTAD_DIR/gt.json is absent): `ctest -L halmstad`.
-mapalign_add_test(halmstad_regression_test SOURCES test_halmstad_regression.cpp
+mapalign_add_test(halmstad_regression_test SOURCES run_command.cpp test_halmstad_regression.cpp
                   LIBS mapalign_cli mapalign_coordinator mapalign_interpreter
                   LABELS halmstad TIMEOUT 900)
+add_dependencies(halmstad_regression_test mapalign)

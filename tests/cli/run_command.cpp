@@ -11,9 +11,12 @@
 namespace mapalign::testing {
 
 CommandResult RunMapalign(const std::vector<std::string>& args) {
+  return RunCommand(std::string(MAPALIGN_BIN_DIR) + "/mapalign", args);
+}
+
+CommandResult RunCommand(const std::string& binary, const std::vector<std::string>& args) {
   const std::string dir = TempDir("run");
   const std::string out_path = dir + "/out", err_path = dir + "/err";
-  const std::string binary = std::string(MAPALIGN_BIN_DIR) + "/mapalign";
   CommandResult result;
   const pid_t pid = fork();
   if (pid == 0) {

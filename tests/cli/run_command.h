@@ -12,7 +12,9 @@ struct CommandResult {
   std::string err;
 };
 
-// Runs MAPALIGN_BIN_DIR/mapalign with `args` (each passed as one word, no shell expansion).
+// Runs `binary` (a path) with `args`, each passed as one word (no shell expansion).
+CommandResult RunCommand(const std::string& binary, const std::vector<std::string>& args);
+// RunCommand(MAPALIGN_BIN_DIR/mapalign, args).
 CommandResult RunMapalign(const std::vector<std::string>& args);
 
 // A fresh directory under the temp dir for one test's files.

@@ -12,6 +12,7 @@
 #include "mapalign/coordinator.h"
 #include "mapalign/interpreter.h"
 #include "mapalign/options.h"
+#include "run_command.h"
 
 namespace mapalign {
 namespace {
@@ -48,6 +49,39 @@ TEST(HalmstadRegression, SensorToLayoutSuccessesDoNotDrop) {
   }
   std::printf("%s", cli::Report(verdicts, false, "").c_str());
   EXPECT_GE(successes, kMinSuccesses);
+}
+
+// `mapalign eval` prints the same table and last line as the shared evaluate.py on the
+// results.jsonl it writes (skipped without Debian's python3 with numpy).
+TEST(HalmstadRegression, EvalAgreesWithEvaluatePy) {
+  const std::string dir = MAPALIGN_HALMSTAD_DIR;
+  if (!std::filesystem::exists(dir + "/gt.json") ||
+      !std::filesystem::exists(dir + "/evaluate.py")) {
+    GTEST_SKIP() << dir << " has no gt.json/evaluate.py";
+  }
+  const std::string python = "/usr/bin/python3";
+  if (testing::RunCommand(python, {"-c", "import numpy"}).exit_code != 0) {
+    GTEST_SKIP() << python << " has no numpy";
+  }
+  const std::string results = testing::TempDir("halmstad_eval") + "/results.jsonl";
+  const testing::CommandResult ours =
+      testing::RunMapalign({"eval", "--gt", dir + "/gt.json", "--pairs", "sensor-layout", "--out",
+                            results, "--threads", "2", "--quiet"});
+  ASSERT_EQ(ours.exit_code, 0) << ours.err;
+  const testing::CommandResult theirs =
+      testing::RunCommand(python, {dir + "/evaluate.py", "--gt", dir + "/gt.json", results,
+                                   "--pairs", "sensor-layout", "--quiet"});
+  ASSERT_EQ(theirs.exit_code, 0) << theirs.err;
+  // Ours adds one line of timings before the last line; everything else is identical.
+  std::string without_times;
+  size_t begin = 0;
+  while (begin < ours.out.size()) {
+    const size_t end = ours.out.find('\n', begin);
+    const std::string line = ours.out.substr(begin, end - begin + 1);
+    if (line.rfind("seconds per pair", 0) != 0) without_times += line;
+    begin = end == std::string::npos ? ours.out.size() : end + 1;
+  }
+  EXPECT_EQ(without_times, theirs.out);
 }
 
 }  // namespace
