@@ -1,6 +1,7 @@
-// Regression on the real maps: the 22 sensor->layout pairs of ../shared/halmstad must keep at
-// least kMinSuccesses successes by evaluate.py's strict criterion. Skipped when the data
-// directory (MAPALIGN_HALMSTAD_DIR) has no gt.json. Label "halmstad": `ctest -L halmstad`.
+// Regression on the real maps: the 22 sensor->layout and 103 sensor->sensor pairs of
+// ../shared/halmstad must keep at least the floors below by evaluate.py's strict criterion. Skipped
+// when the data directory (MAPALIGN_HALMSTAD_DIR) has no gt.json. Label "halmstad": `ctest -L
+// halmstad`.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -17,15 +18,18 @@
 namespace mapalign {
 namespace {
 
-// Raise as the method improves (the authors' implementation: 17/22).
-constexpr int kMinSuccesses = 17;
+// Raise as the method improves (the authors' implementation: 17/22 and 48/103).
+constexpr int kMinSensorLayout = 17;
+constexpr int kMinSensorSensor = 48;
 
-TEST(HalmstadRegression, SensorToLayoutSuccessesDoNotDrop) {
+// Aligns every pair of one kind, each map interpreted once, prints evaluate.py's report and
+// returns the number of strict successes (-1 when the data is absent).
+int CountSuccesses(const std::string& which, size_t expected_pairs) {
   const std::string gt_path = std::string(MAPALIGN_HALMSTAD_DIR) + "/gt.json";
-  if (!std::filesystem::exists(gt_path)) GTEST_SKIP() << gt_path << " absent";
+  if (!std::filesystem::exists(gt_path)) return -1;
   const cli::GroundTruth gt = cli::LoadGroundTruth(gt_path);
-  const std::vector<cli::GtPair> pairs = cli::SelectPairs(gt, "sensor-layout");
-  ASSERT_EQ(pairs.size(), 22u);
+  const std::vector<cli::GtPair> pairs = cli::SelectPairs(gt, which);
+  EXPECT_EQ(pairs.size(), expected_pairs);
 
   proto::AlignOptions options = DefaultOptions();
   options.mutable_scorer()->set_threads(2);
@@ -48,7 +52,19 @@ TEST(HalmstadRegression, SensorToLayoutSuccessesDoNotDrop) {
     successes += verdicts.back().success;
   }
   std::printf("%s", cli::Report(verdicts, false, "").c_str());
-  EXPECT_GE(successes, kMinSuccesses);
+  return successes;
+}
+
+TEST(HalmstadRegression, SensorToLayoutSuccessesDoNotDrop) {
+  const int successes = CountSuccesses("sensor-layout", 22);
+  if (successes < 0) GTEST_SKIP() << MAPALIGN_HALMSTAD_DIR << "/gt.json absent";
+  EXPECT_GE(successes, kMinSensorLayout);
+}
+
+TEST(HalmstadRegression, SensorToSensorSuccessesDoNotDrop) {
+  const int successes = CountSuccesses("sensor-sensor", 103);
+  if (successes < 0) GTEST_SKIP() << MAPALIGN_HALMSTAD_DIR << "/gt.json absent";
+  EXPECT_GE(successes, kMinSensorSensor);
 }
 
 // `mapalign eval` prints the same table and last line as the shared evaluate.py on the
