@@ -174,9 +174,9 @@ class Coordinator {
       Log("job '" + r.job_id + "' from " + (r.client.empty() ? "?" : r.client) + ": " +
           job.src_key.ToString() + " -> " + job.dst_key.ToString());
       by_id_[r.job_id] = job.seq;
-      Job& added = jobs_.emplace(job.seq, std::move(job)).first->second;
+      Job& added = jobs_.emplace(job.seq, std::move(job)).first->second;  // r is gone now
       for (auto e = early_.begin(); e != early_.end();) {
-        if (e->second.job_id == r.job_id) {
+        if (e->second.job_id == added.request.job_id) {
           Adopt(added, std::move(e->second));
           e = early_.erase(e);
         } else {

@@ -42,6 +42,13 @@ TEST(Pipeline, SubmitPrintsTheSameResultAsAlign) {
   ASSERT_EQ(got.exit_code, 0) << got.err << c.Log("coordinator");
   EXPECT_EQ(WithoutTimes(got.out), want);
   EXPECT_NE(got.out.find("\"times_ms\""), std::string::npos);
+  // Again, warm: the arrangements are cached, so the hypotheses often reach the coordinator
+  // before the request does; they must wait for it, not be lost.
+  for (int i = 0; i < 3; ++i) {
+    const Finished again = c.RunCli(Submit(c, pair, 10));
+    ASSERT_EQ(again.exit_code, 0) << again.err << c.Log("coordinator");
+    EXPECT_EQ(WithoutTimes(again.out), want);
+  }
 }
 
 TEST(Pipeline, KilledScorerMidJobGivesTheIdenticalResult) {
