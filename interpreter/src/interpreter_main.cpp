@@ -1,10 +1,14 @@
 // mapalign-interpreter: map samples -> arrangement samples.
 // A request names two map versions and the interpreter options to use; each (map version,
 // options) is interpreted once and published TRANSIENT_LOCAL, so every later request, and
-// every node that joins later, gets it without interpreting again.
+// every node that joins later, gets it without interpreting again. Up to --threads maps are
+// interpreted at once (default 2: a request's two maps side by side).
 #include <deque>
+#include <future>
+#include <memory>
 #include <map>
 #include <set>
+#include <vector>
 
 #include "mapalign/interpreter.h"
 #include "mapalign/wire/convert.h"
@@ -28,6 +32,8 @@ int Run(const Args& args) {
   const int domain = args.GetInt("domain", 0);
   Limits limits;
   limits.max_pixels = node_options.interpreter().max_pixels();
+  const int threads = args.GetInt("threads", 2);
+  if (threads < 1 || threads > 64) throw Error(Error::Kind::kUsage, "--threads must be 1..64");
 
   Participant participant(domain);
   Topic maps_topic(participant, &mapalign_wire_MapSample_desc, kMapsTopic);
@@ -40,7 +46,8 @@ int Run(const Args& args) {
   waitset.Attach(maps);
   waitset.Attach(requests);
 
-  std::map<std::pair<std::string, uint64_t>, MapImage> map_cache;
+  std::map<std::pair<std::string, uint64_t>, std::shared_ptr<const MapImage>> map_cache;
+  std::vector<std::future<void>> running;
   std::deque<std::pair<std::string, uint64_t>> map_order;
   std::set<ArrangementKey> published;
   std::deque<ArrangementKey> published_order;
@@ -48,7 +55,7 @@ int Run(const Args& args) {
   Log("ready on domain " + std::to_string(domain));
 
   while (!StopRequested()) {
-    waitset.Wait(200);
+    waitset.Wait(running.empty() ? 200 : 5);  // workers are checked often
     maps.TakeEach<mapalign_wire_MapSample>([&](const auto& s, const dds_sample_info_t& info) {
       if (!info.valid_data) return;
       MapImage map;
@@ -58,7 +65,7 @@ int Run(const Args& args) {
       if (map_cache.count(id)) return;
       Log("map '" + id.first + "' received (" + std::to_string(map.width) + "x" +
           std::to_string(map.height) + ")");
-      map_cache.emplace(id, std::move(map));
+      map_cache.emplace(id, std::make_shared<const MapImage>(std::move(map)));
       map_order.push_back(id);
       if (map_order.size() > kMapCache) {
         map_cache.erase(map_order.front());
@@ -86,7 +93,16 @@ int Run(const Args& args) {
       }
     });
 
-    // Interpret what can be (one at a time: the reader buffers what arrives meanwhile).
+    // Interpret what can be, up to `threads` at once (the reader buffers what arrives meanwhile;
+    // DDS writers are thread-safe).
+    for (auto f = running.begin(); f != running.end();) {
+      if (f->wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
+        f->get();
+        f = running.erase(f);
+      } else {
+        ++f;
+      }
+    }
     for (auto it = pending.begin(); it != pending.end() && !StopRequested();) {
       const auto map_it = map_cache.find({it->key.map_id, it->key.version});
       if (map_it == map_cache.end()) {
@@ -99,19 +115,27 @@ int Run(const Args& args) {
         }
         continue;
       }
-      const double start = NowMs();
-      try {
-        const Arrangement a = Interpret(map_it->second, it->options);
-        const double ms = NowMs() - start;
-        ArrangementOut out(it->key, a, ms);
-        arrangements.Write(out.sample());
-        Log("arrangement " + it->key.ToString() + " published: " + std::to_string(a.faces.size()) +
-            " faces, " + std::to_string(static_cast<int>(ms)) + " ms");
-      } catch (const std::exception& e) {  // a bad map must not take the node down
-        ArrangementOut out(it->key, std::string(e.what()).substr(0, 1000));
-        arrangements.Write(out.sample());
-        Log("interpreting map " + it->key.ToString() + " failed: " + e.what());
-      }
+      if (running.size() >= static_cast<size_t>(threads)) break;
+      running.push_back(std::async(std::launch::async, [&arrangements, key = it->key,
+                                                        options = it->options,
+                                                        map = map_it->second] {
+        const double start = NowMs();
+        try {
+          const Arrangement a = Interpret(*map, options);
+          const double ms = NowMs() - start;
+          ArrangementOut out(key, a, ms);
+          arrangements.Write(out.sample());
+          Log("arrangement " + key.ToString() + " published: " + std::to_string(a.faces.size()) +
+              " faces, " + std::to_string(static_cast<int>(ms)) + " ms");
+        } catch (const std::exception& e) {  // a bad map must not take the node down
+          try {
+            ArrangementOut out(key, std::string(e.what()).substr(0, 1000));
+            arrangements.Write(out.sample());
+          } catch (const std::exception&) {
+          }
+          Log("interpreting map " + key.ToString() + " failed: " + e.what());
+        }
+      }));
       published.insert(it->key);
       published_order.push_back(it->key);
       if (published_order.size() > kPublishedKept) {
@@ -123,6 +147,7 @@ int Run(const Args& args) {
       it = pending.erase(it);
     }
   }
+  for (auto& f : running) f.wait();
   Log("stopping");
   return 0;
 }
@@ -132,5 +157,5 @@ int Run(const Args& args) {
 
 int main(int argc, char** argv) {
   return mapalign::wire::RunNode("mapalign-interpreter", argc, argv, mapalign::wire::Run,
-                                 {"config", "domain"});
+                                 {"config", "domain", "threads"});
 }
