@@ -58,6 +58,7 @@ int Usage(const char* argv0) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  mapalign::ReuseFreedMemory();  // as the CLI does: pairs after the first run warm
   std::string data = MAPALIGN_HALMSTAD_DIR, which = "sensor-layout", config;
   int threads = 2, repeat = 3;
   for (int i = 1; i < argc; ++i) {

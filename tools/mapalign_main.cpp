@@ -8,6 +8,7 @@
 
 int main(int argc, char** argv) {
   namespace cli = mapalign::cli;
+  mapalign::ReuseFreedMemory();
   CLI::App app{"mapalign: align 2D building maps by region decomposition"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "mapalign 0.1");

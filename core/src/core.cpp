@@ -1,5 +1,9 @@
 #include "mapalign/core.h"
 
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
+
 #include <cmath>
 
 namespace mapalign {
@@ -87,6 +91,14 @@ Polygon TransformPolygon(const Polygon& poly, const Transform& t) {
   out.reserve(poly.size());
   for (const Point& p : poly) out.push_back(t.Apply(p));
   return out;
+}
+
+void ReuseFreedMemory() {
+#ifdef __GLIBC__
+  // Large blocks come from the heap (not mmap) and the heap is not trimmed back.
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+#endif
 }
 
 }  // namespace mapalign

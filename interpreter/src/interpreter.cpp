@@ -67,7 +67,9 @@ DistanceImage NormalizedDistanceImage(const cv::Mat& gray, const proto::Interpre
                0, 0, cv::INTER_AREA);
     free_mask = free_mask >= 128;
   }
-  cv::distanceTransform(free_mask, out.normalized, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
+  // A 5x5 mask (error under 2 %) instead of the exact transform: the normalized distance is
+  // only compared with a threshold, and it costs half as much.
+  cv::distanceTransform(free_mask, out.normalized, cv::DIST_L2, cv::DIST_MASK_5, CV_32F);
   double max_value = 0;
   cv::minMaxLoc(out.normalized, nullptr, &max_value);
   if (max_value > 0) out.normalized /= max_value;

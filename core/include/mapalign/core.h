@@ -132,4 +132,10 @@ bool Contains(const Polygon& polygon, Point p);  // boundary counts as inside
 Point VertexMean(const Polygon& polygon);
 Polygon TransformPolygon(const Polygon& polygon, const Transform& t);
 
+// For processes that align many maps (eval, benchmarks, pipeline nodes): keep freed memory in
+// the heap instead of returning it to the system. Interpreting a map touches tens of MB of
+// image buffers, and on virtual machines faulting fresh pages in costs more than the image
+// processing itself (measured: the distance image 76 ms cold, 11 ms warm).
+void ReuseFreedMemory();
+
 }  // namespace mapalign
