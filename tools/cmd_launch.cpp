@@ -66,8 +66,7 @@ int RunLaunch(const LaunchFlags& f) {
   if (!f.config.empty()) (void)LoadConfig(f.config, -1);  // fail now, not in four children
   const std::string bin = BinDir();
   std::vector<Child> children;
-  auto add = [&](const std::string& name, const std::string& exe,
-                 std::vector<std::string> extra) {
+  auto add = [&](const std::string& name, const std::string& exe, std::vector<std::string> extra) {
     Child c;
     c.name = name;
     c.argv = {bin + "/" + exe, "--domain", std::to_string(f.domain)};

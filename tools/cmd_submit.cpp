@@ -83,13 +83,13 @@ int RunSubmit(const SubmitFlags& f) {
   Result result;
   while (!got && elapsed_ms() < deadline_ms) {
     waitset.Wait(100);
-    results.TakeEach<mapalign_wire_AlignmentResultSample>([&](const auto& s,
-                                                              const dds_sample_info_t& info) {
-      if (!info.valid_data || got || s.job_id == nullptr || r.job_id != s.job_id) return;
-      std::string why;
-      if (!FromWire(s, limits, &result, &why)) return Drop(kResultsTopic, why);
-      got = true;
-    });
+    results.TakeEach<mapalign_wire_AlignmentResultSample>(
+        [&](const auto& s, const dds_sample_info_t& info) {
+          if (!info.valid_data || got || s.job_id == nullptr || r.job_id != s.job_id) return;
+          std::string why;
+          if (!FromWire(s, limits, &result, &why)) return Drop(kResultsTopic, why);
+          got = true;
+        });
   }
   if (!got) {
     std::fprintf(stderr,
@@ -117,7 +117,8 @@ Runner SetupSubmit(CLI::App* cmd) {
   cmd->add_option("SRC", f->src, "source map (PNG/PGM)")->required();
   cmd->add_option("DST", f->dst, "destination map (PNG/PGM)")->required();
   cmd->add_option("--config", f->config, "text-format options (configs/default.textproto)");
-  cmd->add_option("--domain", f->domain, "DDS domain id of the pipeline")->check(CLI::Range(0, 232));
+  cmd->add_option("--domain", f->domain, "DDS domain id of the pipeline")
+      ->check(CLI::Range(0, 232));
   cmd->add_option("--timeout", f->timeout_s, "seconds to wait for the result (exit 5 after)")
       ->check(CLI::Range(0.1, 86400.0));
   cmd->add_option("--json", f->json, "also write the JSON result to this file");
@@ -126,7 +127,8 @@ Runner SetupSubmit(CLI::App* cmd) {
 
 }  // namespace
 
-MAPALIGN_REGISTER_SUBCOMMAND(submit, "align SRC to DST on the running DDS pipeline (same JSON as align)",
+MAPALIGN_REGISTER_SUBCOMMAND(submit,
+                             "align SRC to DST on the running DDS pipeline (same JSON as align)",
                              SetupSubmit);
 
 }  // namespace mapalign::cli

@@ -22,9 +22,9 @@ namespace mapalign::wire {
 namespace {
 
 constexpr size_t kArrangementCache = 64;
-constexpr size_t kResultsKept = 1024;   // results late joiners can still read
+constexpr size_t kResultsKept = 1024;  // results late joiners can still read
 constexpr size_t kJobsRemembered = 4096;
-constexpr size_t kEarlyKept = 256;   // hypothesis batches that came before their request
+constexpr size_t kEarlyKept = 256;  // hypothesis batches that came before their request
 constexpr double kEarlyMs = 60000;
 
 struct WorkBatch {
@@ -105,24 +105,25 @@ class Coordinator {
 
  private:
   void TakeScorers() {
-    scorers_.TakeEach<mapalign_wire_ScorerStatus>([&](const auto& s, const dds_sample_info_t& info) {
-      if (!info.valid_data) {
-        if (info.instance_state != DDS_IST_ALIVE && s.scorer_id != nullptr) Lost(s.scorer_id);
-        return;
-      }
-      ScorerInfo si;
-      std::string why;
-      if (!FromWire(s, limits_, &si, &why)) return Drop(kScorersTopic, why);
-      auto it = scorers_by_id_.find(si.scorer_id);
-      if (it == scorers_by_id_.end()) {
-        scorers_by_id_[si.scorer_id] = Scorer{si, true, {}};
-      } else {
-        it->second.info = si;
-        it->second.alive = true;
-      }
-      Log("scorer " + si.scorer_id + " joined (host " + si.host + ", pid " +
-          std::to_string(si.pid) + ", capacity " + std::to_string(si.capacity) + ")");
-    });
+    scorers_.TakeEach<mapalign_wire_ScorerStatus>(
+        [&](const auto& s, const dds_sample_info_t& info) {
+          if (!info.valid_data) {
+            if (info.instance_state != DDS_IST_ALIVE && s.scorer_id != nullptr) Lost(s.scorer_id);
+            return;
+          }
+          ScorerInfo si;
+          std::string why;
+          if (!FromWire(s, limits_, &si, &why)) return Drop(kScorersTopic, why);
+          auto it = scorers_by_id_.find(si.scorer_id);
+          if (it == scorers_by_id_.end()) {
+            scorers_by_id_[si.scorer_id] = Scorer{si, true, {}};
+          } else {
+            it->second.info = si;
+            it->second.alive = true;
+          }
+          Log("scorer " + si.scorer_id + " joined (host " + si.host + ", pid " +
+              std::to_string(si.pid) + ", capacity " + std::to_string(si.capacity) + ")");
+        });
   }
 
   // Liveliness lost or the scorer left: its unfinished batches go back to the pool.
@@ -148,83 +149,84 @@ class Coordinator {
   }
 
   void TakeRequests() {
-    requests_.TakeEach<mapalign_wire_AlignmentRequest>([&](const auto& s,
-                                                           const dds_sample_info_t& info) {
-      if (!info.valid_data) return;
-      Job job;
-      std::string why;
-      if (!FromWire(s, limits_, &job.request, &why)) return Drop(kRequestsTopic, why);
-      const Request& r = job.request;
-      if (done_.count(r.job_id) || by_id_.count(r.job_id)) return;
-      if (!OptionsFromText(r.config, &job.options, &why)) {
-        Drop(kRequestsTopic, "request '" + r.job_id + "': " + why);
-        Result result;
-        result.job_id = r.job_id;
-        result.status = "error";
-        result.error_kind = Error::Kind::kConfig;
-        result.error = ("request config: " + why).substr(0, 1000);
-        return Publish(result);
-      }
-      const uint64_t config = InterpreterConfigVersion(job.options.interpreter());
-      job.src_key = {r.src_map_id, r.src_version, config};
-      job.dst_key = {r.dst_map_id, r.dst_version, config};
-      job.start_ms = NowMs();
-      job.deadline_ms = job.start_ms + r.timeout_ms;
-      job.seq = next_seq_++;
-      Log("job '" + r.job_id + "' from " + (r.client.empty() ? "?" : r.client) + ": " +
-          job.src_key.ToString() + " -> " + job.dst_key.ToString());
-      by_id_[r.job_id] = job.seq;
-      Job& added = jobs_.emplace(job.seq, std::move(job)).first->second;  // r is gone now
-      for (auto e = early_.begin(); e != early_.end();) {
-        if (e->second.job_id == added.request.job_id) {
-          Adopt(added, std::move(e->second));
-          e = early_.erase(e);
-        } else {
-          ++e;
-        }
-      }
-    });
+    requests_.TakeEach<mapalign_wire_AlignmentRequest>(
+        [&](const auto& s, const dds_sample_info_t& info) {
+          if (!info.valid_data) return;
+          Job job;
+          std::string why;
+          if (!FromWire(s, limits_, &job.request, &why)) return Drop(kRequestsTopic, why);
+          const Request& r = job.request;
+          if (done_.count(r.job_id) || by_id_.count(r.job_id)) return;
+          if (!OptionsFromText(r.config, &job.options, &why)) {
+            Drop(kRequestsTopic, "request '" + r.job_id + "': " + why);
+            Result result;
+            result.job_id = r.job_id;
+            result.status = "error";
+            result.error_kind = Error::Kind::kConfig;
+            result.error = ("request config: " + why).substr(0, 1000);
+            return Publish(result);
+          }
+          const uint64_t config = InterpreterConfigVersion(job.options.interpreter());
+          job.src_key = {r.src_map_id, r.src_version, config};
+          job.dst_key = {r.dst_map_id, r.dst_version, config};
+          job.start_ms = NowMs();
+          job.deadline_ms = job.start_ms + r.timeout_ms;
+          job.seq = next_seq_++;
+          Log("job '" + r.job_id + "' from " + (r.client.empty() ? "?" : r.client) + ": " +
+              job.src_key.ToString() + " -> " + job.dst_key.ToString());
+          by_id_[r.job_id] = job.seq;
+          Job& added = jobs_.emplace(job.seq, std::move(job)).first->second;  // r is gone now
+          for (auto e = early_.begin(); e != early_.end();) {
+            if (e->second.job_id == added.request.job_id) {
+              Adopt(added, std::move(e->second));
+              e = early_.erase(e);
+            } else {
+              ++e;
+            }
+          }
+        });
   }
 
   void TakeArrangements() {
-    arrangements_.TakeEach<mapalign_wire_ArrangementSample>([&](const auto& s,
-                                                                const dds_sample_info_t& info) {
-      if (!info.valid_data) return;
-      auto in = std::make_shared<ArrangementIn>();
-      std::string why;
-      if (!FromWire(s, limits_, in.get(), &why)) return Drop(kArrangementsTopic, why);
-      const ArrangementKey key = in->key;
-      if (cache_.count(key) == 0) cache_order_.push_back(key);
-      cache_[key] = std::move(in);
-      if (cache_order_.size() > kArrangementCache) {
-        cache_.erase(cache_order_.front());
-        cache_order_.pop_front();
-      }
-    });
+    arrangements_.TakeEach<mapalign_wire_ArrangementSample>(
+        [&](const auto& s, const dds_sample_info_t& info) {
+          if (!info.valid_data) return;
+          auto in = std::make_shared<ArrangementIn>();
+          std::string why;
+          if (!FromWire(s, limits_, in.get(), &why)) return Drop(kArrangementsTopic, why);
+          const ArrangementKey key = in->key;
+          if (cache_.count(key) == 0) cache_order_.push_back(key);
+          cache_[key] = std::move(in);
+          if (cache_order_.size() > kArrangementCache) {
+            cache_.erase(cache_order_.front());
+            cache_order_.pop_front();
+          }
+        });
   }
 
   void TakeHypotheses() {
-    hypotheses_.TakeEach<mapalign_wire_HypothesisBatch>([&](const auto& s,
-                                                            const dds_sample_info_t& info) {
-      if (!info.valid_data) return;
-      Batch b;
-      std::string why;
-      if (!FromWire(s, limits_, &b, &why)) return Drop(kHypothesesTopic, why);
-      if (b.round != 0) return Drop(kHypothesesTopic, "batch of job '" + b.job_id + "': round " +
-                                                          std::to_string(b.round) + " is not 0");
-      if (done_.count(b.job_id)) return;  // over
-      auto j = by_id_.find(b.job_id);
-      if (j == by_id_.end()) {
-        // The hypothesizer can be quicker than the request's way here: keep it for a while.
-        early_.emplace_back(NowMs(), std::move(b));
-        while (!early_.empty() &&
-               (early_.size() > kEarlyKept || NowMs() - early_.front().first > kEarlyMs)) {
-          early_.pop_front();
-        }
-        return;
-      }
-      Adopt(jobs_.at(j->second), std::move(b));
-    });
+    hypotheses_.TakeEach<mapalign_wire_HypothesisBatch>(
+        [&](const auto& s, const dds_sample_info_t& info) {
+          if (!info.valid_data) return;
+          Batch b;
+          std::string why;
+          if (!FromWire(s, limits_, &b, &why)) return Drop(kHypothesesTopic, why);
+          if (b.round != 0)
+            return Drop(kHypothesesTopic, "batch of job '" + b.job_id + "': round " +
+                                              std::to_string(b.round) + " is not 0");
+          if (done_.count(b.job_id)) return;  // over
+          auto j = by_id_.find(b.job_id);
+          if (j == by_id_.end()) {
+            // The hypothesizer can be quicker than the request's way here: keep it for a while.
+            early_.emplace_back(NowMs(), std::move(b));
+            while (!early_.empty() &&
+                   (early_.size() > kEarlyKept || NowMs() - early_.front().first > kEarlyMs)) {
+              early_.pop_front();
+            }
+            return;
+          }
+          Adopt(jobs_.at(j->second), std::move(b));
+        });
   }
 
   void Adopt(Job& job, Batch b) {
@@ -357,9 +359,10 @@ class Coordinator {
       } else {
         size_t live = 0;
         for (const auto& [id, s] : scorers_by_id_) live += s.alive;
-        what = "scoring round " + std::to_string(job.round) + " incomplete: " +
-               std::to_string(job.batches_done) + " of " + std::to_string(job.batches.size()) +
-               " batches (" + std::to_string(live) + " live scorers)";
+        what = "scoring round " + std::to_string(job.round) +
+               " incomplete: " + std::to_string(job.batches_done) + " of " +
+               std::to_string(job.batches.size()) + " batches (" + std::to_string(live) +
+               " live scorers)";
       }
       return Fail(job, "timeout", Error::Kind::kInternal,
                   "timed out after " + std::to_string(job.request.timeout_ms) + " ms: " + what);
@@ -454,7 +457,8 @@ class Coordinator {
         Scorer* best = nullptr;
         long best_free = 0;
         for (auto& [id, s] : scorers_by_id_) {
-          const long free = static_cast<long>(s.info.capacity) - static_cast<long>(s.outstanding.size());
+          const long free =
+              static_cast<long>(s.info.capacity) - static_cast<long>(s.outstanding.size());
           if (s.alive && free > best_free) {
             best = &s;
             best_free = free;

@@ -64,54 +64,54 @@ int Run(const Args& args) {
 
   while (!StopRequested()) {
     waitset.Wait(200);
-    requests.TakeEach<mapalign_wire_AlignmentRequest>([&](const auto& s,
-                                                          const dds_sample_info_t& info) {
-      if (!info.valid_data) return;
-      Job job;
-      std::string why;
-      if (!FromWire(s, limits, &job.request, &why)) return Drop(kRequestsTopic, why);
-      if (!OptionsFromText(job.request.config, &job.options, &why)) {
-        return Drop(kRequestsTopic, "request '" + job.request.job_id + "': " + why);
-      }
-      const Request& r = job.request;
-      if (done.count(r.job_id) || jobs.count(r.job_id)) return;
-      const uint64_t config = InterpreterConfigVersion(job.options.interpreter());
-      job.src = {r.src_map_id, r.src_version, config};
-      job.dst = {r.dst_map_id, r.dst_version, config};
-      job.deadline_ms = NowMs() + r.timeout_ms;
-      jobs.emplace(r.job_id, std::move(job));
-    });
-    arrangements.TakeEach<mapalign_wire_ArrangementSample>([&](const auto& s,
-                                                               const dds_sample_info_t& info) {
-      if (!info.valid_data) return;
-      auto in = std::make_shared<ArrangementIn>();
-      std::string why;
-      if (!FromWire(s, limits, in.get(), &why)) return Drop(kArrangementsTopic, why);
-      const ArrangementKey key = in->key;
-      if (cache.count(key) == 0) cache_order.push_back(key);
-      cache[key] = std::move(in);
-      if (cache_order.size() > kArrangementCache) {
-        cache.erase(cache_order.front());
-        cache_order.pop_front();
-      }
-    });
-    results.TakeEach<mapalign_wire_AlignmentResultSample>([&](const auto& s,
-                                                              const dds_sample_info_t& info) {
-      if (!info.valid_data) return;
-      Result r;
-      std::string why;
-      if (!FromWire(s, limits, &r, &why)) return Drop(kResultsTopic, why);
-      // The job is over: late joiners need its hypotheses no more.
-      remember_done(r.job_id);
-      jobs.erase(r.job_id);
-      auto it = published.find(r.job_id);
-      if (it == published.end()) return;
-      for (const Batch& b : it->second) {
-        BatchOut key(b);
-        hypotheses.Unregister(key.sample());
-      }
-      published.erase(it);
-    });
+    requests.TakeEach<mapalign_wire_AlignmentRequest>(
+        [&](const auto& s, const dds_sample_info_t& info) {
+          if (!info.valid_data) return;
+          Job job;
+          std::string why;
+          if (!FromWire(s, limits, &job.request, &why)) return Drop(kRequestsTopic, why);
+          if (!OptionsFromText(job.request.config, &job.options, &why)) {
+            return Drop(kRequestsTopic, "request '" + job.request.job_id + "': " + why);
+          }
+          const Request& r = job.request;
+          if (done.count(r.job_id) || jobs.count(r.job_id)) return;
+          const uint64_t config = InterpreterConfigVersion(job.options.interpreter());
+          job.src = {r.src_map_id, r.src_version, config};
+          job.dst = {r.dst_map_id, r.dst_version, config};
+          job.deadline_ms = NowMs() + r.timeout_ms;
+          jobs.emplace(r.job_id, std::move(job));
+        });
+    arrangements.TakeEach<mapalign_wire_ArrangementSample>(
+        [&](const auto& s, const dds_sample_info_t& info) {
+          if (!info.valid_data) return;
+          auto in = std::make_shared<ArrangementIn>();
+          std::string why;
+          if (!FromWire(s, limits, in.get(), &why)) return Drop(kArrangementsTopic, why);
+          const ArrangementKey key = in->key;
+          if (cache.count(key) == 0) cache_order.push_back(key);
+          cache[key] = std::move(in);
+          if (cache_order.size() > kArrangementCache) {
+            cache.erase(cache_order.front());
+            cache_order.pop_front();
+          }
+        });
+    results.TakeEach<mapalign_wire_AlignmentResultSample>(
+        [&](const auto& s, const dds_sample_info_t& info) {
+          if (!info.valid_data) return;
+          Result r;
+          std::string why;
+          if (!FromWire(s, limits, &r, &why)) return Drop(kResultsTopic, why);
+          // The job is over: late joiners need its hypotheses no more.
+          remember_done(r.job_id);
+          jobs.erase(r.job_id);
+          auto it = published.find(r.job_id);
+          if (it == published.end()) return;
+          for (const Batch& b : it->second) {
+            BatchOut key(b);
+            hypotheses.Unregister(key.sample());
+          }
+          published.erase(it);
+        });
 
     for (auto it = jobs.begin(); it != jobs.end() && !StopRequested();) {
       Job& job = it->second;
@@ -152,7 +152,8 @@ int Run(const Args& args) {
         head.generated = set.generated;
         head.hypothesize_ms = NowMs() - start;
         const size_t n = set.hypotheses.size();
-        const size_t count = std::max<size_t>(1, (n + kHypothesesPerBatch - 1) / kHypothesesPerBatch);
+        const size_t count =
+            std::max<size_t>(1, (n + kHypothesesPerBatch - 1) / kHypothesesPerBatch);
         for (size_t b = 0; b < count; ++b) {
           Batch batch = head;
           batch.batch_index = static_cast<uint32_t>(b);

@@ -5,8 +5,8 @@
 // interpreted at once (default 2: a request's two maps side by side).
 #include <deque>
 #include <future>
-#include <memory>
 #include <map>
+#include <memory>
 #include <set>
 #include <vector>
 
@@ -17,8 +17,8 @@
 namespace mapalign::wire {
 namespace {
 
-constexpr size_t kMapCache = 64;          // map versions kept for future requests
-constexpr size_t kPublishedKept = 256;    // arrangements kept for late joiners
+constexpr size_t kMapCache = 64;        // map versions kept for future requests
+constexpr size_t kPublishedKept = 256;  // arrangements kept for late joiners
 
 struct Pending {
   ArrangementKey key;
@@ -72,26 +72,27 @@ int Run(const Args& args) {
         map_order.pop_front();
       }
     });
-    requests.TakeEach<mapalign_wire_AlignmentRequest>([&](const auto& s,
-                                                          const dds_sample_info_t& info) {
-      if (!info.valid_data) return;
-      Request r;
-      proto::AlignOptions options;
-      std::string why;
-      if (!FromWire(s, limits, &r, &why)) return Drop(kRequestsTopic, why);
-      if (!OptionsFromText(r.config, &options, &why)) {
-        return Drop(kRequestsTopic, "request '" + r.job_id + "': " + why);
-      }
-      const uint64_t config = InterpreterConfigVersion(options.interpreter());
-      for (const auto& [id, version] : {std::make_pair(r.src_map_id, r.src_version),
-                                        std::make_pair(r.dst_map_id, r.dst_version)}) {
-        const ArrangementKey key{id, version, config};
-        if (published.count(key)) continue;
-        bool queued = false;
-        for (const Pending& p : pending) queued = queued || p.key == key;
-        if (!queued) pending.push_back({key, options.interpreter(), NowMs() + r.timeout_ms, r.job_id});
-      }
-    });
+    requests.TakeEach<mapalign_wire_AlignmentRequest>(
+        [&](const auto& s, const dds_sample_info_t& info) {
+          if (!info.valid_data) return;
+          Request r;
+          proto::AlignOptions options;
+          std::string why;
+          if (!FromWire(s, limits, &r, &why)) return Drop(kRequestsTopic, why);
+          if (!OptionsFromText(r.config, &options, &why)) {
+            return Drop(kRequestsTopic, "request '" + r.job_id + "': " + why);
+          }
+          const uint64_t config = InterpreterConfigVersion(options.interpreter());
+          for (const auto& [id, version] : {std::make_pair(r.src_map_id, r.src_version),
+                                            std::make_pair(r.dst_map_id, r.dst_version)}) {
+            const ArrangementKey key{id, version, config};
+            if (published.count(key)) continue;
+            bool queued = false;
+            for (const Pending& p : pending) queued = queued || p.key == key;
+            if (!queued)
+              pending.push_back({key, options.interpreter(), NowMs() + r.timeout_ms, r.job_id});
+          }
+        });
 
     // Interpret what can be, up to `threads` at once (the reader buffers what arrives meanwhile;
     // DDS writers are thread-safe).

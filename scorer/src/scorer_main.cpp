@@ -47,7 +47,8 @@ int Run(const Args& args) {
   me.scorer_id = args.Get("id", me.host + ":" + std::to_string(me.pid));
   const int capacity = args.GetInt("capacity", 2);
   if (capacity < 1 || static_cast<uint32_t>(capacity) > limits.max_capacity) {
-    throw Error(Error::Kind::kUsage, "--capacity must be 1.." + std::to_string(limits.max_capacity));
+    throw Error(Error::Kind::kUsage,
+                "--capacity must be 1.." + std::to_string(limits.max_capacity));
   }
   me.capacity = static_cast<uint32_t>(capacity);
   me.threads = node_options.scorer().threads();
@@ -82,20 +83,20 @@ int Run(const Args& args) {
 
   while (!StopRequested()) {
     if (queue.empty()) waitset.Wait(200);
-    arrangements.TakeEach<mapalign_wire_ArrangementSample>([&](const auto& s,
-                                                               const dds_sample_info_t& info) {
-      if (!info.valid_data) return;
-      auto in = std::make_shared<ArrangementIn>();
-      std::string why;
-      if (!FromWire(s, limits, in.get(), &why)) return Drop(kArrangementsTopic, why);
-      const ArrangementKey key = in->key;
-      if (cache.count(key) == 0) cache_order.push_back(key);
-      cache[key] = std::move(in);
-      if (cache_order.size() > kArrangementCache) {
-        cache.erase(cache_order.front());
-        cache_order.pop_front();
-      }
-    });
+    arrangements.TakeEach<mapalign_wire_ArrangementSample>(
+        [&](const auto& s, const dds_sample_info_t& info) {
+          if (!info.valid_data) return;
+          auto in = std::make_shared<ArrangementIn>();
+          std::string why;
+          if (!FromWire(s, limits, in.get(), &why)) return Drop(kArrangementsTopic, why);
+          const ArrangementKey key = in->key;
+          if (cache.count(key) == 0) cache_order.push_back(key);
+          cache[key] = std::move(in);
+          if (cache_order.size() > kArrangementCache) {
+            cache.erase(cache_order.front());
+            cache_order.pop_front();
+          }
+        });
     work.TakeEach<mapalign_wire_HypothesisBatch>([&](const auto& s, const dds_sample_info_t& info) {
       if (!info.valid_data) {
         // The coordinator withdrew the batch (job over, or it is gone): forget it.
@@ -110,8 +111,9 @@ int Run(const Args& args) {
       Batch b;
       std::string why;
       if (!FromWire(s, limits, &b, &why)) return Drop(kWorkTopic, why);
-      if (b.round == 0) return Drop(kWorkTopic, "batch " + std::to_string(b.batch_index) +
-                                                    " of job '" + b.job_id + "': round 0 is not work");
+      if (b.round == 0)
+        return Drop(kWorkTopic, "batch " + std::to_string(b.batch_index) + " of job '" + b.job_id +
+                                    "': round 0 is not work");
       if (b.scorer_id != me.scorer_id) return;
       if (!seen.insert({b.job_id, b.round, b.batch_index, b.attempt}).second) return;
       queue.push_back(std::move(b));

@@ -39,7 +39,8 @@ class Cluster {
   void Kill(pid_t pid, int signal);
   std::string Log(const std::string& log) const;
   // Waits until dir/<log>.log contains `text` `count` times; false on timeout.
-  bool WaitForLog(const std::string& log, const std::string& text, int count, double timeout_s) const;
+  bool WaitForLog(const std::string& log, const std::string& text, int count,
+                  double timeout_s) const;
 
  private:
   int domain_;

@@ -29,8 +29,13 @@ std::string Align(Cluster& c, const std::pair<std::string, std::string>& pair) {
 
 std::vector<std::string> Submit(const Cluster& c, const std::pair<std::string, std::string>& pair,
                                 double timeout_s = 40) {
-  return {"submit", pair.first, pair.second, "--domain", std::to_string(c.domain()),
-          "--timeout", std::to_string(timeout_s)};
+  return {"submit",
+          pair.first,
+          pair.second,
+          "--domain",
+          std::to_string(c.domain()),
+          "--timeout",
+          std::to_string(timeout_s)};
 }
 
 TEST(Pipeline, SubmitPrintsTheSameResultAsAlign) {
@@ -205,7 +210,8 @@ TEST(Pipeline, MalformedSamplesAreDroppedAndTheProcessesKeepWorking) {
   for (const auto& [node, topics] : expected) {
     for (const std::string& topic : topics) {
       EXPECT_TRUE(c.WaitForLog(node, "dropped bad sample on mapalign/" + topic, 1, 5))
-          << node << " did not drop the bad sample on " << topic << ":\n" << c.Log(node);
+          << node << " did not drop the bad sample on " << topic << ":\n"
+          << c.Log(node);
     }
   }
   // Still working, with the same result as ever.

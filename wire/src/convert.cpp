@@ -64,8 +64,8 @@ void Drop(const std::string& topic, const std::string& why) {
     std::lock_guard<std::mutex> lock(drop_mutex);
     n = ++DropCounts()[topic];
   }
-  Log("dropped bad sample on " + topic + ": " + why + " (dropped on this topic: " +
-      std::to_string(n) + ")");
+  Log("dropped bad sample on " + topic + ": " + why +
+      " (dropped on this topic: " + std::to_string(n) + ")");
 }
 
 uint64_t DroppedCount(const std::string& topic) {
@@ -144,13 +144,12 @@ bool FromWire(const mapalign_wire_MapSample& s, const Limits& limits, MapImage* 
   Checker c{why};
   c(GoodString(s.map_id, limits.max_string, true), "map_id empty or too long");
   const std::string id = S(s.map_id).substr(0, 64);
-  c(s.width > 0 && s.height > 0,
-    "map '" + id + "': size " + std::to_string(s.width) + "x" + std::to_string(s.height) +
-        " is not positive");
+  c(s.width > 0 && s.height > 0, "map '" + id + "': size " + std::to_string(s.width) + "x" +
+                                     std::to_string(s.height) + " is not positive");
   if (!c.ok) return false;
   const uint64_t n = static_cast<uint64_t>(s.width) * static_cast<uint64_t>(s.height);
-  c(n <= limits.max_pixels, "map '" + id + "': " + std::to_string(n) +
-                                " pixels exceed the limit " + std::to_string(limits.max_pixels));
+  c(n <= limits.max_pixels, "map '" + id + "': " + std::to_string(n) + " pixels exceed the limit " +
+                                std::to_string(limits.max_pixels));
   c(s.pixels._length == n, "map '" + id + "': " + std::to_string(s.pixels._length) +
                                " pixels, width*height = " + std::to_string(n));
   c(Finite(s.resolution) && Finite(s.origin_x) && Finite(s.origin_y),
@@ -167,8 +166,7 @@ bool FromWire(const mapalign_wire_MapSample& s, const Limits& limits, MapImage* 
 }
 
 // ---- arrangements
-ArrangementOut::ArrangementOut(const ArrangementKey& key, const Arrangement& a,
-                               double interpret_ms)
+ArrangementOut::ArrangementOut(const ArrangementKey& key, const Arrangement& a, double interpret_ms)
     : id_(key.map_id) {
   orientations_ = a.orientations_deg;
   for (const auto& l : a.lines) lines_.push_back({P(l.a), P(l.b)});
@@ -366,13 +364,13 @@ bool FromWire(const mapalign_wire_HypothesisBatch& s, const Limits& limits, Batc
               std::string* why) {
   Checker c{why};
   c(GoodString(s.job_id, limits.max_string, true), "job_id empty or too long");
-  const std::string where = "batch " + std::to_string(s.batch_index) + " of job '" +
-                            S(s.job_id).substr(0, 64) + "'";
+  const std::string where =
+      "batch " + std::to_string(s.batch_index) + " of job '" + S(s.job_id).substr(0, 64) + "'";
   c(s.round <= 2, where + ": round " + std::to_string(s.round) + " is not 0, 1 or 2");
   c(s.batch_count > 0 && s.batch_count <= limits.max_batch_count,
     where + ": batch_count out of range");
-  c(s.batch_index < s.batch_count, where + ": batch_index >= batch_count " +
-                                       std::to_string(s.batch_count));
+  c(s.batch_index < s.batch_count,
+    where + ": batch_index >= batch_count " + std::to_string(s.batch_count));
   c(GoodString(s.scorer_id, limits.max_string, false), where + ": scorer_id too long");
   c(GoodString(s.src_map_id, limits.max_string, true) &&
         GoodString(s.dst_map_id, limits.max_string, true),
@@ -408,8 +406,7 @@ bool FromWire(const mapalign_wire_HypothesisBatch& s, const Limits& limits, Batc
     h.id = s.ids._buffer[i];
     for (int k = 0; k < 6; ++k) {
       const double v = s.matrices._buffer[6 * static_cast<size_t>(i) + k];
-      if (!c(Finite(v), where + ": matrix of hypothesis " + std::to_string(h.id) +
-                            " not finite"))
+      if (!c(Finite(v), where + ": matrix of hypothesis " + std::to_string(h.id) + " not finite"))
         return false;
       h.transform.m[k] = v;
     }

@@ -78,9 +78,9 @@ Topic::Topic(const Participant& participant, const dds_topic_descriptor_t* descr
     : name_(name) {
   Qos qos;
   Apply(QosOf(name), false, qos.get());
-  entity_ = Entity(Check(dds_create_topic(participant.get(), descriptor, name.c_str(), qos.get(),
-                                          nullptr),
-                         "creating topic " + name));
+  entity_ = Entity(
+      Check(dds_create_topic(participant.get(), descriptor, name.c_str(), qos.get(), nullptr),
+            "creating topic " + name));
 }
 
 Writer::Writer(const Topic& topic) : Writer(topic, QosOf(topic.name())) {}

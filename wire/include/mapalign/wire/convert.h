@@ -16,14 +16,14 @@ namespace mapalign::wire {
 
 struct Limits {
   uint64_t max_pixels = 50000000;
-  uint32_t max_string = 4096;        // ids, error texts
-  uint32_t max_config = 1 << 20;     // text-format options
+  uint32_t max_string = 4096;     // ids, error texts
+  uint32_t max_config = 1 << 20;  // text-format options
   uint32_t max_faces = 200000;
   uint32_t max_polygon_vertices = 100000;
-  uint32_t max_points = 20000000;    // lines, walls, wall points
-  uint32_t max_batch = 2000000;      // hypotheses per batch
+  uint32_t max_points = 20000000;  // lines, walls, wall points
+  uint32_t max_batch = 2000000;    // hypotheses per batch
   uint32_t max_batch_count = 1000000;
-  uint32_t max_capacity = 256;       // batches a scorer takes at once
+  uint32_t max_capacity = 256;  // batches a scorer takes at once
 };
 
 // Logs a dropped sample (topic, why) and counts it.

@@ -55,9 +55,9 @@ dds_entity_t Check(dds_entity_t rc, const std::string& what);
 enum class Durability { kVolatile, kTransientLocal };
 struct TopicQos {
   Durability durability = Durability::kVolatile;
-  bool keep_all = false;           // else KEEP_LAST 1 per instance
-  bool reader_keep_all = true;     // readers buffer every sample until taken
-  int64_t liveliness_lease_ms = 0; // 0 = infinite (AUTOMATIC kind otherwise)
+  bool keep_all = false;            // else KEEP_LAST 1 per instance
+  bool reader_keep_all = true;      // readers buffer every sample until taken
+  int64_t liveliness_lease_ms = 0;  // 0 = infinite (AUTOMATIC kind otherwise)
 };
 // The QoS of each pipeline topic (see README "Distributed pipeline").
 TopicQos QosOf(const std::string& topic);
