@@ -7,6 +7,7 @@
 //   DIR holds gt.json (default: MAPALIGN_HALMSTAD_DIR, i.e. ../shared/halmstad).
 //   Each pair runs R times (default 3); its time is the median of the runs.
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -44,8 +45,15 @@ double PeakRssMb() {
   return usage.ru_maxrss / 1024.0;  // ru_maxrss is in KiB on Linux
 }
 
-// Targets of issue 2: median seconds per pair per environment.
-double TargetSeconds(const std::string& env) { return env == "F5" || env == "E5" ? 0.5 : 0.15; }
+// Pairs are summarized per environment and kind, e.g. "F5 s->l".
+std::string Group(const cli::GtPair& p) {
+  return p.env + (p.kind == "sensor->layout" ? " s->l" : " s->s");
+}
+
+// Targets of issue 2: median seconds per pair per environment (office buildings 0.5 s).
+double TargetSeconds(const std::string& group) {
+  return group.rfind("F5", 0) == 0 || group.rfind("E5", 0) == 0 ? 0.5 : 0.15;
+}
 
 int Usage(const char* argv0) {
   std::fprintf(stderr,
@@ -114,11 +122,11 @@ int main(int argc, char** argv) {
       std::sort(runs.begin(), runs.end(),
                 [](const PairTimes& a, const PairTimes& b) { return a.total < b.total; });
       const PairTimes& t = runs[runs.size() / 2];
-      by_env[p.env].push_back(t);
+      by_env[Group(p)].push_back(t);
       std::optional<Transform> estimate;
       if (result.aligned) estimate = result.transform;
       const cli::Verdict v = cli::Judge(p, estimate);
-      auto& s = successes[p.env];
+      auto& s = successes[Group(p)];
       s.first += v.success;
       s.second += 1;
       const std::string name = p.src + "->" + p.dst;
@@ -129,7 +137,7 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
     }
 
-    std::printf("\n%-8s %5s %8s %9s %8s %8s %8s %9s %9s %8s %6s %s\n", "env", "pairs", "load",
+    std::printf("\n%-11s %5s %8s %9s %8s %8s %8s %9s %9s %8s %6s %s\n", "group", "pairs", "load",
                 "interpret", "hyp", "score", "select", "total", "max", "target", "ok", "success");
     bool all_met = true;
     for (const auto& [env, times] : by_env) {
@@ -143,7 +151,7 @@ int main(int argc, char** argv) {
       const double total_s = median(&PairTimes::total) / 1000.0;
       const bool met = total_s <= TargetSeconds(env);
       all_met = all_met && met;
-      std::printf("%-8s %5zu %8.1f %9.1f %8.2f %8.1f %8.1f %9.1f %9.1f %8.0f %6s %d/%d\n",
+      std::printf("%-11s %5zu %8.1f %9.1f %8.2f %8.1f %8.1f %9.1f %9.1f %8.0f %6s %d/%d\n",
                   env.c_str(), times.size(), median(&PairTimes::load),
                   median(&PairTimes::interpret), median(&PairTimes::hypothesize),
                   median(&PairTimes::score), median(&PairTimes::select), median(&PairTimes::total),
@@ -156,6 +164,13 @@ int main(int argc, char** argv) {
         "score + select)\n");
     std::printf("peak RSS %.1f MB (target <= 300 MB: %s)\n", rss, rss <= 300 ? "yes" : "NO");
     std::printf("all time targets met: %s\n", all_met ? "yes" : "NO");
+    double load[1] = {0};
+    if (getloadavg(load, 1) == 1) {
+      std::printf(
+          "(1-minute load average at the end: %.2f on %ld cores: figures from a busy "
+          "machine are upper bounds)\n",
+          load[0], sysconf(_SC_NPROCESSORS_ONLN));
+    }
   } catch (const Error& e) {
     std::fprintf(stderr, "align_bench: %s\n", e.what());
     return 3;
