@@ -35,7 +35,6 @@ proto::AlignOptions DefaultOptions() {
   in->set_center(proto::InterpreterOptions::VERTEX_MEAN);
   in->set_wall_point_spacing(4);
   in->set_orientation_downsample(4);
-  in->set_distance_downsample(1);
   in->set_orientation_refine_deg(1.0);
 
   auto* hy = o.mutable_hypothesizer();
@@ -129,8 +128,6 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
   Require(in.wall_point_spacing() >= 1, where, "interpreter.wall_point_spacing", "must be >= 1");
   Require(in.orientation_downsample() >= 1 && in.orientation_downsample() <= 16, where,
           "interpreter.orientation_downsample", "must be in [1, 16]");
-  Require(in.distance_downsample() >= 1 && in.distance_downsample() <= 16, where,
-          "interpreter.distance_downsample", "must be in [1, 16]");
   Require(in.orientation_refine_deg() >= 0 && in.orientation_refine_deg() <= 45, where,
           "interpreter.orientation_refine_deg", "must be in [0, 45]");
 

@@ -29,51 +29,20 @@ cv::Mat AsMat(const MapImage& map) {
 
 int OddAtLeast1(uint32_t k) { return static_cast<int>(std::max<uint32_t>(1, k | 1u)); }
 
-// Distance of every free pixel to the nearest occupied/unknown one, normalized to [0, 1], on an
-// image shrunk by `factor` (normalized distances hardly depend on the resolution; the
-// transform's cost does).
-struct DistanceImage {
-  cv::Mat normalized;  // CV_32F
-  int factor = 1;
-  // Bilinear, at the full-resolution pixel (x, y); 0 beyond the image.
-  float at(int x, int y) const {
-    if (factor == 1) {
-      if (x < 0 || y < 0 || x >= normalized.cols || y >= normalized.rows) return 0.f;
-      return normalized.at<float>(y, x);
-    }
-    const float fx = (x + 0.5f) / factor - 0.5f, fy = (y + 0.5f) / factor - 0.5f;
-    const int x0 = static_cast<int>(std::floor(fx)), y0 = static_cast<int>(std::floor(fy));
-    const float ax = fx - x0, ay = fy - y0;
-    auto v = [this](int u, int w) {
-      u = std::clamp(u, 0, normalized.cols - 1), w = std::clamp(w, 0, normalized.rows - 1);
-      return normalized.at<float>(w, u);
-    };
-    if (x < 0 || y < 0 || x >= normalized.cols * factor || y >= normalized.rows * factor) return 0.f;
-    return (1 - ay) * ((1 - ax) * v(x0, y0) + ax * v(x0 + 1, y0)) +
-           ay * ((1 - ax) * v(x0, y0 + 1) + ax * v(x0 + 1, y0 + 1));
-  }
-};
-
-DistanceImage NormalizedDistanceImage(const cv::Mat& gray, const proto::InterpreterOptions& o) {
-  DistanceImage out;
-  out.factor = static_cast<int>(std::max<uint32_t>(1, o.distance_downsample()));
+// Distance of every free pixel to the nearest occupied/unknown one, normalized to [0, 1].
+cv::Mat NormalizedDistanceImage(const cv::Mat& gray, const proto::InterpreterOptions& o) {
   cv::Mat free_mask = gray >= static_cast<double>(o.occupied_below());
   const int k = OddAtLeast1(o.free_erode_kernel());
   cv::erode(free_mask, free_mask, cv::Mat::ones(k, k, CV_8U));
   if (o.free_median_blur() > 1) cv::medianBlur(free_mask, free_mask, OddAtLeast1(o.free_median_blur()));
-  if (out.factor > 1) {
-    cv::resize(free_mask, free_mask,
-               cv::Size((gray.cols + out.factor - 1) / out.factor, (gray.rows + out.factor - 1) / out.factor),
-               0, 0, cv::INTER_AREA);
-    free_mask = free_mask >= 128;
-  }
   // A 5x5 mask (error under 2 %) instead of the exact transform: the normalized distance is
   // only compared with a threshold, and it costs half as much.
-  cv::distanceTransform(free_mask, out.normalized, cv::DIST_L2, cv::DIST_MASK_5, CV_32F);
+  cv::Mat distance;
+  cv::distanceTransform(free_mask, distance, cv::DIST_L2, cv::DIST_MASK_5, CV_32F);
   double max_value = 0;
-  cv::minMaxLoc(out.normalized, nullptr, &max_value);
-  if (max_value > 0) out.normalized /= max_value;
-  return out;
+  cv::minMaxLoc(distance, nullptr, &max_value);
+  if (max_value > 0) distance /= max_value;
+  return distance;
 }
 
 // Circular moving average of odd width `window`.
@@ -263,7 +232,7 @@ std::vector<Segment> DetectLines(const std::vector<WallPixel>& wall_pixels, int 
 // Mean of the normalized distance image over the pixels within `radius` of the segment
 // (sampled on a 1 px lattice along and across it). Pixels outside the image count as 0:
 // beyond the map there is no open space.
-double MeanDistanceAlong(const DistanceImage& distance, const Segment& s, double radius) {
+double MeanDistanceAlong(const cv::Mat& distance, const Segment& s, double radius) {
   const double dx = s.b.x - s.a.x, dy = s.b.y - s.a.y;
   const double length = std::hypot(dx, dy);
   if (!(length > 0)) return 0;
@@ -277,7 +246,7 @@ double MeanDistanceAlong(const DistanceImage& distance, const Segment& s, double
       const int x = static_cast<int>(std::lround(s.a.x + t * ux - k * uy));
       const int y = static_cast<int>(std::lround(s.a.y + t * uy + k * ux));
       ++count;
-      sum += distance.at(x, y);
+      if (x >= 0 && y >= 0 && x < distance.cols && y < distance.rows) sum += distance.at<float>(y, x);
     }
   }
   return count ? sum / count : 0;
@@ -387,7 +356,7 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
       DetectLines(wall_pixels, map.width, map.height, arrangement.orientations_deg, o);
   if (arrangement.lines.size() < 4) return arrangement;  // cannot enclose a region
 
-  const DistanceImage distance = NormalizedDistanceImage(gray, o);
+  const cv::Mat distance = NormalizedDistanceImage(gray, o);
   const double radius = o.prune_edge_radius(), threshold = o.prune_distance_threshold();
   const internal::Subdivision subdivision =
       internal::BuildSubdivision(arrangement.lines, [&](const Segment& edge) {
