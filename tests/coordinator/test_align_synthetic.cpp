@@ -94,8 +94,10 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"ScaleHalf", Make({0.55, 0, 20, 30}, 400, 330, 0, {})},
                       Case{"ScaleDouble", Make({1.9, -12, -50, 200}, 1450, 1250, 0, {})},
                       Case{"RotateScaleNoise", Make({1.4, 75, 700, 40}, 1000, 1100, 0.003, {})},
-                      Case{"Cropped",
-                           Make({0.8, 17, 150, -20}, 700, 560, 0.002, {0, 0, 470, 480})}),
+                      Case{"Cropped", Make({0.8, 17, 150, -20}, 700, 560, 0.002, {0, 0, 470, 480})},
+                      Case{"UpsideDown", Make({1.2, 180, 800, 620}, 820, 640, 0.001, {})},
+                      Case{"RotateShrinkCropNoise",
+                           Make({0.7, -60, 0, 420}, 700, 700, 0.004, {200, 0, 640, 480})}),
     [](const ::testing::TestParamInfo<Case>& info) { return info.param.name; });
 
 }  // namespace
