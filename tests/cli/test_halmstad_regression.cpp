@@ -67,6 +67,35 @@ TEST(HalmstadRegression, SensorToSensorSuccessesDoNotDrop) {
   EXPECT_GE(successes, kMinSensorSensor);
 }
 
+// Bit-identical winners whatever the thread count, on real maps (many hypotheses, refinement
+// in parallel): the sensor->layout pairs with 1 and 3 scorer threads.
+TEST(HalmstadRegression, SensorToLayoutIdenticalWithOneAndThreeThreads) {
+  const std::string gt_path = std::string(MAPALIGN_HALMSTAD_DIR) + "/gt.json";
+  if (!std::filesystem::exists(gt_path)) GTEST_SKIP() << gt_path << " absent";
+  const cli::GroundTruth gt = cli::LoadGroundTruth(gt_path);
+  proto::AlignOptions options = DefaultOptions();
+  std::map<std::string, Arrangement> arrangements;
+  for (const cli::GtPair& p : cli::SelectPairs(gt, "sensor-layout")) {
+    for (const std::string& name : {p.src, p.dst}) {
+      if (!arrangements.count(name)) {
+        const MapImage map = LoadMap(gt.MapPath(name), options.interpreter().max_pixels());
+        arrangements.emplace(name, Interpret(map, options.interpreter()));
+      }
+    }
+    options.mutable_scorer()->set_threads(1);
+    const AlignmentResult one =
+        AlignArrangements(arrangements.at(p.src), arrangements.at(p.dst), options);
+    options.mutable_scorer()->set_threads(3);
+    const AlignmentResult three =
+        AlignArrangements(arrangements.at(p.src), arrangements.at(p.dst), options);
+    EXPECT_EQ(one.aligned, three.aligned) << p.src;
+    EXPECT_EQ(one.hypothesis_id, three.hypothesis_id) << p.src;
+    EXPECT_EQ(one.transform.m, three.transform.m) << p.src;
+    EXPECT_EQ(one.score, three.score) << p.src;
+    EXPECT_EQ(one.hypotheses_scored, three.hypotheses_scored) << p.src;
+  }
+}
+
 // `mapalign eval` prints the same table and last line as the shared evaluate.py on the
 // results.jsonl it writes (skipped without Debian's python3 with numpy).
 TEST(HalmstadRegression, EvalAgreesWithEvaluatePy) {
