@@ -310,5 +310,27 @@ TEST(Pipeline, BuiltinPublicationTopicListsEveryPipelineTopicWithItsType) {
   EXPECT_EQ(c.Wait(submit, 60).exit_code, 0) << c.Log("coordinator");
 }
 
+TEST(Pipeline, LaunchRunsThePipelineAndStopsItAllOnSigterm) {
+  Cluster c(48, "launch");
+  const auto pair = WritePair(c.dir(), 0);
+  const std::string want = Align(c, pair);
+  const pid_t launch =
+      c.Start("mapalign", {"launch", "--domain", "48", "--scorers", "2"}, "launch");
+  const Finished got = c.RunCli(Submit(c, pair));
+  ASSERT_EQ(got.exit_code, 0) << got.err << c.Log("launch");
+  EXPECT_EQ(WithoutTimes(got.out), want);
+  c.Kill(launch, SIGTERM);
+  const Finished stopped = c.Wait(launch, 15);
+  EXPECT_EQ(stopped.exit_code, 0) << stopped.err;
+  const std::string log = c.Log("launch");
+  EXPECT_EQ(Count(log, "started "), 5) << log;
+  EXPECT_EQ(Count(log, "]: stopping"), 6) << log;  // each of the 5 nodes cleanly, and launch
+  // Every child is gone (launch reaped them).
+  for (size_t at = log.find("(pid "); at != std::string::npos; at = log.find("(pid ", at + 1)) {
+    const pid_t pid = std::stoi(log.substr(at + 5));
+    EXPECT_NE(kill(pid, 0), 0) << "child " << pid << " still running";
+  }
+}
+
 }  // namespace
 }  // namespace mapalign::testing

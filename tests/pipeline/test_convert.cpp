@@ -1,0 +1,133 @@
+// The wire conversion layer on its own (no DDS traffic): what goes out comes back bit for bit,
+// and every kind of bad sample is refused with a reason naming it.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "floor_plan.h"
+#include "mapalign/wire/convert.h"
+
+namespace mapalign::wire {
+namespace {
+
+Arrangement SomeArrangement() {
+  Arrangement a;
+  a.image_width = 640;
+  a.image_height = 480;
+  a.orientations_deg = {12.5, 102.5};
+  a.lines = {{{0.1, 0.2}, {300.3, 0.2}}};
+  a.walls = {{{1, 2}, {3, 4}}, {{5, 6}, {7, 8}}};
+  a.wall_points = {{1.0 / 3, 2.0 / 3}, {5, 6}};
+  Face f;
+  f.polygon = {{0, 0}, {10, 0}, {10, 10}, {0, 10.000000000000002}};
+  f.area = 100;
+  f.occupancy = 0.125;
+  f.ombb = {Point{0, 0}, Point{10, 0}, Point{10, 10}, Point{0, 10}};
+  f.center = {5, 5};
+  f.area_weight = 0.7;
+  f.neighbors = {1};
+  Face g = f;
+  g.neighbors = {0};
+  g.area_weight = 0.3;
+  a.faces = {f, g};
+  return a;
+}
+
+bool Same(const Point& a, const Point& b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+TEST(WireConvert, ArrangementRoundTripIsBitExact) {
+  const Arrangement a = SomeArrangement();
+  const ArrangementKey key{"map.png", 42, 7};
+  ArrangementOut out(key, a, 12.5);
+  ArrangementIn in;
+  std::string why;
+  ASSERT_TRUE(FromWire(*out.sample(), Limits(), &in, &why)) << why;
+  EXPECT_TRUE(in.key == key);
+  EXPECT_TRUE(in.error.empty());
+  const Arrangement& b = in.arrangement;
+  ASSERT_EQ(b.faces.size(), a.faces.size());
+  EXPECT_EQ(b.orientations_deg, a.orientations_deg);
+  for (size_t i = 0; i < a.faces.size(); ++i) {
+    ASSERT_EQ(b.faces[i].polygon.size(), a.faces[i].polygon.size());
+    for (size_t k = 0; k < a.faces[i].polygon.size(); ++k) {
+      EXPECT_TRUE(Same(b.faces[i].polygon[k], a.faces[i].polygon[k]));
+    }
+    EXPECT_EQ(b.faces[i].neighbors, a.faces[i].neighbors);
+    EXPECT_EQ(b.faces[i].area_weight, a.faces[i].area_weight);
+  }
+  EXPECT_TRUE(Same(b.wall_points[0], a.wall_points[0]));
+}
+
+TEST(WireConvert, OptionsTextRoundTripRestoresEveryField) {
+  proto::AlignOptions o = DefaultOptions();
+  o.mutable_selection()->set_dbscan_eps(0.1 + 0.2);  // not exactly representable in decimal
+  proto::AlignOptions back;
+  std::string why;
+  ASSERT_TRUE(OptionsFromText(OptionsToText(o), &back, &why)) << why;
+  EXPECT_EQ(back.SerializeAsString(), o.SerializeAsString());
+  EXPECT_EQ(InterpreterConfigVersion(back.interpreter()),
+            InterpreterConfigVersion(o.interpreter()));
+}
+
+TEST(WireConvert, RefusesBadSamplesWithAReason) {
+  std::string why;
+  Arrangement a = SomeArrangement();
+  a.faces[0].neighbors = {5};  // out of range
+  {
+    ArrangementOut out({"m", 1, 1}, a, 1);
+    ArrangementIn in;
+    EXPECT_FALSE(FromWire(*out.sample(), Limits(), &in, &why));
+    EXPECT_NE(why.find("neighbor index out of range"), std::string::npos) << why;
+  }
+  a = SomeArrangement();
+  a.faces[1].polygon[2].x = std::nan("");
+  {
+    ArrangementOut out({"m", 1, 1}, a, 1);
+    ArrangementIn in;
+    EXPECT_FALSE(FromWire(*out.sample(), Limits(), &in, &why));
+    EXPECT_NE(why.find("face 1: vertex not finite"), std::string::npos) << why;
+  }
+  MapImage map = testing::Draw(testing::TwoRoomPlan());
+  {
+    MapOut out("m", ContentVersion(map) + 1, map);  // version does not match the pixels
+    MapImage in;
+    EXPECT_FALSE(FromWire(*out.sample(), Limits(), &in, &why));
+    EXPECT_NE(why.find("version"), std::string::npos) << why;
+    Limits small;
+    small.max_pixels = 100;
+    MapOut good("m", ContentVersion(map), map);
+    EXPECT_FALSE(FromWire(*good.sample(), small, &in, &why));
+    EXPECT_NE(why.find("exceed the limit"), std::string::npos) << why;
+    EXPECT_TRUE(FromWire(*good.sample(), Limits(), &in, &why)) << why;
+    EXPECT_EQ(in.pixels, map.pixels);
+  }
+  Batch b;
+  b.job_id = "j";
+  b.round = 1;
+  b.src_map_id = b.dst_map_id = "m";
+  b.hypotheses.resize(2);
+  b.hypotheses[0].id = 4;
+  b.hypotheses[1].id = 3;  // not ascending
+  {
+    BatchOut out(b);
+    Batch in;
+    EXPECT_FALSE(FromWire(*out.sample(), Limits(), &in, &why));
+    EXPECT_NE(why.find("ids not ascending"), std::string::npos) << why;
+  }
+  Request r;
+  r.job_id = "j";
+  r.src_map_id = r.dst_map_id = "m";
+  r.timeout_ms = 0;  // no timeout: refused
+  {
+    RequestOut out(r);
+    Request in;
+    EXPECT_FALSE(FromWire(*out.sample(), Limits(), &in, &why));
+    EXPECT_NE(why.find("timeout_ms"), std::string::npos) << why;
+  }
+  proto::AlignOptions o;
+  EXPECT_FALSE(OptionsFromText("selection { no_such_field: 1 }", &o, &why));
+}
+
+}  // namespace
+}  // namespace mapalign::wire
