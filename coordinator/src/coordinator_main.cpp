@@ -115,12 +115,12 @@ class Coordinator {
           std::string why;
           if (!FromWire(s, limits_, &si, &why)) return Drop(kScorersTopic, why);
           auto it = scorers_by_id_.find(si.scorer_id);
-          if (it == scorers_by_id_.end()) {
-            scorers_by_id_[si.scorer_id] = Scorer{si, true, {}};
-          } else {
+          if (it != scorers_by_id_.end()) {  // a periodic announcement
             it->second.info = si;
             it->second.alive = true;
+            return;
           }
+          scorers_by_id_[si.scorer_id] = Scorer{si, true, {}};
           Log("scorer " + si.scorer_id + " joined (host " + si.host + ", pid " +
               std::to_string(si.pid) + ", capacity " + std::to_string(si.capacity) + ")");
         });

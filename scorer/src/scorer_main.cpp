@@ -81,8 +81,15 @@ int Run(const Args& args) {
   Log("ready on domain " + std::to_string(domain) + ", capacity " + std::to_string(me.capacity) +
       ", threads " + std::to_string(me.threads));
 
+  double announced_ms = NowMs();
   while (!StopRequested()) {
     if (queue.empty()) waitset.Wait(200);
+    // Now and then again: a coordinator that once took this scorer for lost (a lease missed
+    // under load) sees it come back; the sample replaces the last one (KEEP_LAST 1).
+    if (NowMs() - announced_ms > 2000) {
+      status.Write(announce.sample());
+      announced_ms = NowMs();
+    }
     arrangements.TakeEach<mapalign_wire_ArrangementSample>(
         [&](const auto& s, const dds_sample_info_t& info) {
           if (!info.valid_data) return;
@@ -104,6 +111,12 @@ int Run(const Args& args) {
           const BatchId id{s.job_id, s.round, s.batch_index};
           for (auto it = queue.begin(); it != queue.end();) {
             it = BatchId{it->job_id, it->round, it->batch_index} == id ? queue.erase(it) : it + 1;
+          }
+          for (auto it = seen.begin(); it != seen.end();) {
+            const bool same = std::get<0>(*it) == std::get<0>(id) &&
+                              std::get<1>(*it) == std::get<1>(id) &&
+                              std::get<2>(*it) == std::get<2>(id);
+            it = same ? seen.erase(it) : std::next(it);
           }
         }
         return;
