@@ -3,9 +3,11 @@
 // with the same exit codes; no result within --timeout is exit 5.
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <memory>
+#include <thread>
 
 #include "mapalign/interpreter.h"
 #include "mapalign/wire/convert.h"
@@ -54,6 +56,21 @@ int RunSubmit(const SubmitFlags& f) {
   Writer requests(requests_topic);
   WaitSet waitset(participant);
   waitset.Attach(results);
+
+  // Write once the pipeline's readers match (bounded: if it is not running, the samples stay
+  // available to late joiners, TRANSIENT_LOCAL): a sample written to a matched reader goes out
+  // at once, while history for a reader matched later waits for the heartbeat exchange.
+  const auto discovery_end = std::chrono::steady_clock::now() + std::chrono::milliseconds(1500);
+  auto left_ms = [&discovery_end] {
+    return std::max<int64_t>(0, std::chrono::duration_cast<std::chrono::milliseconds>(
+                                    discovery_end - std::chrono::steady_clock::now())
+                                    .count());
+  };
+  maps.WaitMatched(1, left_ms());      // the interpreter
+  requests.WaitMatched(3, left_ms());  // interpreter, hypothesizer, coordinator
+  while (results.Matched() < 1 && left_ms() > 0) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
 
   // Map ids are the paths as given; the version (content hash) tells versions apart.
   Request r;
