@@ -26,10 +26,10 @@ void WriteOverlayPng(const MapImage& src, const MapImage& dst, const AlignmentRe
       canvas.at<cv::Vec3b>(y, x) = v < 100 ? kDstWall : (v > 200 ? kDstFree : kDstUnknown);
     }
   }
+  cv::Mat warped;  // the source in the destination frame (empty when not aligned)
   if (result.aligned) {
     const auto& m = result.transform.m;
     const cv::Mat affine = (cv::Mat_<double>(2, 3) << m[0], m[1], m[2], m[3], m[4], m[5]);
-    cv::Mat warped;
     cv::warpAffine(AsMat(src), warped, affine, d.size(), cv::INTER_NEAREST, cv::BORDER_CONSTANT,
                    cv::Scalar(127));
     for (int y = 0; y < d.rows; ++y) {
@@ -44,6 +44,26 @@ void WriteOverlayPng(const MapImage& src, const MapImage& dst, const AlignmentRe
         }
       }
     }
+  }
+
+  // Crop to what there is to see: the destination's explored part and the warped source, with
+  // a margin (as evaluate.py's overlays do), so that a small map in a large frame stays legible.
+  cv::Mat seen(d.size(), CV_8UC1, cv::Scalar(0));
+  for (int y = 0; y < d.rows; ++y) {
+    for (int x = 0; x < d.cols; ++x) {
+      const uint8_t v = d.at<uint8_t>(y, x);
+      if (v < 100 || v > 200 || (!warped.empty() && warped.at<uint8_t>(y, x) != 127)) {
+        seen.at<uint8_t>(y, x) = 255;
+      }
+    }
+  }
+  cv::Rect box = cv::boundingRect(seen);
+  if (box.area() > 0) {
+    constexpr int kMargin = 30;
+    box = cv::Rect(box.x - kMargin, box.y - kMargin, box.width + 2 * kMargin,
+                   box.height + 2 * kMargin) &
+          cv::Rect(0, 0, d.cols, d.rows);
+    canvas = canvas(box).clone();
   }
 
   // Legend bar: at least 560 px wide so the text fits.
