@@ -30,7 +30,7 @@ proto::AlignOptions DefaultOptions() {
   in->set_peak_min_fraction(0.15);
   in->set_line_clip_margin(20);
   in->set_prune_edge_radius(2);
-  in->set_prune_distance_threshold(0.075);
+  in->set_prune_distance_threshold(0.15);
   in->set_max_face_occupancy(0.5);
   in->set_center(proto::InterpreterOptions::VERTEX_MEAN);
   in->set_wall_point_spacing(4);

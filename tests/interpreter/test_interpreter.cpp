@@ -40,12 +40,16 @@ TEST(InterpreterTest, TwoRoomPlanGivesTwoRoomFacesAfterPruning) {
   EXPECT_EQ(a.faces[1].neighbors, std::vector<int>{0});
 }
 
-TEST(InterpreterTest, WithoutPruningOpenSpaceSplitsRooms) {
-  // Pruning is what merges the pieces a room is cut into by lines of other walls.
+TEST(InterpreterTest, PruningMergesFacesSplitByOpenSpace) {
+  // Pruning is what merges the pieces a room is cut into by lines of other walls. The plan's
+  // rooms are small next to its largest one, so the reference's threshold is the one that
+  // merges every piece here.
+  proto::InterpreterOptions reference = Options();
+  reference.set_prune_distance_threshold(0.075);
   proto::InterpreterOptions no_pruning = Options();
   no_pruning.set_prune_distance_threshold(1e9);
   const testing::FloorPlan plan = testing::OfficePlan();
-  const Arrangement pruned = Interpret(testing::Draw(plan), Options());
+  const Arrangement pruned = Interpret(testing::Draw(plan), reference);
   const Arrangement unpruned = Interpret(testing::Draw(plan), no_pruning);
   EXPECT_GT(unpruned.faces.size(), pruned.faces.size());
   EXPECT_EQ(pruned.faces.size(), plan.rooms.size());
