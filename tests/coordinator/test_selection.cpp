@@ -19,11 +19,18 @@ Hypothesis MakeHypothesis(uint32_t id, double tx) {
 
 const Arrangement kRoom = MakeArrangement(100, 100, {RectFace(10, 10, 90, 90)});
 
+// The selection rule alone: refinement (which may move the winner) is off.
+proto::AlignOptions ArgmaxOnly() {
+  proto::AlignOptions options = DefaultOptions();
+  options.mutable_refinement()->set_enabled(false);
+  return options;
+}
+
 TEST(Select, TakesTheHighestScore) {
   const std::vector<Hypothesis> hs = {MakeHypothesis(1, 1), MakeHypothesis(4, 4),
                                       MakeHypothesis(7, 7)};
   const std::vector<MatchScore> scores = {{1, 0.2}, {4, 0.9}, {7, 0.5}};
-  const AlignmentResult r = Select(kRoom, kRoom, hs, scores, DefaultOptions());
+  const AlignmentResult r = Select(kRoom, kRoom, hs, scores, ArgmaxOnly());
   ASSERT_TRUE(r.aligned);
   EXPECT_EQ(r.hypothesis_id, 4u);
   EXPECT_EQ(r.transform.m[2], 4);
@@ -38,7 +45,7 @@ TEST(Select, TieGoesToTheLowestIdWhateverTheOrderOfScores) {
                                                        {{9, 0.7}, {5, 0.5}, {2, 0.7}},
                                                        {{5, 0.5}, {9, 0.7}, {2, 0.7}}};
   for (const auto& scores : orders) {
-    const AlignmentResult r = Select(kRoom, kRoom, hs, scores, DefaultOptions());
+    const AlignmentResult r = Select(kRoom, kRoom, hs, scores, ArgmaxOnly());
     ASSERT_TRUE(r.aligned);
     EXPECT_EQ(r.hypothesis_id, 2u);
     EXPECT_EQ(r.transform.m[2], 2);
@@ -46,21 +53,21 @@ TEST(Select, TieGoesToTheLowestIdWhateverTheOrderOfScores) {
 }
 
 TEST(Select, NoHypothesisMeansNoAlignmentWithAReason) {
-  const AlignmentResult r = Select(kRoom, kRoom, {}, {}, DefaultOptions());
+  const AlignmentResult r = Select(kRoom, kRoom, {}, {}, ArgmaxOnly());
   EXPECT_FALSE(r.aligned);
   EXPECT_FALSE(r.reason.empty());
 }
 
 TEST(Select, AllScoresZeroMeansNoAlignment) {
   const std::vector<Hypothesis> hs = {MakeHypothesis(0, 0), MakeHypothesis(1, 1)};
-  const AlignmentResult r = Select(kRoom, kRoom, hs, {{0, 0.0}, {1, 0.0}}, DefaultOptions());
+  const AlignmentResult r = Select(kRoom, kRoom, hs, {{0, 0.0}, {1, 0.0}}, ArgmaxOnly());
   EXPECT_FALSE(r.aligned);
   EXPECT_NE(r.reason.find("score"), std::string::npos) << r.reason;
 }
 
 TEST(Select, ScoresOfUnknownIdsAreIgnored) {
   const std::vector<Hypothesis> hs = {MakeHypothesis(3, 3)};
-  const AlignmentResult r = Select(kRoom, kRoom, hs, {{3, 0.4}, {8, 0.99}}, DefaultOptions());
+  const AlignmentResult r = Select(kRoom, kRoom, hs, {{3, 0.4}, {8, 0.99}}, ArgmaxOnly());
   ASSERT_TRUE(r.aligned);
   EXPECT_EQ(r.hypothesis_id, 3u);
   EXPECT_EQ(r.hypotheses_scored, 1u);
