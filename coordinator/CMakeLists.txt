@@ -1,5 +1,5 @@
 # Selection (ScoringPlan, Select), the post-selection refinement, and the embedded pipeline.
-add_library(mapalign_coordinator STATIC src/coordinator.cpp src/refinement.cpp)
+add_library(mapalign_coordinator STATIC src/coordinator.cpp)
 target_include_directories(mapalign_coordinator PUBLIC include)
 target_link_libraries(mapalign_coordinator PUBLIC mapalign_core mapalign_hypothesizer
                       mapalign_scorer mapalign_interpreter PRIVATE Threads::Threads)

@@ -6,11 +6,12 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <thread>
+#include <atomic>
 
 #include "mapalign/hypothesizer.h"
 #include "mapalign/interpreter.h"
 #include "mapalign/scorer.h"
-#include "refinement.h"
 
 namespace mapalign {
 namespace {
@@ -92,83 +93,138 @@ bool SameCandidate(const Transform& a, const Transform& b, const std::array<Poin
   return std::sqrt(sum / probes.size()) <= options.distinct_px();
 }
 
-AlignmentResult SelectWith(const Arrangement& src, const Arrangement& dst,
-                           const std::vector<Hypothesis>& hypotheses,
-                           const std::vector<MatchScore>& scores,
-                           const proto::AlignOptions& options, const ScoringContext* context) {
+// The argmax part of selection: the result before refinement, and the scored hypotheses
+// ranked by score (descending; ties -> lowest id; NaN last).
+struct Ranking {
   AlignmentResult result;
+  std::vector<std::pair<uint32_t, double>> ranked;
+  std::map<uint32_t, const Hypothesis*> by_id;
+};
+
+Ranking Rank(const Arrangement& src, const Arrangement& dst,
+             const std::vector<Hypothesis>& hypotheses, const std::vector<MatchScore>& scores) {
+  Ranking r;
+  AlignmentResult& result = r.result;
   result.hypotheses_kept = hypotheses.size();
   result.src_faces = static_cast<uint32_t>(src.faces.size());
   result.dst_faces = static_cast<uint32_t>(dst.faces.size());
-
-  std::map<uint32_t, const Hypothesis*> by_id;
-  for (const Hypothesis& h : hypotheses) by_id.emplace(h.id, &h);
+  for (const Hypothesis& h : hypotheses) r.by_id.emplace(h.id, &h);
 
   // One score per hypothesis id (a repeated id keeps its first score; scorers agree anyway).
   std::map<uint32_t, double> score_of;
   for (const MatchScore& s : scores) {
-    if (by_id.count(s.hypothesis_id)) score_of.emplace(s.hypothesis_id, s.score);
+    if (r.by_id.count(s.hypothesis_id)) score_of.emplace(s.hypothesis_id, s.score);
   }
   result.hypotheses_scored = score_of.size();
   if (hypotheses.empty()) {
     result.reason = "no hypothesis survived generation (src faces " +
                     std::to_string(src.faces.size()) + ", dst faces " +
                     std::to_string(dst.faces.size()) + ")";
-    return result;
+    return r;
   }
   if (score_of.empty()) {
     result.reason = "no hypothesis was scored";
-    return result;
+    return r;
   }
-
-  // Ranked by score, descending; ties -> lowest id. NaN scores rank last.
-  std::vector<std::pair<uint32_t, double>> ranked(score_of.begin(), score_of.end());
-  for (auto& r : ranked) {
-    if (!std::isfinite(r.second)) r.second = -std::numeric_limits<double>::infinity();
+  r.ranked.assign(score_of.begin(), score_of.end());
+  for (auto& entry : r.ranked) {
+    if (!std::isfinite(entry.second)) entry.second = -std::numeric_limits<double>::infinity();
   }
-  std::stable_sort(ranked.begin(), ranked.end(),
+  std::stable_sort(r.ranked.begin(), r.ranked.end(),
                    [](const auto& a, const auto& b) { return a.second > b.second; });
-  const auto& best = ranked.front();
+  const auto& best = r.ranked.front();
   if (!(best.second > 0)) {
     result.reason = "best match score is " + std::to_string(std::max(best.second, 0.0)) + " over " +
-                    std::to_string(ranked.size()) + " scored hypotheses";
-    return result;
+                    std::to_string(r.ranked.size()) + " scored hypotheses";
+    return r;
   }
-
   result.aligned = true;
   result.hypothesis_id = best.first;
-  result.transform = by_id.at(best.first)->transform;
+  result.transform = r.by_id.at(best.first)->transform;
   result.score = best.second;
+  return r;
+}
 
-  const auto& re = options.refinement();
-  if (re.enabled()) {
-    const std::array<Point, 4> probes = ProbePoints(src);
-    std::vector<internal::Candidate> candidates;
-    for (const auto& r : ranked) {
-      if (candidates.size() >= re.candidates()) break;
-      if (!(r.second > 0)) break;
-      const Transform& t = by_id.at(r.first)->transform;
-      bool distinct = true;
-      for (const auto& c : candidates) {
-        if (SameCandidate(c.transform, t, probes, re)) {
-          distinct = false;
-          break;
-        }
+// The best `candidates` distinct hypotheses with a positive score, best first.
+std::vector<MatchScore> DistinctCandidates(const Arrangement& src, const Ranking& r,
+                                           const proto::RefinementOptions& re) {
+  std::vector<MatchScore> out;
+  if (!re.enabled() || !r.result.aligned) return out;
+  const std::array<Point, 4> probes = ProbePoints(src);
+  for (const auto& [id, score] : r.ranked) {
+    if (out.size() >= re.candidates() || !(score > 0)) break;
+    const Transform& t = r.by_id.at(id)->transform;
+    bool distinct = true;
+    for (const MatchScore& c : out) {
+      if (SameCandidate(r.by_id.at(c.hypothesis_id)->transform, t, probes, re)) {
+        distinct = false;
+        break;
       }
-      if (distinct) candidates.push_back({r.first, t, r.second});
     }
-    std::unique_ptr<ScoringContext> own;
-    if (context == nullptr) {
-      own = std::make_unique<ScoringContext>(src, dst);
-      context = own.get();
-    }
-    const internal::Candidate chosen =
-        internal::ChooseAmongCandidates(src, dst, *context, candidates, re, options.scorer().threads());
-    result.hypothesis_id = chosen.hypothesis_id;
-    result.transform = chosen.transform;
-    result.score = chosen.score;
+    if (distinct) out.push_back({id, score});
   }
-  return result;
+  return out;
+}
+
+// The candidate of best quality wins (ties -> the better ranked); candidates without a refined
+// result are skipped, and with none the unrefined argmax stands.
+AlignmentResult ApplyRefined(Ranking r, const std::vector<MatchScore>& candidates,
+                             const std::vector<RefinedCandidate>& refined) {
+  std::map<uint32_t, const RefinedCandidate*> refined_of;
+  for (const RefinedCandidate& c : refined) refined_of.emplace(c.hypothesis_id, &c);
+  const RefinedCandidate* best = nullptr;
+  for (const MatchScore& c : candidates) {
+    const auto it = refined_of.find(c.hypothesis_id);
+    if (it == refined_of.end()) continue;
+    if (best == nullptr || it->second->quality > best->quality) best = it->second;
+  }
+  if (best != nullptr) {
+    r.result.hypothesis_id = best->hypothesis_id;
+    r.result.transform = best->transform;
+    r.result.score = best->score;
+  }
+  return r.result;
+}
+
+// Refines every candidate, in parallel; the order of the output follows `candidates`.
+std::vector<RefinedCandidate> RefineAll(const Arrangement& src, const Arrangement& dst,
+                                        const ScoringContext& scoring, const Ranking& r,
+                                        const std::vector<MatchScore>& candidates,
+                                        const proto::AlignOptions& options) {
+  std::vector<RefinedCandidate> out(candidates.size());
+  if (candidates.empty()) return out;
+  const RefinementContext refinement(src, dst, options.refinement());
+  unsigned threads = options.scorer().threads();
+  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  threads = std::min<unsigned>(threads, static_cast<unsigned>(candidates.size()));
+  std::atomic<size_t> next{0};
+  auto work = [&] {
+    for (size_t k; (k = next++) < candidates.size();) {
+      const MatchScore& c = candidates[k];
+      out[k] = refinement.Refine(scoring, c.hypothesis_id, r.by_id.at(c.hypothesis_id)->transform, c.score);
+    }
+  };
+  std::vector<std::thread> pool;
+  for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+  return out;
+}
+
+AlignmentResult SelectWith(const Arrangement& src, const Arrangement& dst,
+                           const std::vector<Hypothesis>& hypotheses,
+                           const std::vector<MatchScore>& scores,
+                           const proto::AlignOptions& options, const ScoringContext* context) {
+  Ranking r = Rank(src, dst, hypotheses, scores);
+  const std::vector<MatchScore> candidates = DistinctCandidates(src, r, options.refinement());
+  if (candidates.empty()) return r.result;
+  std::unique_ptr<ScoringContext> own;
+  if (context == nullptr) {
+    own = std::make_unique<ScoringContext>(src, dst);
+    context = own.get();
+  }
+  const std::vector<RefinedCandidate> refined = RefineAll(src, dst, *context, r, candidates, options);
+  return ApplyRefined(std::move(r), candidates, refined);
 }
 
 std::vector<Hypothesis> Subset(const std::vector<Hypothesis>& all,
@@ -289,6 +345,23 @@ AlignmentResult Select(const Arrangement& src, const Arrangement& dst,
                        const std::vector<Hypothesis>& hypotheses,
                        const std::vector<MatchScore>& scores, const proto::AlignOptions& options) {
   return SelectWith(src, dst, hypotheses, scores, options, nullptr);
+}
+
+std::vector<MatchScore> RefinementCandidates(const Arrangement& src, const Arrangement& dst,
+                                             const std::vector<Hypothesis>& hypotheses,
+                                             const std::vector<MatchScore>& scores,
+                                             const proto::AlignOptions& options) {
+  return DistinctCandidates(src, Rank(src, dst, hypotheses, scores), options.refinement());
+}
+
+AlignmentResult SelectRefined(const Arrangement& src, const Arrangement& dst,
+                              const std::vector<Hypothesis>& hypotheses,
+                              const std::vector<MatchScore>& scores,
+                              const std::vector<RefinedCandidate>& refined,
+                              const proto::AlignOptions& options) {
+  Ranking r = Rank(src, dst, hypotheses, scores);
+  const std::vector<MatchScore> candidates = DistinctCandidates(src, r, options.refinement());
+  return ApplyRefined(std::move(r), candidates, refined);
 }
 
 AlignmentResult AlignArrangements(const Arrangement& src, const Arrangement& dst,

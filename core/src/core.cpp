@@ -93,6 +93,32 @@ Polygon TransformPolygon(const Polygon& poly, const Transform& t) {
   return out;
 }
 
+bool FitSimilarity(const std::vector<Point>& from, const std::vector<Point>& to, Transform* out) {
+  if (from.size() != to.size() || from.size() < 2) return false;
+  const double n = static_cast<double>(from.size());
+  double fx = 0, fy = 0, tx = 0, ty = 0;
+  for (size_t k = 0; k < from.size(); ++k) fx += from[k].x, fy += from[k].y, tx += to[k].x, ty += to[k].y;
+  fx /= n, fy /= n, tx /= n, ty /= n;
+  // The linear part is [p -q; q p] with p + iq = sum conj(df) dt / sum |df|^2 (complex least
+  // squares on centred points).
+  double sp = 0, sq = 0, norm = 0;
+  for (size_t k = 0; k < from.size(); ++k) {
+    const double ax = from[k].x - fx, ay = from[k].y - fy;
+    const double bx = to[k].x - tx, by = to[k].y - ty;
+    sp += ax * bx + ay * by;
+    sq += ax * by - ay * bx;
+    norm += ax * ax + ay * ay;
+  }
+  if (!(norm > 0) || !std::isfinite(norm)) return false;
+  const double p = sp / norm, q = sq / norm;
+  const Transform result{{p, -q, tx - (p * fx - q * fy), q, p, ty - (q * fx + p * fy)}};
+  for (double v : result.m) {
+    if (!std::isfinite(v)) return false;
+  }
+  *out = result;
+  return true;
+}
+
 void ReuseFreedMemory() {
 #ifdef __GLIBC__
   // Large blocks come from the heap (not mmap) and the heap is not trimmed back.

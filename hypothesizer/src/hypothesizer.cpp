@@ -110,29 +110,6 @@ bool FitAffine(const std::vector<Point>& from, const std::vector<Point>& to, Tra
   return true;
 }
 
-bool FitSimilarity(const std::vector<Point>& from, const std::vector<Point>& to, Transform* out) {
-  if (from.size() != to.size() || from.size() < 2) return false;
-  Eigen::Vector2d cf, ct;
-  Centroids(from, to, &cf, &ct);
-  // Umeyama in 2D without reflection: the linear part is [p -q; q p] with
-  // p + iq = sum conj(df) dt / sum |df|^2 (complex least squares).
-  double sp = 0, sq = 0, norm = 0;
-  for (size_t n = 0; n < from.size(); ++n) {
-    const Eigen::Vector2d df = Eigen::Vector2d(from[n].x, from[n].y) - cf;
-    const Eigen::Vector2d dt = Eigen::Vector2d(to[n].x, to[n].y) - ct;
-    sp += df.x() * dt.x() + df.y() * dt.y();
-    sq += df.x() * dt.y() - df.y() * dt.x();
-    norm += df.squaredNorm();
-  }
-  if (!(norm > 0) || !std::isfinite(norm)) return false;
-  const double p = sp / norm, q = sq / norm;
-  Transform result{
-      {p, -q, ct.x() - (p * cf.x() - q * cf.y()), q, p, ct.y() - (q * cf.x() + p * cf.y())}};
-  if (!Finite(result)) return false;
-  *out = result;
-  return true;
-}
-
 HypothesisSet Hypothesize(const Arrangement& src, const Arrangement& dst,
                           const proto::HypothesizerOptions& options) {
   CheckOptions(options);

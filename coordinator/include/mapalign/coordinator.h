@@ -6,6 +6,7 @@
 
 #include "mapalign/core.h"
 #include "mapalign/options.h"
+#include "mapalign/scorer.h"
 
 namespace mapalign {
 
@@ -33,10 +34,25 @@ class ScoringPlan {
 };
 
 // Argmax with the lowest id winning ties, then (if enabled) refinement of the best few
-// distinct candidates. `scores` may come in any order and from any number of scorers.
+// distinct candidates, done here in threads. `scores` may come in any order and from any
+// number of scorers.
 AlignmentResult Select(const Arrangement& src, const Arrangement& dst,
                        const std::vector<Hypothesis>& hypotheses,
                        const std::vector<MatchScore>& scores, const proto::AlignOptions& options);
+
+// Selection in two steps, for a pipeline whose scorers also refine: the candidates to refine
+// (hypothesis ids with their match scores, best first; empty when refinement is off or
+// nothing scored above 0), then the result from their RefinedCandidate (any order). The two
+// give exactly what Select gives when every candidate is refined; a missing one is skipped.
+std::vector<MatchScore> RefinementCandidates(const Arrangement& src, const Arrangement& dst,
+                                             const std::vector<Hypothesis>& hypotheses,
+                                             const std::vector<MatchScore>& scores,
+                                             const proto::AlignOptions& options);
+AlignmentResult SelectRefined(const Arrangement& src, const Arrangement& dst,
+                              const std::vector<Hypothesis>& hypotheses,
+                              const std::vector<MatchScore>& scores,
+                              const std::vector<RefinedCandidate>& refined,
+                              const proto::AlignOptions& options);
 
 // Hypothesize -> plan -> score (threads) -> select, on already interpreted maps.
 AlignmentResult AlignArrangements(const Arrangement& src, const Arrangement& dst,

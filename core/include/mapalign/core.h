@@ -77,6 +77,10 @@ struct Similarity {
 Similarity ToSimilarity(const Transform& t);
 Transform FromSimilarity(const Similarity& s);
 
+// Least-squares similarity (no reflection) mapping `from` onto `to`, 2+ correspondences
+// (Umeyama). False when degenerate. Used by the hypothesizer and by refinement.
+bool FitSimilarity(const std::vector<Point>& from, const std::vector<Point>& to, Transform* out);
+
 // A candidate transform. `id` is stable: its position in the deterministic generation order,
 // so that any split of the scoring work designates the same winner.
 struct Hypothesis {

@@ -19,8 +19,7 @@ struct HypothesisSet {
 HypothesisSet Hypothesize(const Arrangement& src, const Arrangement& dst,
                           const proto::HypothesizerOptions& options);
 
-// Least-squares fits of 4+ correspondences (exposed for tests and refinement).
+// Least-squares affine fit of 3+ correspondences (exposed for tests); FitSimilarity is in core.
 bool FitAffine(const std::vector<Point>& from, const std::vector<Point>& to, Transform* out);
-bool FitSimilarity(const std::vector<Point>& from, const std::vector<Point>& to, Transform* out);
 
 }  // namespace mapalign

@@ -34,4 +34,33 @@ class ScoringContext {
 std::vector<MatchScore> ScoreAll(const ScoringContext& context,
                                  const std::vector<Hypothesis>& hypotheses, unsigned threads);
 
+// Refinement (a deviation from the paper, RefinementOptions): a candidate transform is refined
+// by a trimmed similarity ICP of source wall points onto destination wall points, then rated by
+// its match score and by how well the walls agree both ways. It is scoring work, done where
+// scoring is done (a scorer node in the pipeline), one candidate at a time.
+struct RefinedCandidate {
+  uint32_t hypothesis_id = 0;
+  Transform transform;  // refined
+  double score = 0;     // match score of the refined transform
+  double quality = 0;   // max(score before, after) x wall agreement: what selection ranks by
+};
+
+class RefinementContext {
+ public:
+  // Keeps references to both arrangements: they must outlive the context.
+  RefinementContext(const Arrangement& src, const Arrangement& dst,
+                    const proto::RefinementOptions& options);
+  ~RefinementContext();
+  RefinementContext(const RefinementContext&) = delete;
+  RefinementContext& operator=(const RefinementContext&) = delete;
+
+  // Thread-safe (reads only). Without wall points the start is returned, with quality 0.
+  RefinedCandidate Refine(const ScoringContext& scoring, uint32_t hypothesis_id,
+                          const Transform& start, double start_score) const;
+
+ private:
+  struct Impl;
+  Impl* impl_;
+};
+
 }  // namespace mapalign

@@ -1,13 +1,10 @@
-#include "refinement.h"
+#include "mapalign/scorer.h"
 
 #include <algorithm>
 #include <cmath>
-#include <atomic>
-#include <thread>
 
-#include "mapalign/hypothesizer.h"
 
-namespace mapalign::internal {
+namespace mapalign {
 namespace {
 
 // Nearest-neighbour lookups among destination wall points within a fixed radius: a dense
@@ -193,52 +190,44 @@ double ReverseWallAgreement(const std::vector<Point>& dst_points, const PointGri
 
 }  // namespace
 
-Candidate ChooseAmongCandidates(const Arrangement& src, const Arrangement& dst, const ScoringContext& context,
-                                const std::vector<Candidate>& ranked, const proto::RefinementOptions& options,
-                                unsigned threads) {
-  if (ranked.empty()) return Candidate{};
-  if (src.wall_points.empty() || dst.wall_points.empty()) return ranked.front();
-  const PointGrid dst_grid(dst.wall_points, options.gate_px());
-  const PointGrid src_grid(src.wall_points, options.gate_px());
-  const ExploredRegion src_rooms(src);
-  // Candidates are refined independently (in parallel); the choice is made afterwards in rank
-  // order, so the outcome does not depend on the number of threads.
-  std::vector<Candidate> refined(ranked.size());
-  std::vector<double> quality(ranked.size(), -1);
-  auto refine = [&](size_t k) {
-    const Candidate& candidate = ranked[k];
-    refined[k] = candidate;
-    refined[k].transform =
-        RefineByWalls(src.wall_points, dst_grid, dst.wall_points, candidate.transform, options);
-    refined[k].score = context.MatchScore(refined[k].transform);
-    const double radius = options.gate_px() / 3.0;
-    double agreement = WallAgreement(src.wall_points, dst_grid, dst, refined[k].transform, radius);
-    if (options.reverse_check()) {
-      // Wall points are in pixels of their own map: the radius follows the scale back.
-      const double scale = ToSimilarity(refined[k].transform).scale;
-      agreement *= ReverseWallAgreement(dst.wall_points, src_grid, src_rooms, refined[k].transform,
-                                        radius / std::max(scale, 1e-9));
-    }
-    // The better of the two scores: refinement on walls may trade region overlap for wall fit.
-    quality[k] = std::max(candidate.score, refined[k].score) * agreement;
-  };
-  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
-  threads = std::min<unsigned>(threads, static_cast<unsigned>(ranked.size()));
-  std::vector<std::thread> pool;
-  std::atomic<size_t> next{0};
-  for (unsigned t = 1; t < threads; ++t) {
-    pool.emplace_back([&] {
-      for (size_t k; (k = next++) < ranked.size();) refine(k);
-    });
-  }
-  for (size_t k; (k = next++) < ranked.size();) refine(k);
-  for (std::thread& t : pool) t.join();
+struct RefinementContext::Impl {
+  Impl(const Arrangement& src, const Arrangement& dst, const proto::RefinementOptions& o)
+      : src(src), dst(dst), options(o), dst_grid(dst.wall_points, o.gate_px()),
+        src_grid(src.wall_points, o.gate_px()), src_rooms(src) {}
+  const Arrangement& src;
+  const Arrangement& dst;
+  const proto::RefinementOptions options;
+  const PointGrid dst_grid, src_grid;
+  const ExploredRegion src_rooms;
+};
 
-  size_t best = 0;
-  for (size_t k = 1; k < ranked.size(); ++k) {
-    if (quality[k] > quality[best]) best = k;
+RefinementContext::RefinementContext(const Arrangement& src, const Arrangement& dst,
+                                     const proto::RefinementOptions& options)
+    : impl_(new Impl(src, dst, options)) {}
+
+RefinementContext::~RefinementContext() { delete impl_; }
+
+RefinedCandidate RefinementContext::Refine(const ScoringContext& scoring, uint32_t hypothesis_id,
+                                           const Transform& start, double start_score) const {
+  const Impl& c = *impl_;
+  RefinedCandidate out;
+  out.hypothesis_id = hypothesis_id;
+  out.transform = start;
+  out.score = start_score;
+  if (c.src.wall_points.empty() || c.dst.wall_points.empty()) return out;
+  out.transform = RefineByWalls(c.src.wall_points, c.dst_grid, c.dst.wall_points, start, c.options);
+  out.score = scoring.MatchScore(out.transform);
+  const double radius = c.options.gate_px() / 3.0;
+  double agreement = WallAgreement(c.src.wall_points, c.dst_grid, c.dst, out.transform, radius);
+  if (c.options.reverse_check()) {
+    // Wall points are in pixels of their own map: the radius follows the scale back.
+    const double scale = ToSimilarity(out.transform).scale;
+    agreement *= ReverseWallAgreement(c.dst.wall_points, c.src_grid, c.src_rooms, out.transform,
+                                      radius / std::max(scale, 1e-9));
   }
-  return refined[best];
+  // The better of the two scores: refinement on walls may trade region overlap for wall fit.
+  out.quality = std::max(start_score, out.score) * agreement;
+  return out;
 }
 
-}  // namespace mapalign::internal
+}  // namespace mapalign
