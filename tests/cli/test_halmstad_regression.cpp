@@ -18,9 +18,11 @@
 namespace mapalign {
 namespace {
 
-// Raise as the method improves (the authors' implementation: 17/22 and 48/103).
-constexpr int kMinSensorLayout = 17;
-constexpr int kMinSensorSensor = 48;
+// Raise as the method improves (the authors' implementation: 17/22 and 48/103; measured here with
+// the defaults: 22/22 and 92/103; sensor->sensor keeps a margin of 2 for CPUs whose OpenCV
+// kernels round differently).
+constexpr int kMinSensorLayout = 22;
+constexpr int kMinSensorSensor = 90;
 
 // Aligns every pair of one kind, each map interpreted once, prints evaluate.py's report and
 // returns the number of strict successes (-1 when the data is absent).
