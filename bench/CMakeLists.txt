@@ -4,3 +4,7 @@
 add_executable(align_bench align_bench.cpp)
 target_link_libraries(align_bench PRIVATE mapalign_cli mapalign_coordinator mapalign_interpreter)
 target_compile_definitions(align_bench PRIVATE MAPALIGN_HALMSTAD_DIR="${MAPALIGN_HALMSTAD_DIR}")
+
+# score_bench: hypotheses and scoring throughput on synthetic arrangements (1 and 2 threads).
+add_executable(score_bench score_bench.cpp)
+target_link_libraries(score_bench PRIVATE mapalign_hypothesizer mapalign_scorer mapalign_test_support)
