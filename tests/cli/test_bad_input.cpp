@@ -178,13 +178,15 @@ TEST(ConfigErrors, SyntaxErrorExitsTwoWithLineAndColumn) {
   EXPECT_NE(r.err.find(dir + "/syntax.textproto:2:"), std::string::npos) << r.err;
 }
 
-TEST(ConfigErrors, BadValueExitsTwoNamingTheField) {
+TEST(ConfigErrors, BadValueExitsTwoWithLineColumnAndField) {
   const std::string dir = TempDir("config");
   WriteBytes(dir + "/value.textproto", "interpreter { free_erode_kernel: 8 }\n");
   const CommandResult r =
       RunMapalign({"align", kLayout, kLayout, "--config", dir + "/value.textproto"});
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("interpreter.free_erode_kernel"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(dir + "/value.textproto:1:15: interpreter.free_erode_kernel must be odd"),
+            std::string::npos)
+      << r.err;
 }
 
 TEST(ConfigErrors, MissingConfigFileExitsTwo) {
