@@ -12,7 +12,7 @@ PACKAGES=(
   build-essential cmake
   cyclonedds-dev cyclonedds-tools
   libcgal-dev libgmp-dev libmpfr-dev libboost-dev
-  libopencv-dev libeigen3-dev
+  libopencv-dev libpng-dev libeigen3-dev
   libprotobuf-dev protobuf-compiler
   libgtest-dev libcli11-dev
   python3-numpy python3-opencv

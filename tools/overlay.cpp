@@ -1,9 +1,10 @@
 #include "overlay.h"
 
 #include <cstdio>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <vector>
+
+#include "mapalign/image_io.h"
 
 namespace mapalign::cli {
 namespace {
@@ -93,13 +94,8 @@ void WriteOverlayPng(const MapImage& src, const MapImage& dst, const AlignmentRe
   cv::rectangle(out, cv::Rect(420, y - 10, 12, 12), cv::Scalar(245, 230, 218), cv::FILLED);
   cv::putText(out, "source free", cv::Point(436, y), cv::FONT_HERSHEY_SIMPLEX, 0.45,
               cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-  bool written = false;
-  try {
-    written = cv::imwrite(path, out);
-  } catch (const cv::Exception&) {
-    written = false;
-  }
-  if (!written) throw Error(Error::Kind::kInput, path + ": cannot write overlay PNG");
+  if (!out.isContinuous()) out = out.clone();
+  WritePng(path, out.cols, out.rows, 3, out.ptr<uint8_t>(0));
 }
 
 }  // namespace mapalign::cli

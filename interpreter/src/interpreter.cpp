@@ -4,11 +4,11 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "arrangement.h"
 #include "geometry.h"
+#include "mapalign/image_io.h"
 #include "mapalign/interpreter.h"
 
 namespace mapalign {
@@ -425,13 +425,7 @@ void WriteArrangementPng(const MapImage& map, const Arrangement& arrangement, co
     cv::circle(canvas, cv::Point(int(std::lround(f.center.x)), int(std::lround(f.center.y))), 4,
                cv::Scalar(0, 0, 0), cv::FILLED);
   }
-  bool ok = false;
-  try {
-    ok = cv::imwrite(path, canvas);
-  } catch (const cv::Exception&) {
-    ok = false;
-  }
-  if (!ok) throw Error(Error::Kind::kInput, path + ": cannot write image");
+  WritePng(path, canvas.cols, canvas.rows, 3, canvas.ptr<uint8_t>(0));
 }
 
 }  // namespace mapalign

@@ -1,9 +1,10 @@
 #include "floor_plan.h"
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
 #include <stdexcept>
+
+#include "mapalign/image_io.h"
 
 namespace mapalign::testing {
 namespace {
@@ -94,7 +95,7 @@ MapImage Distort(const MapImage& map, const Distortion& d) {
 }
 
 void WritePng(const MapImage& map, const std::string& path) {
-  if (!cv::imwrite(path, ToMat(map))) throw std::runtime_error("cannot write " + path);
+  mapalign::WritePng(path, map.width, map.height, 1, map.pixels.data());
 }
 
 }  // namespace mapalign::testing

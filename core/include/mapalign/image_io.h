@@ -1,0 +1,29 @@
+// Image files: PNG through libpng and PGM/PPM, converted to the 8-bit gray of MapImage.
+// OpenCV's imgcodecs would do the same but pulls in ~140 shared libraries (GDAL and friends)
+// that cost ~0.2 s at every process start, more than aligning a pair of home maps.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "mapalign/core.h"
+
+namespace mapalign {
+
+// Width and height declared by a PNG (IHDR) or PNM (P2/P3/P5/P6) header, read without decoding.
+// Throws Error(kInput) naming `path` when the bytes are neither.
+void ReadImageHeader(const std::string& path, const std::vector<uint8_t>& bytes, uint64_t* width,
+                     uint64_t* height);
+
+// Decodes a PNG or PNM to 8-bit gray: color as OpenCV's BGR2GRAY computes it (fixed point,
+// 0.299 R + 0.587 G + 0.114 B), alpha ignored, 16-bit samples scaled to 8 bits. Throws
+// Error(kInput) naming `path` and the problem.
+MapImage DecodeImage(const std::string& path, const std::vector<uint8_t>& bytes);
+
+// Writes an 8-bit PNG; `channels` is 1 (gray) or 3 (in B, G, R order, as OpenCV stores color).
+// Throws Error(kInput) naming `path` when it cannot be written.
+void WritePng(const std::string& path, int width, int height, int channels,
+              const uint8_t* pixels);
+
+}  // namespace mapalign

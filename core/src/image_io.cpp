@@ -1,0 +1,183 @@
+#include "mapalign/image_io.h"
+
+#include <png.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cstring>
+
+namespace mapalign {
+namespace {
+
+[[noreturn]] void Fail(const std::string& path, const std::string& problem) {
+  throw Error(Error::Kind::kInput, path + ": " + problem);
+}
+
+uint32_t BigEndian32(const std::vector<uint8_t>& b, size_t at) {
+  return (uint32_t{b[at]} << 24) | (uint32_t{b[at + 1]} << 16) | (uint32_t{b[at + 2]} << 8) |
+         uint32_t{b[at + 3]};
+}
+
+bool IsPng(const std::vector<uint8_t>& b) {
+  static const uint8_t kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  return b.size() >= 8 && std::equal(kSignature, kSignature + 8, b.begin());
+}
+
+bool IsPnm(const std::vector<uint8_t>& b) {
+  return b.size() >= 2 && b[0] == 'P' && (b[1] == '2' || b[1] == '3' || b[1] == '5' || b[1] == '6');
+}
+
+// OpenCV's fixed-point BGR2GRAY, so that RGB(A) inputs give the gray values it would.
+uint8_t Gray(uint32_t r, uint32_t g, uint32_t b) {
+  return static_cast<uint8_t>((r * 4899 + g * 9617 + b * 1868 + (1 << 13)) >> 14);
+}
+
+// The next unsigned number of a PNM header or ASCII body (whitespace and # comments skipped).
+uint64_t PnmNumber(const std::string& path, const std::vector<uint8_t>& b, size_t* i) {
+  for (;;) {
+    while (*i < b.size() && std::isspace(b[*i])) ++*i;
+    if (*i < b.size() && b[*i] == '#') {
+      while (*i < b.size() && b[*i] != '\n') ++*i;
+    } else {
+      break;
+    }
+  }
+  if (*i >= b.size() || !std::isdigit(b[*i])) Fail(path, "malformed PNM file (expected a number)");
+  uint64_t v = 0;
+  for (size_t digits = 0; *i < b.size() && std::isdigit(b[*i]); ++digits) {
+    if (digits >= 12) Fail(path, "malformed PNM file (number too large)");
+    v = v * 10 + (b[(*i)++] - '0');
+  }
+  return v;
+}
+
+MapImage DecodePnm(const std::string& path, const std::vector<uint8_t>& b) {
+  const bool ascii = b[1] == '2' || b[1] == '3';
+  const int channels = (b[1] == '3' || b[1] == '6') ? 3 : 1;
+  size_t i = 2;
+  const uint64_t w = PnmNumber(path, b, &i), h = PnmNumber(path, b, &i), maxval = PnmNumber(path, b, &i);
+  if (maxval == 0 || maxval > 65535) Fail(path, "malformed PNM file (maximum value " + std::to_string(maxval) + ")");
+  MapImage map;
+  map.width = static_cast<int>(w);
+  map.height = static_cast<int>(h);
+  map.pixels.resize(w * h);
+  const size_t samples = static_cast<size_t>(w * h) * channels;
+  const int bytes_per_sample = maxval > 255 ? 2 : 1;
+  if (!ascii) {
+    ++i;  // the single whitespace after maxval
+    if (b.size() < i + samples * bytes_per_sample) Fail(path, "truncated PNM file");
+  }
+  auto sample = [&](size_t k) -> uint32_t {
+    uint64_t v;
+    if (ascii) {
+      v = PnmNumber(path, b, &i);
+    } else if (bytes_per_sample == 2) {
+      v = (uint32_t{b[i + 2 * k]} << 8) | b[i + 2 * k + 1];
+    } else {
+      v = b[i + k];
+    }
+    if (v > maxval) Fail(path, "PNM sample above the maximum value");
+    return static_cast<uint32_t>((v * 255 + maxval / 2) / maxval);
+  };
+  for (size_t p = 0; p < static_cast<size_t>(w * h); ++p) {
+    if (channels == 1) {
+      map.pixels[p] = static_cast<uint8_t>(sample(p));
+    } else {
+      const uint32_t r = sample(3 * p), g = sample(3 * p + 1), bl = sample(3 * p + 2);
+      map.pixels[p] = Gray(r, g, bl);
+    }
+  }
+  return map;
+}
+
+MapImage DecodePng(const std::string& path, const std::vector<uint8_t>& bytes) {
+  png_image image;
+  std::memset(&image, 0, sizeof image);
+  image.version = PNG_IMAGE_VERSION;
+  if (!png_image_begin_read_from_memory(&image, bytes.data(), bytes.size())) {
+    Fail(path, std::string("cannot decode PNG: ") + image.message);
+  }
+  // Read samples as stored (linear formats for 16-bit so that libpng applies no gamma), then
+  // reduce to gray ourselves.
+  // Alpha is read (so that libpng does not composite it onto a background) and then ignored,
+  // as OpenCV does.
+  const bool color = (image.format & PNG_FORMAT_FLAG_COLOR) != 0;
+  const bool wide = (image.format & PNG_FORMAT_FLAG_LINEAR) != 0;
+  const bool alpha = (image.format & PNG_FORMAT_FLAG_ALPHA) != 0;
+  image.format = (color ? PNG_FORMAT_FLAG_COLOR : 0) | (alpha ? PNG_FORMAT_FLAG_ALPHA : 0) |
+                 (wide ? PNG_FORMAT_FLAG_LINEAR : 0);
+  const int stride = (color ? 3 : 1) + (alpha ? 1 : 0);
+  const size_t count = size_t(image.width) * image.height * stride;
+  MapImage map;
+  map.width = static_cast<int>(image.width);
+  map.height = static_cast<int>(image.height);
+  if (!wide && !color && !alpha) {
+    map.pixels.resize(count);
+    if (!png_image_finish_read(&image, nullptr, map.pixels.data(), 0, nullptr)) {
+      Fail(path, std::string("cannot decode PNG: ") + image.message);
+    }
+    return map;
+  }
+  std::vector<uint16_t> wide_samples(wide ? count : 0);
+  std::vector<uint8_t> narrow_samples(wide ? 0 : count);
+  void* buffer = wide ? static_cast<void*>(wide_samples.data()) : narrow_samples.data();
+  if (!png_image_finish_read(&image, nullptr, buffer, 0, nullptr)) {
+    Fail(path, std::string("cannot decode PNG: ") + image.message);
+  }
+  auto at = [&](size_t k) -> uint32_t {
+    return wide ? (uint32_t{wide_samples[k]} * 255 + 32767) / 65535 : narrow_samples[k];
+  };
+  const size_t n = size_t(image.width) * image.height;
+  map.pixels.resize(n);
+  for (size_t p = 0; p < n; ++p) {
+    const size_t k = p * stride;
+    map.pixels[p] = color ? Gray(at(k), at(k + 1), at(k + 2)) : static_cast<uint8_t>(at(k));
+  }
+  return map;
+}
+
+}  // namespace
+
+void ReadImageHeader(const std::string& path, const std::vector<uint8_t>& b, uint64_t* w,
+                     uint64_t* h) {
+  if (IsPng(b)) {
+    if (b.size() < 24 || b[12] != 'I' || b[13] != 'H' || b[14] != 'D' || b[15] != 'R') {
+      Fail(path, "truncated or malformed PNG header (no IHDR chunk)");
+    }
+    *w = BigEndian32(b, 16);
+    *h = BigEndian32(b, 20);
+    return;
+  }
+  if (IsPnm(b)) {
+    size_t i = 2;
+    *w = PnmNumber(path, b, &i);
+    *h = PnmNumber(path, b, &i);
+    return;
+  }
+  Fail(path, "not a PNG or PGM image");
+}
+
+MapImage DecodeImage(const std::string& path, const std::vector<uint8_t>& bytes) {
+  if (IsPng(bytes)) return DecodePng(path, bytes);
+  if (IsPnm(bytes)) return DecodePnm(path, bytes);
+  Fail(path, "not a PNG or PGM image");
+}
+
+void WritePng(const std::string& path, int width, int height, int channels,
+              const uint8_t* pixels) {
+  if (width <= 0 || height <= 0 || (channels != 1 && channels != 3)) {
+    Fail(path, "cannot write an image of " + std::to_string(width) + "x" + std::to_string(height) +
+                   "x" + std::to_string(channels));
+  }
+  png_image image;
+  std::memset(&image, 0, sizeof image);
+  image.version = PNG_IMAGE_VERSION;
+  image.width = static_cast<png_uint_32>(width);
+  image.height = static_cast<png_uint_32>(height);
+  image.format = channels == 1 ? PNG_FORMAT_GRAY : PNG_FORMAT_BGR;
+  if (!png_image_write_to_file(&image, path.c_str(), 0, pixels, 0, nullptr)) {
+    Fail(path, std::string("cannot write PNG: ") + image.message);
+  }
+}
+
+}  // namespace mapalign
