@@ -24,6 +24,7 @@ struct LaunchFlags {
   int domain = 0;
   int scorers = 2;
   int capacity = 2;
+  int scorer_threads = -1;  // -1: the scorer's config decides
 };
 
 struct Child {
@@ -81,8 +82,12 @@ int RunLaunch(const LaunchFlags& f) {
   add("interpreter", "mapalign-interpreter", {});
   add("hypothesizer", "mapalign-hypothesizer", {});
   for (int i = 0; i < f.scorers; ++i) {
-    add("scorer " + std::to_string(i + 1), "mapalign-scorer",
-        {"--capacity", std::to_string(f.capacity)});
+    std::vector<std::string> args{"--capacity", std::to_string(f.capacity)};
+    if (f.scorer_threads >= 0) {
+      args.push_back("--threads");
+      args.push_back(std::to_string(f.scorer_threads));
+    }
+    add("scorer " + std::to_string(i + 1), "mapalign-scorer", args);
   }
   wire::InstallStopHandler();
   for (Child& c : children) {
@@ -161,6 +166,9 @@ Runner SetupLaunch(CLI::App* cmd) {
   cmd->add_option("--config", f->config, "text-format options given to every node");
   cmd->add_option("--capacity", f->capacity, "batches each scorer takes at once")
       ->check(CLI::Range(1, 256));
+  cmd->add_option("--scorer-threads", f->scorer_threads,
+                  "threads of each scorer (0 = all cores; default: its config's scorer.threads)")
+      ->check(CLI::Range(0, 256));
   return [f] { return RunLaunch(*f); };
 }
 

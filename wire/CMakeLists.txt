@@ -3,7 +3,9 @@
 # (logging, stop signals, arguments). The nodes themselves are <stage>/src/*_main.cpp.
 add_library(mapalign_wire STATIC src/convert.cpp src/dds.cpp src/log.cpp)
 target_include_directories(mapalign_wire PUBLIC include)
-target_link_libraries(mapalign_wire PUBLIC mapalign_core mapalign_dds_types Threads::Threads)
+# mapalign_scorer for RefinedCandidate, the plain type of a refinement round's results.
+target_link_libraries(mapalign_wire PUBLIC mapalign_core mapalign_scorer mapalign_dds_types
+                      Threads::Threads)
 
 # `mapalign submit` and `mapalign launch` (tools/cmd_submit.cpp, cmd_launch.cpp) need it too.
 set(MAPALIGN_CLI_EXTRA_LIBS ${MAPALIGN_CLI_EXTRA_LIBS} mapalign_wire PARENT_SCOPE)

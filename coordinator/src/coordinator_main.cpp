@@ -1,13 +1,14 @@
-// mapalign-coordinator: tracks alignment jobs, shares their scoring among the live scorers and
-// publishes each job's result (TRANSIENT_LOCAL).
+// mapalign-coordinator: tracks alignment jobs, shares their scoring and refinement among the
+// live scorers and publishes each job's result (TRANSIENT_LOCAL).
 //
 // DDS has no competing consumers, so the coordinator assigns: each round of a job (the rounds
-// of ScoringPlan, exactly as Align runs them) is cut into batches, and each batch is written
-// on mapalign/work naming one live scorer, never more than that scorer's capacity at once.
-// A scorer whose liveliness is lost (1 s lease) has its unfinished batches given to others;
-// every batch counts once (the first score batch with exactly its ids wins), so the scores
-// Select sees are the same set whatever the number of scorers, their order or their failures,
-// and the result is bit-identical to `mapalign align`.
+// of ScoringPlan, exactly as Align runs them, then round 3: the RefinementCandidates, one per
+// batch) is cut into batches, and each batch is written on mapalign/work naming one live
+// scorer, never more than that scorer's capacity at once. A scorer whose liveliness is lost
+// (1 s lease) has its unfinished batches given to others; every batch counts once (the first
+// score batch with exactly its ids wins), so the scores and refined candidates SelectRefined
+// sees are the same set whatever the number of scorers, their order or their failures, and
+// the result is bit-identical to `mapalign align`.
 #include <algorithm>
 #include <deque>
 #include <map>
@@ -29,7 +30,8 @@ constexpr double kEarlyMs = 60000;
 
 struct WorkBatch {
   std::vector<Hypothesis> hypotheses;
-  std::string scorer;  // assignee; empty = waiting for a scorer
+  std::vector<double> start_scores;  // round 3: each candidate's match score
+  std::string scorer;                // assignee; empty = waiting for a scorer
   uint32_t attempt = 0;
   bool done = false;
 };
@@ -47,12 +49,13 @@ struct Job {
   uint64_t generated = 0;
   double hypothesize_ms = 0;
   std::unique_ptr<ScoringPlan> plan;
-  // Rounds 1 and 2: scoring.
+  // Rounds 1 and 2: scoring; round 3 (kRefineRound): refinement.
   uint32_t round = 0;
   std::vector<WorkBatch> batches;
   size_t batches_done = 0;
-  std::vector<MatchScore> scores;  // every round
-  double score_start_ms = 0;
+  std::vector<MatchScore> scores;         // rounds 1 and 2
+  std::vector<RefinedCandidate> refined;  // round 3
+  double score_start_ms = 0, select_start_ms = 0;
   std::set<std::string> scorers_used;
   std::vector<Batch> work_keys;  // to withdraw from mapalign/work when the job is over
 };
@@ -255,9 +258,12 @@ class Coordinator {
       if (sc.round != job.round || sc.batch_index >= job.batches.size()) return;
       WorkBatch& b = job.batches[sc.batch_index];
       if (b.done) return;  // finished twice (reassigned): counts once
-      bool same = sc.scores.size() == b.hypotheses.size();
-      for (size_t i = 0; same && i < sc.scores.size(); ++i) {
-        same = sc.scores[i].hypothesis_id == b.hypotheses[i].id;
+      const bool refine = sc.round == kRefineRound;
+      const size_t n = refine ? sc.refined.size() : sc.scores.size();
+      bool same = n == b.hypotheses.size();
+      for (size_t i = 0; same && i < n; ++i) {
+        same = (refine ? sc.refined[i].hypothesis_id : sc.scores[i].hypothesis_id) ==
+               b.hypotheses[i].id;
       }
       if (!same) {
         return Drop(kScoresTopic, "scores of batch " + std::to_string(sc.batch_index) +
@@ -267,6 +273,7 @@ class Coordinator {
       b.done = true;
       ++job.batches_done;
       job.scores.insert(job.scores.end(), sc.scores.begin(), sc.scores.end());
+      job.refined.insert(job.refined.end(), sc.refined.begin(), sc.refined.end());
       job.scorers_used.insert(sc.scorer_id);
       auto owner = scorers_by_id_.find(b.scorer);
       if (owner != scorers_by_id_.end()) {
@@ -296,6 +303,30 @@ class Coordinator {
     Log("job '" + job.request.job_id + "' round " + std::to_string(round) + ": " +
         std::to_string(indices.size()) + " hypotheses in " + std::to_string(job.batches.size()) +
         " batches");
+  }
+
+  // Round 3: the candidates selection refines, one per batch (about 10 ms of ICP each, the
+  // bulk of a job's work: one per batch lets every scorer take a share). False when there is
+  // nothing to refine.
+  bool StartRefinement(Job& job) {
+    job.select_start_ms = NowMs();
+    const std::vector<MatchScore> candidates = RefinementCandidates(
+        job.src->arrangement, job.dst->arrangement, job.hypotheses, job.scores, job.options);
+    if (candidates.empty()) return false;
+    std::map<uint32_t, const Hypothesis*> by_id;
+    for (const Hypothesis& h : job.hypotheses) by_id.emplace(h.id, &h);
+    job.round = kRefineRound;
+    job.batches.clear();
+    job.batches_done = 0;
+    for (const MatchScore& c : candidates) {
+      WorkBatch b;
+      b.hypotheses.push_back(*by_id.at(c.hypothesis_id));
+      b.start_scores.push_back(c.score);
+      job.batches.push_back(std::move(b));
+    }
+    Log("job '" + job.request.job_id + "' refinement: " + std::to_string(candidates.size()) +
+        " candidates in " + std::to_string(job.batches.size()) + " batches");
+    return true;
   }
 
   void Advance() {
@@ -347,6 +378,13 @@ class Coordinator {
           return false;
         }
       }
+      if (job.round != kRefineRound) {
+        try {
+          if (StartRefinement(job)) return false;
+        } catch (const std::exception& e) {
+          return Fail(job, "error", Error::Kind::kInternal, std::string("selection: ") + e.what());
+        }
+      }
       return Complete(job, now);
     }
     if (now > job.deadline_ms) {
@@ -359,7 +397,8 @@ class Coordinator {
       } else {
         size_t live = 0;
         for (const auto& [id, s] : scorers_by_id_) live += s.alive;
-        what = "scoring round " + std::to_string(job.round) +
+        what = (job.round == kRefineRound ? std::string("refinement round")
+                                          : "scoring round " + std::to_string(job.round)) +
                " incomplete: " + std::to_string(job.batches_done) + " of " +
                std::to_string(job.batches.size()) + " batches (" + std::to_string(live) +
                " live scorers)";
@@ -371,12 +410,13 @@ class Coordinator {
   }
 
   bool Complete(Job& job, double now) {
-    const double select_start = NowMs();
+    // Selection's time includes the refinement round, as in `align`.
+    const double select_start = job.select_start_ms > 0 ? job.select_start_ms : NowMs();
     Result r;
     r.job_id = job.request.job_id;
     try {
-      r.result = Select(job.src->arrangement, job.dst->arrangement, job.hypotheses, job.scores,
-                        job.options);
+      r.result = SelectRefined(job.src->arrangement, job.dst->arrangement, job.hypotheses,
+                               job.scores, job.refined, job.options);
     } catch (const std::exception& e) {
       return Fail(job, "error", Error::Kind::kInternal, std::string("selection: ") + e.what());
     }
@@ -480,6 +520,10 @@ class Coordinator {
         w.dst_version = job.dst_key.version;
         w.interpreter_config = job.src_key.interpreter_config;
         w.hypotheses = b.hypotheses;
+        if (job.round == kRefineRound) {
+          w.start_scores = b.start_scores;
+          w.options = job.request.config;
+        }
         BatchOut out(w);
         work_.Write(out.sample());
         if (b.attempt > 0) {
@@ -489,6 +533,8 @@ class Coordinator {
         }
         if (b.attempt == 0) {
           w.hypotheses.clear();
+          w.start_scores.clear();
+          w.options.clear();
           job.work_keys.push_back(std::move(w));
         }
       }

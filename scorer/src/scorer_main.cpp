@@ -1,7 +1,8 @@
-// mapalign-scorer: scores the hypothesis batches the coordinator assigns to it. Run any number,
-// on any host. It announces itself on mapalign/scorers (AUTOMATIC liveliness, 1 s lease: a
-// killed scorer is noticed in about a second and its batches go to others) and takes from
-// mapalign/work only the batches naming it.
+// mapalign-scorer: scores the hypothesis batches the coordinator assigns to it (rounds 1, 2)
+// and refines the candidates it is given (round 3). Run any number, on any host. It announces
+// itself on mapalign/scorers (AUTOMATIC liveliness, 1 s lease: a killed scorer is noticed in
+// about a second and its batches go to others) and takes from mapalign/work only the batches
+// naming it.
 #include <unistd.h>
 
 #include <chrono>
@@ -21,14 +22,30 @@ namespace {
 
 constexpr size_t kArrangementCache = 32;
 constexpr size_t kContextCache = 4;
+constexpr size_t kRefinersPerPair = 4;  // refinement options seen per pair (one per config)
 
 using BatchId = std::tuple<std::string, uint32_t, uint32_t>;  // job, round, index
 
-// A ScoringContext and the arrangements it was built from (kept alive beside it).
+// A ScoringContext and the arrangements it was built from (kept alive beside it), and the
+// RefinementContexts made for it, by the text of the job options they came from.
 struct PairContext {
   std::shared_ptr<const ArrangementIn> src, dst;
   std::unique_ptr<ScoringContext> context;
+  std::map<std::string, std::unique_ptr<RefinementContext>> refiners;
 };
+
+// The refinement context for a round-3 batch; null (with why) when its options are bad.
+const RefinementContext* RefinerFor(PairContext& pc, const std::string& options_text,
+                                    std::string* why) {
+  auto it = pc.refiners.find(options_text);
+  if (it != pc.refiners.end()) return it->second.get();
+  proto::AlignOptions options;
+  if (!OptionsFromText(options_text, &options, why)) return nullptr;
+  if (pc.refiners.size() >= kRefinersPerPair) pc.refiners.clear();
+  auto made = std::make_unique<RefinementContext>(pc.src->arrangement, pc.dst->arrangement,
+                                                  options.refinement());
+  return pc.refiners.emplace(options_text, std::move(made)).first->second.get();
+}
 
 std::string HostName() {
   char buf[256] = {0};
@@ -52,6 +69,15 @@ int Run(const Args& args) {
   }
   me.capacity = static_cast<uint32_t>(capacity);
   me.threads = node_options.scorer().threads();
+  const int threads_arg = args.GetInt("threads", -1);
+  if (threads_arg != -1) {
+    if (threads_arg < 0 || threads_arg > 256)
+      throw Error(Error::Kind::kUsage, "--threads must be 0..256");
+    me.threads = static_cast<uint32_t>(threads_arg);
+  }
+  // Refinement batches (one candidate each) run this many at once.
+  const size_t refine_parallel =
+      me.threads > 0 ? me.threads : std::max(1u, std::thread::hardware_concurrency());
   // Testing and benchmarking knob: wait this long before each batch, as a slow host would.
   const int delay_ms = args.GetInt("delay-ms", 0);
   SetProcessName("mapalign-scorer " + me.scorer_id);
@@ -133,8 +159,10 @@ int Run(const Args& args) {
     });
     if (queue.empty()) continue;
 
-    // Score the first batch whose arrangements are here.
-    bool scored = false;
+    // Work on the first batch whose arrangements are here: a scoring batch alone (ScoreAll
+    // spreads it over the threads), or up to `refine_parallel` refinement batches of the same
+    // pair at once (a candidate's ICP runs on one thread).
+    bool worked = false;
     for (auto it = queue.begin(); it != queue.end(); ++it) {
       const ArrangementKey src{it->src_map_id, it->src_version, it->interpreter_config};
       const ArrangementKey dst{it->dst_map_id, it->dst_version, it->interpreter_config};
@@ -143,7 +171,7 @@ int Run(const Args& args) {
       const auto pair = std::make_pair(src, dst);
       auto ctx = contexts.find(pair);
       if (ctx == contexts.end()) {
-        PairContext pc{a->second, b->second, nullptr};
+        PairContext pc{a->second, b->second, nullptr, {}};
         pc.context = std::make_unique<ScoringContext>(pc.src->arrangement, pc.dst->arrangement);
         ctx = contexts.emplace(pair, std::move(pc)).first;
         context_order.push_back(pair);
@@ -153,26 +181,84 @@ int Run(const Args& args) {
           ctx = contexts.find(pair);
         }
       }
+      PairContext& pc = ctx->second;
+      worked = true;
+      if (it->round != kRefineRound) {
+        if (delay_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+        const double start = NowMs();
+        Scores out;
+        out.job_id = it->job_id;
+        out.round = it->round;
+        out.batch_index = it->batch_index;
+        out.scorer_id = me.scorer_id;
+        out.attempt = it->attempt;
+        out.scores = ScoreAll(*pc.context, it->hypotheses, me.threads);
+        ScoresOut sample(out);
+        scores.Write(sample.sample());
+        Log("job '" + out.job_id + "' round " + std::to_string(out.round) + " batch " +
+            std::to_string(out.batch_index) + ": " + std::to_string(out.scores.size()) +
+            " scored in " + std::to_string(static_cast<int>(NowMs() - start)) + " ms");
+        queue.erase(it);
+        break;
+      }
+
+      // Refinement: this batch and the next ones of the same pair and options.
+      std::string why;
+      const RefinementContext* refiner = RefinerFor(pc, it->options, &why);
+      if (refiner == nullptr) {
+        Drop(kWorkTopic, "refinement batch " + std::to_string(it->batch_index) + " of job '" +
+                             it->job_id + "': " + why);
+        queue.erase(it);
+        break;
+      }
+      std::vector<const Batch*> group{&*it};
+      for (auto jt = std::next(it); jt != queue.end() && group.size() < refine_parallel; ++jt) {
+        if (jt->round == kRefineRound && jt->src_map_id == it->src_map_id &&
+            jt->src_version == it->src_version && jt->dst_map_id == it->dst_map_id &&
+            jt->dst_version == it->dst_version &&
+            jt->interpreter_config == it->interpreter_config && jt->options == it->options) {
+          group.push_back(&*jt);
+        }
+      }
       if (delay_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
       const double start = NowMs();
-      Scores out;
-      out.job_id = it->job_id;
-      out.round = it->round;
-      out.batch_index = it->batch_index;
-      out.scorer_id = me.scorer_id;
-      out.attempt = it->attempt;
-      out.scores = ScoreAll(*ctx->second.context, it->hypotheses, me.threads);
-      ScoresOut sample(out);
-      scores.Write(sample.sample());
-      Log("job '" + out.job_id + "' round " + std::to_string(out.round) + " batch " +
-          std::to_string(out.batch_index) + ": " + std::to_string(out.scores.size()) +
-          " scored in " + std::to_string(static_cast<int>(NowMs() - start)) + " ms");
-      queue.erase(it);
-      scored = true;
+      std::vector<Scores> outs(group.size());
+      auto refine = [&](size_t g) {
+        const Batch& batch = *group[g];
+        Scores& out = outs[g];
+        out.job_id = batch.job_id;
+        out.round = batch.round;
+        out.batch_index = batch.batch_index;
+        out.scorer_id = me.scorer_id;
+        out.attempt = batch.attempt;
+        for (size_t i = 0; i < batch.hypotheses.size(); ++i) {
+          out.refined.push_back(refiner->Refine(*pc.context, batch.hypotheses[i].id,
+                                                batch.hypotheses[i].transform,
+                                                batch.start_scores[i]));
+        }
+      };
+      std::vector<std::thread> pool;
+      for (size_t g = 1; g < group.size(); ++g) pool.emplace_back(refine, g);
+      refine(0);
+      for (std::thread& t : pool) t.join();
+      const int ms = static_cast<int>(NowMs() - start);
+      std::set<BatchId> finished;
+      for (const Scores& out : outs) {
+        ScoresOut sample(out);
+        scores.Write(sample.sample());
+        Log("job '" + out.job_id + "' refinement batch " + std::to_string(out.batch_index) + ": " +
+            std::to_string(out.refined.size()) + " refined in " + std::to_string(ms) + " ms (" +
+            std::to_string(group.size()) + " at once)");
+        finished.insert({out.job_id, out.round, out.batch_index});
+      }
+      group.clear();  // points into the queue
+      for (auto q = queue.begin(); q != queue.end();) {
+        q = finished.count({q->job_id, q->round, q->batch_index}) ? queue.erase(q) : q + 1;
+      }
       break;
     }
     // Nothing scorable (arrangements not here yet): wait for data instead of spinning.
-    if (!scored) waitset.Wait(20);
+    if (!worked) waitset.Wait(20);
   }
   Log("stopping");
   return 0;
@@ -183,5 +269,5 @@ int Run(const Args& args) {
 
 int main(int argc, char** argv) {
   return mapalign::wire::RunNode("mapalign-scorer", argc, argv, mapalign::wire::Run,
-                                 {"config", "domain", "id", "capacity", "delay-ms"});
+                                 {"config", "domain", "id", "capacity", "delay-ms", "threads"});
 }

@@ -1,6 +1,6 @@
 # The distributed pipeline. wire_test: the conversion layer alone (fast). pipeline_test: real
 # node processes and `mapalign submit` over loopback DDS (configs/cyclonedds/loopback.xml),
-# each test on its own domain id (41..48) so that they run in parallel. `ctest -L pipeline`.
+# each test on its own domain id (41..49) so that they run in parallel. `ctest -L pipeline`.
 mapalign_add_test(wire_test SOURCES test_convert.cpp LIBS mapalign_wire)
 mapalign_add_test(pipeline_test SOURCES cluster.cpp test_pipeline.cpp
                   LIBS mapalign_wire LABELS pipeline TIMEOUT 90)

@@ -129,5 +129,91 @@ TEST(WireConvert, RefusesBadSamplesWithAReason) {
   EXPECT_FALSE(OptionsFromText("selection { no_such_field: 1 }", &o, &why));
 }
 
+TEST(WireConvert, RefinementBatchAndRefinedCandidatesRoundTripBitExact) {
+  Batch b;
+  b.job_id = "j";
+  b.round = kRefineRound;
+  b.src_map_id = b.dst_map_id = "m";
+  b.hypotheses.resize(1);
+  b.hypotheses[0].id = 17;
+  b.hypotheses[0].transform.m = {0.1, 0.2, 1.0 / 3, -0.2, 0.1, 7.25};
+  b.start_scores = {0.1 + 0.2};
+  b.options = OptionsToText(DefaultOptions());
+  BatchOut out(b);
+  Batch in;
+  std::string why;
+  ASSERT_TRUE(FromWire(*out.sample(), Limits(), &in, &why)) << why;
+  EXPECT_EQ(in.round, kRefineRound);
+  EXPECT_EQ(in.hypotheses[0].transform.m, b.hypotheses[0].transform.m);
+  EXPECT_EQ(in.start_scores, b.start_scores);
+  EXPECT_EQ(in.options, b.options);
+
+  Scores sc;
+  sc.job_id = "j";
+  sc.round = kRefineRound;
+  sc.scorer_id = "s";
+  RefinedCandidate r;
+  r.hypothesis_id = 17;
+  r.transform.m = {1.0 / 7, 0, 3, 0, 1.0 / 7, -4};
+  r.score = 0.7;
+  r.quality = 0.1 + 0.7;
+  sc.refined = {r};
+  ScoresOut sout(sc);
+  Scores back;
+  ASSERT_TRUE(FromWire(*sout.sample(), Limits(), &back, &why)) << why;
+  ASSERT_EQ(back.refined.size(), 1u);
+  EXPECT_TRUE(back.scores.empty());
+  EXPECT_EQ(back.refined[0].hypothesis_id, 17u);
+  EXPECT_EQ(back.refined[0].transform.m, r.transform.m);
+  EXPECT_EQ(back.refined[0].score, r.score);
+  EXPECT_EQ(back.refined[0].quality, r.quality);
+}
+
+TEST(WireConvert, RefusesBadRefinementSamplesWithAReason) {
+  std::string why;
+  Batch b;
+  b.job_id = "j";
+  b.round = kRefineRound;
+  b.src_map_id = b.dst_map_id = "m";
+  b.hypotheses.resize(1);
+  b.options = OptionsToText(DefaultOptions());
+  {
+    BatchOut out(b);  // no start score for the candidate
+    Batch in;
+    EXPECT_FALSE(FromWire(*out.sample(), Limits(), &in, &why));
+    EXPECT_NE(why.find("start scores"), std::string::npos) << why;
+  }
+  b.start_scores = {0.5};
+  b.options.clear();
+  {
+    BatchOut out(b);
+    Batch in;
+    EXPECT_FALSE(FromWire(*out.sample(), Limits(), &in, &why));
+    EXPECT_NE(why.find("without options"), std::string::npos) << why;
+  }
+  Scores sc;
+  sc.job_id = "j";
+  sc.round = kRefineRound;
+  sc.scorer_id = "s";
+  RefinedCandidate r;
+  r.quality = std::nan("");
+  sc.refined = {r};
+  {
+    ScoresOut out(sc);
+    Scores in;
+    EXPECT_FALSE(FromWire(*out.sample(), Limits(), &in, &why));
+    EXPECT_NE(why.find("not finite"), std::string::npos) << why;
+  }
+  // Plain scores claiming round 3 come without matrices or qualities.
+  sc.refined.clear();
+  sc.scores = {{1, 0.5}};
+  {
+    ScoresOut out(sc);
+    Scores in;
+    EXPECT_FALSE(FromWire(*out.sample(), Limits(), &in, &why));
+    EXPECT_NE(why.find("refined candidates"), std::string::npos) << why;
+  }
+}
+
 }  // namespace
 }  // namespace mapalign::wire

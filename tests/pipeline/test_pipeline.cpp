@@ -47,6 +47,10 @@ TEST(Pipeline, SubmitPrintsTheSameResultAsAlign) {
   ASSERT_EQ(got.exit_code, 0) << got.err << c.Log("coordinator");
   EXPECT_EQ(WithoutTimes(got.out), want);
   EXPECT_NE(got.out.find("\"times_ms\""), std::string::npos);
+  // Refinement ran on the scorer, not in the coordinator.
+  EXPECT_EQ(Count(c.Log("coordinator"), "refinement: 8 candidates in 8 batches"), 1)
+      << c.Log("coordinator");
+  EXPECT_EQ(Count(c.Log("scorer1"), " refined in "), 8) << c.Log("scorer1");
   // Again, warm: the arrangements are cached, so the hypotheses often reach the coordinator
   // before the request does; they must wait for it, not be lost.
   for (int i = 0; i < 3; ++i) {
@@ -76,6 +80,29 @@ TEST(Pipeline, KilledScorerMidJobGivesTheIdenticalResult) {
   const std::string log = c.Log("coordinator");
   EXPECT_EQ(Count(log, "lost: reassigning 1 batches"), 1) << log;
   EXPECT_GE(Count(log, "reassigned to"), 1) << log;
+}
+
+TEST(Pipeline, ScorerKilledHoldingARefinementBatchGivesTheIdenticalResult) {
+  Cluster c(49, "kill_refining_scorer");
+  const auto pair = WritePair(c.dir(), 1);
+  const std::string want = Align(c, pair);
+  c.Start("mapalign-coordinator", {}, "coordinator");
+  c.Start("mapalign-interpreter", {}, "interpreter");
+  c.Start("mapalign-hypothesizer", {}, "hypothesizer");
+  const pid_t victim = c.Start("mapalign-scorer", kSlowScorer, "scorer1");
+  c.Start("mapalign-scorer", kSlowScorer, "scorer2");
+  const pid_t submit = c.StartCli(Submit(c, pair), "submit");
+  // The refinement round has begun: each scorer holds one candidate (capacity 1) for 250 ms.
+  ASSERT_TRUE(c.WaitForLog("coordinator", "refinement: ", 1, 40)) << c.Log("coordinator");
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  c.Kill(victim, SIGKILL);
+  const Finished got = c.Wait(submit, 60);
+  ASSERT_EQ(got.exit_code, 0) << got.err << c.Log("coordinator");
+  EXPECT_EQ(WithoutTimes(got.out), want);
+  const std::string log = c.Log("coordinator");
+  EXPECT_EQ(Count(log, "lost: reassigning 1 batches"), 1) << log;
+  EXPECT_EQ(Count(log, "' round 3 batch "), 1) << log;  // the one reassigned
+  EXPECT_EQ(Count(c.Log("scorer1"), " refined in "), 0) << c.Log("scorer1");
 }
 
 TEST(Pipeline, ScorerStartedAfterTheRequestTakesPart) {

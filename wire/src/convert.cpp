@@ -332,6 +332,7 @@ bool FromWire(const mapalign_wire_AlignmentRequest& s, const Limits& limits, Req
 // ---- batches
 BatchOut::BatchOut(const Batch& b) : b_(b) {
   const bool faces = b_.round == 0;
+  if (b_.round == kRefineRound) start_scores_ = b_.start_scores;
   for (const Hypothesis& h : b_.hypotheses) {
     ids_.push_back(h.id);
     matrices_.insert(matrices_.end(), h.transform.m.begin(), h.transform.m.end());
@@ -358,6 +359,8 @@ BatchOut::BatchOut(const Batch& b) : b_(b) {
   Borrow(&s_.matrices, matrices_);
   Borrow(&s_.src_faces, src_faces_);
   Borrow(&s_.dst_faces, dst_faces_);
+  Borrow(&s_.start_scores, start_scores_);
+  s_.options = Str(b_.options);
 }
 
 bool FromWire(const mapalign_wire_HypothesisBatch& s, const Limits& limits, Batch* out,
@@ -366,7 +369,7 @@ bool FromWire(const mapalign_wire_HypothesisBatch& s, const Limits& limits, Batc
   c(GoodString(s.job_id, limits.max_string, true), "job_id empty or too long");
   const std::string where =
       "batch " + std::to_string(s.batch_index) + " of job '" + S(s.job_id).substr(0, 64) + "'";
-  c(s.round <= 2, where + ": round " + std::to_string(s.round) + " is not 0, 1 or 2");
+  c(s.round <= kRefineRound, where + ": round " + std::to_string(s.round) + " is not 0 to 3");
   c(s.batch_count > 0 && s.batch_count <= limits.max_batch_count,
     where + ": batch_count out of range");
   c(s.batch_index < s.batch_count,
@@ -384,6 +387,13 @@ bool FromWire(const mapalign_wire_HypothesisBatch& s, const Limits& limits, Batc
   c(!faces || (s.src_faces._length == s.ids._length && s.dst_faces._length == s.ids._length),
     where + ": face index count differs from hypothesis count");
   c(Finite(s.hypothesize_ms), where + ": hypothesize_ms not finite");
+  const bool refine = s.round == kRefineRound;
+  c(s.start_scores._length == (refine ? s.ids._length : 0),
+    where + ": " + std::to_string(s.start_scores._length) + " start scores for " +
+        std::to_string(s.ids._length) + " hypotheses in round " + std::to_string(s.round));
+  c(GoodString(s.options, limits.max_config, false), where + ": options too long");
+  c(!refine || (s.options != nullptr && s.options[0] != '\0'),
+    where + ": refinement batch without options");
   if (!c.ok) return false;
   Batch b;
   b.job_id = S(s.job_id);
@@ -400,6 +410,14 @@ bool FromWire(const mapalign_wire_HypothesisBatch& s, const Limits& limits, Batc
   b.generated = s.generated;
   b.hypothesize_ms = s.hypothesize_ms;
   b.error = S(s.error);
+  if (refine) {
+    b.options = S(s.options);
+    b.start_scores.resize(s.ids._length);
+    for (uint32_t i = 0; i < s.ids._length; ++i) {
+      if (!c(Finite(s.start_scores._buffer[i]), where + ": start score not finite")) return false;
+      b.start_scores[i] = s.start_scores._buffer[i];
+    }
+  }
   b.hypotheses.resize(s.ids._length);
   for (uint32_t i = 0; i < s.ids._length; ++i) {
     Hypothesis& h = b.hypotheses[i];
@@ -427,6 +445,12 @@ ScoresOut::ScoresOut(const Scores& sc) : sc_(sc) {
     ids_.push_back(m.hypothesis_id);
     values_.push_back(m.score);
   }
+  for (const RefinedCandidate& r : sc_.refined) {
+    ids_.push_back(r.hypothesis_id);
+    values_.push_back(r.score);
+    matrices_.insert(matrices_.end(), r.transform.m.begin(), r.transform.m.end());
+    qualities_.push_back(r.quality);
+  }
   s_.job_id = Str(sc_.job_id);
   s_.round = sc_.round;
   s_.batch_index = sc_.batch_index;
@@ -434,6 +458,8 @@ ScoresOut::ScoresOut(const Scores& sc) : sc_(sc) {
   s_.attempt = sc_.attempt;
   Borrow(&s_.ids, ids_);
   Borrow(&s_.scores, values_);
+  Borrow(&s_.refined_matrices, matrices_);
+  Borrow(&s_.qualities, qualities_);
 }
 
 bool FromWire(const mapalign_wire_ScoreBatch& s, const Limits& limits, Scores* out,
@@ -442,11 +468,17 @@ bool FromWire(const mapalign_wire_ScoreBatch& s, const Limits& limits, Scores* o
   c(GoodString(s.job_id, limits.max_string, true), "job_id empty or too long");
   const std::string where = "scores of batch " + std::to_string(s.batch_index) + " of job '" +
                             S(s.job_id).substr(0, 64) + "'";
-  c(s.round == 1 || s.round == 2, where + ": round not 1 or 2");
+  c(s.round >= 1 && s.round <= kRefineRound, where + ": round not 1, 2 or 3");
   c(GoodString(s.scorer_id, limits.max_string, true), where + ": scorer_id empty or too long");
   c(s.ids._length == s.scores._length && s.ids._length <= limits.max_batch,
     where + ": " + std::to_string(s.ids._length) + " ids, " + std::to_string(s.scores._length) +
         " scores");
+  const bool refine = s.round == kRefineRound;
+  const uint64_t n = refine ? s.ids._length : 0;
+  c(s.refined_matrices._length == 6 * n && s.qualities._length == n,
+    where + ": " + std::to_string(s.refined_matrices._length) + " matrix numbers and " +
+        std::to_string(s.qualities._length) + " qualities for " + std::to_string(n) +
+        " refined candidates");
   if (!c.ok) return false;
   Scores sc;
   sc.job_id = S(s.job_id);
@@ -454,10 +486,28 @@ bool FromWire(const mapalign_wire_ScoreBatch& s, const Limits& limits, Scores* o
   sc.batch_index = s.batch_index;
   sc.scorer_id = S(s.scorer_id);
   sc.attempt = s.attempt;
-  sc.scores.resize(s.ids._length);
-  for (uint32_t i = 0; i < s.ids._length; ++i) {
-    if (!c(Finite(s.scores._buffer[i]), where + ": score not finite")) return false;
-    sc.scores[i] = {s.ids._buffer[i], s.scores._buffer[i]};
+  if (refine) {
+    sc.refined.resize(s.ids._length);
+    for (uint32_t i = 0; i < s.ids._length; ++i) {
+      RefinedCandidate& r = sc.refined[i];
+      r.hypothesis_id = s.ids._buffer[i];
+      r.score = s.scores._buffer[i];
+      r.quality = s.qualities._buffer[i];
+      bool finite = Finite(r.score) && Finite(r.quality);
+      for (int k = 0; k < 6; ++k) {
+        r.transform.m[k] = s.refined_matrices._buffer[6 * static_cast<size_t>(i) + k];
+        finite = finite && Finite(r.transform.m[k]);
+      }
+      if (!c(finite,
+             where + ": refined candidate " + std::to_string(r.hypothesis_id) + " not finite"))
+        return false;
+    }
+  } else {
+    sc.scores.resize(s.ids._length);
+    for (uint32_t i = 0; i < s.ids._length; ++i) {
+      if (!c(Finite(s.scores._buffer[i]), where + ": score not finite")) return false;
+      sc.scores[i] = {s.ids._buffer[i], s.scores._buffer[i]};
+    }
   }
   *out = std::move(sc);
   return true;

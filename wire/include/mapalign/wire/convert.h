@@ -10,6 +10,7 @@
 
 #include "mapalign/core.h"
 #include "mapalign/options.h"
+#include "mapalign/scorer.h"
 #include "mapalign/wire/dds.h"
 
 namespace mapalign::wire {
@@ -127,7 +128,8 @@ class RequestOut {
 bool FromWire(const mapalign_wire_AlignmentRequest& s, const Limits& limits, Request* out,
               std::string* why);
 
-// ---- hypothesis batches (round 0 = generated set; 1, 2 = scoring work)
+// ---- hypothesis batches (round 0 = generated set; 1, 2 = scoring work; 3 = refinement work)
+inline constexpr uint32_t kRefineRound = 3;
 struct Batch {
   std::string job_id;
   uint32_t round = 0;
@@ -144,6 +146,10 @@ struct Batch {
   double hypothesize_ms = 0;
   std::string error;
   std::vector<Hypothesis> hypotheses;  // src/dst faces sent only in round 0
+  // Round 3 only: each candidate's match score (the start of its refinement, in the order of
+  // `hypotheses`) and the job's options in text format (OptionsToText).
+  std::vector<double> start_scores;
+  std::string options;
 };
 class BatchOut {
  public:
@@ -157,19 +163,21 @@ class BatchOut {
   std::vector<uint32_t> ids_;
   std::vector<double> matrices_;
   std::vector<int32_t> src_faces_, dst_faces_;
+  std::vector<double> start_scores_;
   mapalign_wire_HypothesisBatch s_{};
 };
 bool FromWire(const mapalign_wire_HypothesisBatch& s, const Limits& limits, Batch* out,
               std::string* why);
 
-// ---- scores
+// ---- scores (round 3: refined candidates)
 struct Scores {
   std::string job_id;
   uint32_t round = 0;
   uint32_t batch_index = 0;
   std::string scorer_id;
   uint32_t attempt = 0;
-  std::vector<MatchScore> scores;
+  std::vector<MatchScore> scores;         // rounds 1, 2
+  std::vector<RefinedCandidate> refined;  // round 3
 };
 class ScoresOut {
  public:
@@ -181,7 +189,7 @@ class ScoresOut {
  private:
   Scores sc_;
   std::vector<uint32_t> ids_;
-  std::vector<double> values_;
+  std::vector<double> values_, matrices_, qualities_;
   mapalign_wire_ScoreBatch s_{};
 };
 bool FromWire(const mapalign_wire_ScoreBatch& s, const Limits& limits, Scores* out,
