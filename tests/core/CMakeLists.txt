@@ -1,1 +1,2 @@
-mapalign_add_test(core_test SOURCES test_transform.cpp test_polygon.cpp LIBS mapalign_core)
+mapalign_add_test(core_test SOURCES test_transform.cpp test_polygon.cpp test_image_io.cpp
+                  LIBS mapalign_core)

@@ -1,0 +1,79 @@
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "mapalign/image_io.h"
+
+namespace mapalign {
+namespace {
+
+std::vector<uint8_t> Bytes(const std::string& s) { return {s.begin(), s.end()}; }
+
+std::vector<uint8_t> ReadFile(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+
+std::string TempPath(const std::string& name) {
+  return (std::filesystem::temp_directory_path() /
+          ("mapalign_image_io_" + std::to_string(::getpid()) + "_" + name))
+      .string();
+}
+
+TEST(ImageIoTest, GrayPngRoundTrips) {
+  const std::vector<uint8_t> pixels = {0, 127, 255, 10, 20, 30};
+  const std::string path = TempPath("gray.png");
+  WritePng(path, 3, 2, 1, pixels.data());
+  const std::vector<uint8_t> bytes = ReadFile(path);
+  uint64_t w = 0, h = 0;
+  ReadImageHeader(path, bytes, &w, &h);
+  EXPECT_EQ(w, 3u);
+  EXPECT_EQ(h, 2u);
+  const MapImage m = DecodeImage(path, bytes);
+  EXPECT_EQ(m.pixels, pixels);
+  std::filesystem::remove(path);
+}
+
+TEST(ImageIoTest, ColorPngBecomesGrayWithOpenCvWeights) {
+  // B, G, R order: pure blue, green, red and white.
+  const std::vector<uint8_t> bgr = {255, 0, 0, 0, 255, 0, 0, 0, 255, 255, 255, 255};
+  const std::string path = TempPath("color.png");
+  WritePng(path, 4, 1, 3, bgr.data());
+  const MapImage m = DecodeImage(path, ReadFile(path));
+  // round(255 * 0.114), round(255 * 0.587), round(255 * 0.299), 255
+  EXPECT_EQ(m.pixels, (std::vector<uint8_t>{29, 150, 76, 255}));
+  std::filesystem::remove(path);
+}
+
+TEST(ImageIoTest, DecodesPgmVariants) {
+  const std::string path = "inline.pgm";
+  EXPECT_EQ(DecodeImage(path, Bytes("P2\n# c\n2 2\n255\n0 127\n255 3\n")).pixels,
+            (std::vector<uint8_t>{0, 127, 255, 3}));
+  EXPECT_EQ(DecodeImage(path, Bytes(std::string("P5 2 1 65535\n\xff\xff\x00\x00", 17))).pixels,
+            (std::vector<uint8_t>{255, 0}));
+  EXPECT_EQ(DecodeImage(path, Bytes("P3 1 1 255\n255 255 255\n")).pixels, std::vector<uint8_t>{255});
+}
+
+TEST(ImageIoTest, BadBytesAreInputErrorsNamingTheFile) {
+  for (const std::string& bad : {std::string("P5 4 4 255\n\x01", 12), std::string("P2 1 1 255\n300"),
+                                 std::string("hello"), std::string("\x89PNG\r\n\x1a\nxxxx", 12)}) {
+    try {
+      DecodeImage("bad.img", Bytes(bad));
+      ADD_FAILURE() << "no error";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.kind(), Error::Kind::kInput);
+      EXPECT_NE(std::string(e.what()).find("bad.img"), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(ImageIoTest, UnwritablePathIsAnInputError) {
+  const uint8_t pixel = 0;
+  EXPECT_THROW(WritePng("/nonexistent-dir/x.png", 1, 1, 1, &pixel), Error);
+}
+
+}  // namespace
+}  // namespace mapalign
