@@ -6,14 +6,19 @@
 1. submit vs align on an F5 pair, processes warm (started, and warmed on another pair; the
    pair measured is new to them, so nothing is served from a cache), then the same submit
    again (arrangements cached by the interpreter).
-2. throughput over a batch of F5 pairs submitted together, 1 scorer vs 2 scorers, each scorer
-   single-threaded (scorer { threads: 1 }), a fresh pipeline for each.
+2. throughput over a batch of F5 sensor->sensor pairs whose maps repeat (every pair of the
+   first --maps sensor maps, at most --pairs), submitted together, 1 scorer vs 2 scorers, each
+   scorer single-threaded (--threads 1), a fresh pipeline for each whose interpreter has
+   already interpreted the maps (a warm-up job per map), so that the batch measures what
+   scorers do: scoring and refinement. Alternated --repeats times (1, 2, 1, 2, ...) because the
+   machine's load varies; medians.
 3. kill -9 of a scorer holding a batch -> the coordinator reassigns it: time from the kill to
    the "lost" and "reassigned" log lines.
 Runs on loopback (configs/cyclonedds/loopback.xml); needs nothing but the built binaries.
 """
 import argparse
 import datetime
+import itertools
 import os
 import re
 import signal
@@ -99,7 +104,9 @@ def main():
     ap.add_argument("--halmstad", default=os.path.join(ROOT, "..", "shared", "halmstad"))
     ap.add_argument("--domain", type=int, default=90)
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--pairs", type=int, default=8, help="pairs in the throughput batch")
+    ap.add_argument("--pairs", type=int, default=91, help="pairs in the throughput batch")
+    ap.add_argument("--maps", type=int, default=14, help="sensor maps the batch's pairs use")
+    ap.add_argument("--skip", default="", help="sections to skip, e.g. 1,3")
     args = ap.parse_args()
     os.environ["CYCLONEDDS_URI"] = "file://" + os.path.join(ROOT, "configs/cyclonedds/loopback.xml")
     maps = os.path.join(args.halmstad, "maps", "F5")
@@ -109,11 +116,21 @@ def main():
     mapalign = os.path.join(args.bin, "mapalign")
     work = tempfile.mkdtemp(prefix="mapalign_pipeline_bench_")
     default_cfg = os.path.join(ROOT, "configs", "default.textproto")
-    single_cfg = os.path.join(work, "single_thread.textproto")
-    with open(single_cfg, "w") as f:
-        f.write("scorer { threads: 1 }\n")
     domain = args.domain
 
+    skip = set(args.skip.split(","))
+    if "1" not in skip:
+        submit_vs_align(args, maps, mapalign, work, default_cfg, domain)
+    # 2. throughput, 1 vs 2 single-threaded scorers, on pairs whose maps repeat.
+    if "2" not in skip:
+        throughput(args, maps, mapalign, work, default_cfg, domain + 10)
+    # 3. kill -9 -> reassignment.
+    if "3" not in skip:
+        kill_reassign(args, maps, mapalign, work, default_cfg, domain + 30)
+    return 0
+
+
+def submit_vs_align(args, maps, mapalign, work, default_cfg, domain):
     # 1. submit vs align on one F5 pair.
     src, dst = os.path.join(maps, "F5_01.png"), os.path.join(maps, "F5_layout.png")
     align_times, align_out = [], None
@@ -152,36 +169,80 @@ def main():
     print("F5_01->F5_layout submit wall, warm, arrangements cached: %.3f s = %.2fx align" % (c, c / a))
     print("submit result identical to align (except times_ms): %s" % ("yes" if same else "NO"))
 
-    # 2. throughput, 1 vs 2 single-threaded scorers.
-    names = sorted(n for n in os.listdir(maps) if re.match(r"F5_\d+\.png$", n))
-    batch = [(os.path.join(maps, names[i % len(names)]), dst) for i in range(args.pairs)]
-    rates = {}
-    for scorers in (1, 2):
-        domain += 1
-        pipe = Pipeline(args.bin, domain, work, single_cfg, scorers)
-        try:
-            start = time.time()
-            procs = [subprocess.Popen([mapalign, "submit", s_, d_, "--domain", str(domain),
-                                       "--config", single_cfg, "--timeout", "600"],
-                                      stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-                     for s_, d_ in batch]
-            codes = [p.wait() for p in procs]
-            took = time.time() - start
-            bad = [c_ for c_ in codes if c_ not in (0, 4)]
-            if bad:
-                print("submit failures with %d scorers: %s" % (scorers, bad))
-            rates[scorers] = len(batch) / took
-            print("throughput, %d pairs, %d scorer(s): %.3f pairs/s (%.2f s)"
-                  % (len(batch), scorers, rates[scorers], took))
-            if scorers == 2:
-                log = pipe.log("coordinator")
-                used = re.findall(r"scored by (\d) scorers", log)
-                print("  jobs scored by 2 scorers: %d of %d" % (used.count("2"), len(used)))
-        finally:
-            pipe.stop()
-    print("throughput 2 scorers / 1 scorer: %.2fx" % (rates[2] / rates[1]))
 
-    # 3. kill -9 -> reassignment.
+
+def parallel_capacity():
+    """How many CPU-bound processes of this session run at once right now: the wall of one
+    busy loop over the wall of two in parallel, x2 (2.0 on an idle 2-core machine). Others'
+    work lowers it: with autogroup scheduling every session gets an equal share."""
+    n = 3000000
+    start = time.time()
+    subprocess.run([sys.executable, "-c", "x=0\nfor i in range(%d): x+=i*i" % n])
+    one = time.time() - start
+    start = time.time()
+    procs = [subprocess.Popen([sys.executable, "-c", "x=0\nfor i in range(%d): x+=i*i" % n])
+             for _ in range(2)]
+    for p in procs:
+        p.wait()
+    two = time.time() - start
+    return 2 * one / two
+
+
+def throughput(args, maps, mapalign, work, cfg, domain):
+    names = sorted(n for n in os.listdir(maps) if re.match(r"F5_\d+\.png$", n))[:args.maps]
+    paths = [os.path.join(maps, n) for n in names]
+    batch = list(itertools.combinations(paths, 2))[:args.pairs]
+    pairs_file = os.path.join(work, "pairs.txt")
+    with open(pairs_file, "w") as f:
+        f.write("".join("%s %s\n" % p for p in batch))
+    walls, spans = {1: [], 2: []}, {1: [], 2: []}
+    for rep in range(args.repeats):
+        for scorers in (1, 2):
+            domain += 1
+            capacity = parallel_capacity()
+            pipe = Pipeline(args.bin, domain, work, cfg, scorers, ["--threads", "1"])
+            try:
+                for i in range(len(paths)):  # the interpreter caches every map's arrangement
+                    run([mapalign, "submit", paths[i], paths[(i + 1) % len(paths)], "--domain",
+                         str(domain), "--config", cfg, "--timeout", "120"])
+                before = pipe.log("coordinator").count("' ok: score")
+                # One client for the whole batch (`submit --pairs`): 20 client processes would
+                # cost about as much CPU as the scorers' work.
+                took, r = run([mapalign, "submit", "--pairs", pairs_file, "--domain", str(domain),
+                               "--config", cfg, "--timeout", "600"], check=False)
+                if r.returncode not in (0, 4) or r.stdout.count("\n") != len(batch):
+                    print("submit --pairs with %d scorers: exit %d, %d results: %s"
+                          % (scorers, r.returncode, r.stdout.count("\n"), r.stderr))
+                walls[scorers].append(took)
+                # The pipeline's own span: the coordinator's first request of the batch to its
+                # last result (without the client's start and discovery).
+                lines = [l for l in pipe.log("coordinator").splitlines() if "#" in l]
+                first = next(log_time(l) for l in lines if "' from mapalign submit" in l)
+                last = max(log_time(l) for l in lines if re.search(r"' (ok|no_alignment)", l))
+                spans[scorers].append(last - first)
+                line = "  run %d, %d scorer(s): %d pairs in %.2f s = %.2f pairs/s (pipeline span " \
+                    "%.2f s)" % (rep + 1, scorers, len(batch), took, len(batch) / took, last - first)
+                if scorers == 2:
+                    shares = [pipe.log("scorer%d" % (k + 1)).count(" refined in ") for k in (0, 1)]
+                    line += "; candidates refined per scorer: %s" % "/".join(map(str, shares))
+                done = pipe.log("coordinator").count("' ok: score") - before
+                print(line + "; results ok: %d of %d; parallel capacity before: %.2f"
+                      % (done, len(batch), capacity), flush=True)
+            finally:
+                pipe.stop()
+    w1, w2 = statistics.median(walls[1]), statistics.median(walls[2])
+    print("throughput, %d F5 sensor pairs (%d maps, cached), 1 thread per scorer: "
+          "1 scorer %.2f pairs/s, 2 scorers %.2f pairs/s (medians of %d)"
+          % (len(batch), len(paths), len(batch) / w1, len(batch) / w2, args.repeats))
+    print("throughput 2 scorers / 1 scorer: %.2fx (per run: %s)" % (
+        w1 / w2, ", ".join("%.2fx" % (a / b) for a, b in zip(walls[1], walls[2]))))
+    s1, s2 = statistics.median(spans[1]), statistics.median(spans[2])
+    print("throughput 2 scorers / 1 scorer, pipeline span (coordinator log): %.2fx (per run: %s)"
+          % (s1 / s2, ", ".join("%.2fx" % (a / b) for a, b in zip(spans[1], spans[2]))))
+
+
+def kill_reassign(args, maps, mapalign, work, default_cfg, domain):
+    src, dst = os.path.join(maps, "F5_01.png"), os.path.join(maps, "F5_layout.png")
     lost, reassigned = [], []
     for rep in range(args.repeats):
         domain += 1
@@ -210,7 +271,6 @@ def main():
     print("kill -9 -> scorer noticed lost: %s s" % ", ".join("%.2f" % x for x in lost))
     print("kill -9 -> batch reassigned:    %s s (max %.2f)" %
           (", ".join("%.2f" % x for x in reassigned), max(reassigned)))
-    return 0
 
 
 if __name__ == "__main__":

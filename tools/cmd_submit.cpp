@@ -1,13 +1,18 @@
 // `mapalign submit SRC DST`: the client of the distributed pipeline. Publishes both maps and a
 // request, waits for the coordinator's result and prints the same JSON as `mapalign align`,
-// with the same exit codes; no result within --timeout is exit 5.
+// with the same exit codes; no result within --timeout is exit 5. `--pairs FILE` submits many
+// pairs at once (one JSON line each).
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <fstream>
+#include <map>
 #include <memory>
+#include <sstream>
 #include <thread>
+#include <vector>
 
 #include "mapalign/interpreter.h"
 #include "mapalign/wire/convert.h"
@@ -21,7 +26,7 @@ namespace {
 constexpr int kExitTimeout = 5;
 
 struct SubmitFlags {
-  std::string src, dst, config, json;
+  std::string src, dst, config, json, pairs;
   int domain = 0;
   double timeout_s = 120;
 };
@@ -34,18 +39,53 @@ std::string JobId() {
          std::to_string(std::chrono::duration_cast<std::chrono::microseconds>(now).count());
 }
 
+// --pairs FILE: a pair per line, "SRC DST" (whitespace-separated; blank and # lines skipped).
+std::vector<std::pair<std::string, std::string>> ReadPairs(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw Error(Error::Kind::kInput, path + ": cannot read the pairs file");
+  std::vector<std::pair<std::string, std::string>> pairs;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    std::istringstream words(line);
+    std::string a, b, extra;
+    if (!(words >> a) || a[0] == '#') continue;
+    if (!(words >> b) || (words >> extra)) {
+      throw Error(Error::Kind::kInput,
+                  path + ":" + std::to_string(number) + ": expected two map paths, SRC DST");
+    }
+    pairs.emplace_back(a, b);
+  }
+  if (pairs.empty()) throw Error(Error::Kind::kInput, path + ": no pairs");
+  return pairs;
+}
+
+// One job per pair; every distinct map is published once, all requests together, so that a
+// batch of pairs runs in parallel on the pipeline (the throughput benchmark's client).
 int RunSubmit(const SubmitFlags& f) {
   using namespace mapalign::wire;
   SetProcessName("mapalign submit");
+  const bool batch = !f.pairs.empty();
+  if (batch == !f.src.empty() || f.src.empty() != f.dst.empty()) {
+    throw Error(Error::Kind::kUsage, "submit takes SRC DST or --pairs FILE");
+  }
   const proto::AlignOptions options = LoadConfig(f.config, -1);
   const auto start = std::chrono::steady_clock::now();
   auto elapsed_ms = [&start] {
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
         .count();
   };
+  const auto pairs =
+      batch ? ReadPairs(f.pairs) : std::vector<std::pair<std::string, std::string>>{{f.src, f.dst}};
   const uint64_t max_pixels = options.interpreter().max_pixels();
-  const MapImage src = LoadMap(f.src, max_pixels);
-  const MapImage dst = LoadMap(f.dst, max_pixels);
+  std::map<std::string, std::pair<MapImage, uint64_t>> images;  // by path: map, version
+  for (const auto& [a, b] : pairs) {
+    for (const std::string& path : {a, b}) {
+      if (images.count(path)) continue;
+      MapImage m = LoadMap(path, max_pixels);
+      const uint64_t version = ContentVersion(m);
+      images.emplace(path, std::make_pair(std::move(m), version));
+    }
+  }
 
   Participant participant(f.domain);
   Topic maps_topic(participant, &mapalign_wire_MapSample_desc, kMapsTopic);
@@ -73,72 +113,105 @@ int RunSubmit(const SubmitFlags& f) {
   }
 
   // Map ids are the paths as given; the version (content hash) tells versions apart.
-  Request r;
-  r.job_id = JobId();
-  r.src_map_id = f.src;
-  r.src_version = ContentVersion(src);
-  r.dst_map_id = f.dst;
-  r.dst_version = ContentVersion(dst);
-  r.config = OptionsToText(options);
-  r.timeout_ms = static_cast<uint32_t>(f.timeout_s * 1000);
-  r.client = "mapalign submit";
-  {
-    MapOut a(r.src_map_id, r.src_version, src);
-    maps.Write(a.sample());
-    if (r.dst_map_id != r.src_map_id || r.dst_version != r.src_version) {
-      MapOut b(r.dst_map_id, r.dst_version, dst);
-      maps.Write(b.sample());
-    }
+  for (const auto& [path, image] : images) {
+    MapOut out(path, image.second, image.first);
+    maps.Write(out.sample());
+  }
+  const std::string config = OptionsToText(options);
+  const std::string job_base = JobId();
+  std::map<std::string, size_t> index_of_job;
+  std::vector<std::string> job_ids;
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    Request r;
+    r.job_id = batch ? job_base + "#" + std::to_string(i + 1) : job_base;
+    r.src_map_id = pairs[i].first;
+    r.src_version = images.at(pairs[i].first).second;
+    r.dst_map_id = pairs[i].second;
+    r.dst_version = images.at(pairs[i].second).second;
+    r.config = config;
+    r.timeout_ms = static_cast<uint32_t>(f.timeout_s * 1000);
+    r.client = "mapalign submit";
     RequestOut req(r);
     requests.Write(req.sample());
+    index_of_job[r.job_id] = i;
+    job_ids.push_back(r.job_id);
   }
 
   // The coordinator fails the job at its timeout; a little grace lets that answer arrive.
   const double deadline_ms = f.timeout_s * 1000 + 2000;
   Limits limits;
-  bool got = false;
-  Result result;
-  while (!got && elapsed_ms() < deadline_ms) {
+  std::vector<std::unique_ptr<Result>> got(pairs.size());
+  std::vector<double> done_ms(pairs.size(), 0);
+  size_t received = 0;
+  while (received < pairs.size() && elapsed_ms() < deadline_ms) {
     waitset.Wait(100);
     results.TakeEach<mapalign_wire_AlignmentResultSample>(
         [&](const auto& s, const dds_sample_info_t& info) {
-          if (!info.valid_data || got || s.job_id == nullptr || r.job_id != s.job_id) return;
+          if (!info.valid_data || s.job_id == nullptr) return;
+          const auto it = index_of_job.find(s.job_id);
+          if (it == index_of_job.end() || got[it->second]) return;
+          auto result = std::make_unique<Result>();
           std::string why;
-          if (!FromWire(s, limits, &result, &why)) return Drop(kResultsTopic, why);
-          got = true;
+          if (!FromWire(s, limits, result.get(), &why)) return Drop(kResultsTopic, why);
+          got[it->second] = std::move(result);
+          done_ms[it->second] = elapsed_ms();
+          ++received;
         });
   }
-  if (!got) {
-    std::fprintf(stderr,
-                 "mapalign: submit timed out after %g s: no result for job '%s' on domain %d "
-                 "(is the pipeline running? `mapalign launch --domain %d`)\n",
-                 f.timeout_s, r.job_id.c_str(), f.domain, f.domain);
-    return kExitTimeout;
+
+  // Results in the order of the pairs; in a batch, a failed pair is one line on stderr and the
+  // exit code is the first non-zero one in that order.
+  int exit_code = kExitOk;
+  std::string all_json;
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    const std::string& src = pairs[i].first;
+    const std::string& dst = pairs[i].second;
+    int code = kExitOk;
+    try {
+      if (!got[i]) {
+        std::fprintf(stderr,
+                     "mapalign: submit timed out after %g s: no result for job '%s' (%s -> %s) "
+                     "on domain %d (is the pipeline running? `mapalign launch --domain %d`)\n",
+                     f.timeout_s, job_ids[i].c_str(), src.c_str(), dst.c_str(), f.domain, f.domain);
+        code = kExitTimeout;
+      } else if (got[i]->status == "timeout") {
+        std::fprintf(stderr, "mapalign: %s\n", got[i]->error.c_str());
+        code = kExitTimeout;
+      } else if (got[i]->status == "error") {
+        throw Error(got[i]->error_kind, got[i]->error);
+      } else {
+        // Total as `align` counts it: from loading the files to the result.
+        got[i]->result.times.total_ms = done_ms[i];
+        const std::string json = AlignmentJson(got[i]->result, src, dst);
+        std::printf("%s\n", json.c_str());
+        all_json += json + "\n";
+        code = got[i]->result.aligned ? kExitOk : kExitNoAlignment;
+      }
+    } catch (const Error& e) {
+      if (!batch) throw;
+      std::fprintf(stderr, "mapalign: %s -> %s: %s\n", src.c_str(), dst.c_str(), e.what());
+      code = ExitCodeFor(e.kind());
+    }
+    if (exit_code == kExitOk) exit_code = code;
   }
-  if (result.status == "timeout") {
-    std::fprintf(stderr, "mapalign: %s\n", result.error.c_str());
-    return kExitTimeout;
-  }
-  if (result.status == "error") throw Error(result.error_kind, result.error);
-  // Total as `align` counts it: from loading the files to the result.
-  result.result.times.total_ms = elapsed_ms();
-  const std::string json = AlignmentJson(result.result, f.src, f.dst);
-  std::printf("%s\n", json.c_str());
   std::fflush(stdout);
-  if (!f.json.empty()) WriteTextFile(f.json, json + "\n");
-  return result.result.aligned ? kExitOk : kExitNoAlignment;
+  if (!f.json.empty()) WriteTextFile(f.json, all_json);
+  return exit_code;
 }
 
 Runner SetupSubmit(CLI::App* cmd) {
   auto f = std::make_shared<SubmitFlags>();
-  cmd->add_option("SRC", f->src, "source map (PNG/PGM)")->required();
-  cmd->add_option("DST", f->dst, "destination map (PNG/PGM)")->required();
+  cmd->add_option("SRC", f->src, "source map (PNG/PGM)");
+  cmd->add_option("DST", f->dst, "destination map (PNG/PGM)");
+  cmd->add_option("--pairs", f->pairs,
+                  "instead of SRC DST: a file of pairs, \"SRC DST\" per line, submitted together "
+                  "(one JSON line per pair, in order)");
   cmd->add_option("--config", f->config, "text-format options (configs/default.textproto)");
   cmd->add_option("--domain", f->domain, "DDS domain id of the pipeline")
       ->check(CLI::Range(0, 232));
   cmd->add_option("--timeout", f->timeout_s, "seconds to wait for the result (exit 5 after)")
       ->check(CLI::Range(0.1, 86400.0));
-  cmd->add_option("--json", f->json, "also write the JSON result to this file");
+  cmd->add_option("--json", f->json, "also write the JSON result(s) to this file");
   return [f] { return RunSubmit(*f); };
 }
 
