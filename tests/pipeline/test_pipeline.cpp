@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <fstream>
 #include <map>
 #include <set>
 #include <thread>
@@ -58,6 +59,23 @@ TEST(Pipeline, SubmitPrintsTheSameResultAsAlign) {
     ASSERT_EQ(again.exit_code, 0) << again.err << c.Log("coordinator");
     EXPECT_EQ(WithoutTimes(again.out), want);
   }
+  // Many pairs from one client: one JSON line per pair, in the file's order.
+  const auto other = WritePair(c.dir(), 2);
+  const std::string want_other = Align(c, other);
+  const std::string pairs = c.dir() + "/pairs.txt";
+  {
+    std::ofstream f(pairs);
+    f << "# src dst\n"
+      << pair.first << " " << pair.second << "\n\n"
+      << other.first << " " << other.second << "\n";
+  }
+  const Finished batch = c.RunCli(
+      {"submit", "--pairs", pairs, "--domain", std::to_string(c.domain()), "--timeout", "30"});
+  ASSERT_EQ(batch.exit_code, 0) << batch.err << c.Log("coordinator");
+  const size_t newline = batch.out.find('\n');
+  ASSERT_NE(newline, std::string::npos) << batch.out;
+  EXPECT_EQ(WithoutTimes(batch.out.substr(0, newline + 1)), want);
+  EXPECT_EQ(WithoutTimes(batch.out.substr(newline + 1)), want_other);
 }
 
 TEST(Pipeline, KilledScorerMidJobGivesTheIdenticalResult) {
