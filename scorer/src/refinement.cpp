@@ -85,9 +85,11 @@ Transform RefineByWalls(const std::vector<Point>& src_points, const PointGrid& d
   const uint32_t per_stage = std::max<uint32_t>(1, options.iterations() / 3);
   for (int stage = 0; stage < 3; ++stage) {
     const double gate = options.gate_px() * (3 - stage) / 3.0;
+    // The coarse stages only pull the transform in: every other point is enough there.
+    const uint32_t step = stage < 2 ? 2 : 1;
     for (uint32_t it = 0; it < per_stage; ++it) {
       matches.clear();
-      for (uint32_t i = 0; i < src_points.size(); ++i) {
+      for (uint32_t i = 0; i < src_points.size(); i += step) {
         double d2 = 0;
         const int j = dst_grid.Nearest(current.Apply(src_points[i]), gate, &d2);
         if (j >= 0) matches.push_back({d2, i, static_cast<uint32_t>(j)});
