@@ -1,13 +1,13 @@
 #include "mapalign/coordinator.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <map>
 #include <memory>
 #include <thread>
-#include <atomic>
 
 #include "mapalign/hypothesizer.h"
 #include "mapalign/interpreter.h"
@@ -201,7 +201,8 @@ std::vector<RefinedCandidate> RefineAll(const Arrangement& src, const Arrangemen
   auto work = [&] {
     for (size_t k; (k = next++) < candidates.size();) {
       const MatchScore& c = candidates[k];
-      out[k] = refinement.Refine(scoring, c.hypothesis_id, r.by_id.at(c.hypothesis_id)->transform, c.score);
+      out[k] = refinement.Refine(scoring, c.hypothesis_id, r.by_id.at(c.hypothesis_id)->transform,
+                                 c.score);
     }
   };
   std::vector<std::thread> pool;
@@ -223,7 +224,8 @@ AlignmentResult SelectWith(const Arrangement& src, const Arrangement& dst,
     own = std::make_unique<ScoringContext>(src, dst);
     context = own.get();
   }
-  const std::vector<RefinedCandidate> refined = RefineAll(src, dst, *context, r, candidates, options);
+  const std::vector<RefinedCandidate> refined =
+      RefineAll(src, dst, *context, r, candidates, options);
   return ApplyRefined(std::move(r), candidates, refined);
 }
 

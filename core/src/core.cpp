@@ -11,8 +11,9 @@ namespace mapalign {
 Transform Compose(const Transform& o, const Transform& i) {
   const auto& a = o.m;
   const auto& b = i.m;
-  return Transform{{a[0] * b[0] + a[1] * b[3], a[0] * b[1] + a[1] * b[4], a[0] * b[2] + a[1] * b[5] + a[2],
-                    a[3] * b[0] + a[4] * b[3], a[3] * b[1] + a[4] * b[4], a[3] * b[2] + a[4] * b[5] + a[5]}};
+  return Transform{{a[0] * b[0] + a[1] * b[3], a[0] * b[1] + a[1] * b[4],
+                    a[0] * b[2] + a[1] * b[5] + a[2], a[3] * b[0] + a[4] * b[3],
+                    a[3] * b[1] + a[4] * b[4], a[3] * b[2] + a[4] * b[5] + a[5]}};
 }
 
 bool Invert(const Transform& t, Transform* inverse) {
@@ -97,7 +98,8 @@ bool FitSimilarity(const std::vector<Point>& from, const std::vector<Point>& to,
   if (from.size() != to.size() || from.size() < 2) return false;
   const double n = static_cast<double>(from.size());
   double fx = 0, fy = 0, tx = 0, ty = 0;
-  for (size_t k = 0; k < from.size(); ++k) fx += from[k].x, fy += from[k].y, tx += to[k].x, ty += to[k].y;
+  for (size_t k = 0; k < from.size(); ++k)
+    fx += from[k].x, fy += from[k].y, tx += to[k].x, ty += to[k].y;
   fx /= n, fy /= n, tx /= n, ty /= n;
   // The linear part is [p -q; q p] with p + iq = sum conj(df) dt / sum |df|^2 (complex least
   // squares on centred points).

@@ -55,8 +55,10 @@ MapImage DecodePnm(const std::string& path, const std::vector<uint8_t>& b) {
   const bool ascii = b[1] == '2' || b[1] == '3';
   const int channels = (b[1] == '3' || b[1] == '6') ? 3 : 1;
   size_t i = 2;
-  const uint64_t w = PnmNumber(path, b, &i), h = PnmNumber(path, b, &i), maxval = PnmNumber(path, b, &i);
-  if (maxval == 0 || maxval > 65535) Fail(path, "malformed PNM file (maximum value " + std::to_string(maxval) + ")");
+  const uint64_t w = PnmNumber(path, b, &i), h = PnmNumber(path, b, &i),
+                 maxval = PnmNumber(path, b, &i);
+  if (maxval == 0 || maxval > 65535)
+    Fail(path, "malformed PNM file (maximum value " + std::to_string(maxval) + ")");
   MapImage map;
   map.width = static_cast<int>(w);
   map.height = static_cast<int>(h);
@@ -163,8 +165,7 @@ MapImage DecodeImage(const std::string& path, const std::vector<uint8_t>& bytes)
   Fail(path, "not a PNG or PGM image");
 }
 
-void WritePng(const std::string& path, int width, int height, int channels,
-              const uint8_t* pixels) {
+void WritePng(const std::string& path, int width, int height, int channels, const uint8_t* pixels) {
   if (width <= 0 || height <= 0 || (channels != 1 && channels != 3)) {
     Fail(path, "cannot write an image of " + std::to_string(width) + "x" + std::to_string(height) +
                    "x" + std::to_string(channels));

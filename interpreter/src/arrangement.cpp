@@ -78,7 +78,8 @@ Subdivision BuildSubdivision(const std::vector<Segment>& segments,
     if (f->is_unbounded() || f->is_fictitious() || !f->has_outer_ccb()) continue;
     index[&*f] = static_cast<int>(out.faces.size());
     out.faces.push_back(OuterBoundary(f));
-    out.holes.push_back(static_cast<int>(std::distance(f->inner_ccbs_begin(), f->inner_ccbs_end())));
+    out.holes.push_back(
+        static_cast<int>(std::distance(f->inner_ccbs_begin(), f->inner_ccbs_end())));
   }
   auto face_index = [&index](const Arr::Face_const_handle& f) {
     if (f->is_unbounded()) return -1;

@@ -1,5 +1,7 @@
 // Interpret(): the stages of method-notes.md section 1, in order. Image processing uses OpenCV;
 // the arrangement itself is built in arrangement.cpp (the only CGAL file).
+#include "mapalign/interpreter.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -9,7 +11,6 @@
 #include "arrangement.h"
 #include "geometry.h"
 #include "mapalign/image_io.h"
-#include "mapalign/interpreter.h"
 
 namespace mapalign {
 namespace {
@@ -34,7 +35,8 @@ cv::Mat NormalizedDistanceImage(const cv::Mat& gray, const proto::InterpreterOpt
   cv::Mat free_mask = gray >= static_cast<double>(o.occupied_below());
   const int k = OddAtLeast1(o.free_erode_kernel());
   cv::erode(free_mask, free_mask, cv::Mat::ones(k, k, CV_8U));
-  if (o.free_median_blur() > 1) cv::medianBlur(free_mask, free_mask, OddAtLeast1(o.free_median_blur()));
+  if (o.free_median_blur() > 1)
+    cv::medianBlur(free_mask, free_mask, OddAtLeast1(o.free_median_blur()));
   // A 5x5 mask (error under 2 %) instead of the exact transform: the normalized distance is
   // only compared with a threshold, and it costs half as much.
   cv::Mat distance;
@@ -67,8 +69,9 @@ std::vector<double> DominantOrientations(const cv::Mat& gray, const proto::Inter
   auto scaled = [factor](uint32_t k) { return std::max<uint32_t>(1, (k + factor - 1) / factor); };
   cv::Mat small = gray, smooth;
   if (factor > 1) {
-    cv::resize(gray, small, cv::Size(std::max(1, gray.cols / factor), std::max(1, gray.rows / factor)),
-               0, 0, cv::INTER_AREA);
+    cv::resize(gray, small,
+               cv::Size(std::max(1, gray.cols / factor), std::max(1, gray.rows / factor)), 0, 0,
+               cv::INTER_AREA);
   }
   small.convertTo(smooth, CV_32F);
   const int box = static_cast<int>(scaled(o.orientation_box_blur()));
@@ -76,7 +79,8 @@ std::vector<double> DominantOrientations(const cv::Mat& gray, const proto::Inter
   const int gauss = OddAtLeast1(scaled(o.orientation_gaussian_blur()));
   cv::GaussianBlur(smooth, smooth, cv::Size(gauss, gauss), 0);
   cv::Mat dx, dy;
-  const int sobel = std::min(31, OddAtLeast1(std::max<uint32_t>(3, scaled(o.orientation_sobel_kernel()))));
+  const int sobel =
+      std::min(31, OddAtLeast1(std::max<uint32_t>(3, scaled(o.orientation_sobel_kernel()))));
   cv::Sobel(smooth, dx, CV_32F, 1, 0, sobel);
   cv::Sobel(smooth, dy, CV_32F, 0, 1, sobel);
 
@@ -100,7 +104,8 @@ std::vector<double> DominantOrientations(const cv::Mat& gray, const proto::Inter
   if (!(total > 0)) return {};
   const int window = OddAtLeast1(o.orientation_smoothing());
   const std::vector<double> smoothed = SmoothCircular(histogram, window);
-  const int best = static_cast<int>(std::max_element(smoothed.begin(), smoothed.end()) - smoothed.begin());
+  const int best =
+      static_cast<int>(std::max_element(smoothed.begin(), smoothed.end()) - smoothed.begin());
   const double first = (best + 0.5) * range / used_bins;
   if (o.manhattan()) return {first, first + 90.0};
   return {first};
@@ -108,8 +113,8 @@ std::vector<double> DominantOrientations(const cv::Mat& gray, const proto::Inter
 
 // Sharpness of the wall projections at `angle_deg` (and at +90 degrees when Manhattan): the sum
 // of squared 1 px bin counts, largest when the walls are exactly parallel to the projection.
-double ProjectionSharpness(const std::vector<WallPixel>& wall_pixels, double angle_deg, bool manhattan,
-                           std::vector<int>* bins) {
+double ProjectionSharpness(const std::vector<WallPixel>& wall_pixels, double angle_deg,
+                           bool manhattan, std::vector<int>* bins) {
   double total = 0;
   for (int k = 0; k < (manhattan ? 2 : 1); ++k) {
     const double a = (angle_deg + 90.0 * k) * kPi / 180.0;
@@ -246,7 +251,8 @@ double MeanDistanceAlong(const cv::Mat& distance, const Segment& s, double radiu
       const int x = static_cast<int>(std::lround(s.a.x + t * ux - k * uy));
       const int y = static_cast<int>(std::lround(s.a.y + t * uy + k * ux));
       ++count;
-      if (x >= 0 && y >= 0 && x < distance.cols && y < distance.rows) sum += distance.at<float>(y, x);
+      if (x >= 0 && y >= 0 && x < distance.cols && y < distance.rows)
+        sum += distance.at<float>(y, x);
     }
   }
   return count ? sum / count : 0;
@@ -293,11 +299,13 @@ Point InteriorPoint(const Polygon& polygon) {
     x0 = std::min(x0, p.x), y0 = std::min(y0, p.y), x1 = std::max(x1, p.x), y1 = std::max(y1, p.y);
   }
   const int ox = static_cast<int>(std::floor(x0)) - 1, oy = static_cast<int>(std::floor(y0)) - 1;
-  const int w = static_cast<int>(std::ceil(x1)) - ox + 2, h = static_cast<int>(std::ceil(y1)) - oy + 2;
+  const int w = static_cast<int>(std::ceil(x1)) - ox + 2,
+            h = static_cast<int>(std::ceil(y1)) - oy + 2;
   cv::Mat mask(h, w, CV_8U, cv::Scalar(0));
   std::vector<cv::Point> pts;
   for (const Point& p : polygon) {
-    pts.emplace_back(static_cast<int>(std::lround(p.x)) - ox, static_cast<int>(std::lround(p.y)) - oy);
+    pts.emplace_back(static_cast<int>(std::lround(p.x)) - ox,
+                     static_cast<int>(std::lround(p.y)) - oy);
   }
   cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{pts}, cv::Scalar(255));
   cv::Mat distance;
@@ -311,8 +319,8 @@ Point InteriorPoint(const Polygon& polygon) {
 
 // One point per cell of a `spacing` grid holding wall pixels: the mean of those pixels. Thin
 // (layout) and thick (sensor) walls both become a line of points about `spacing` apart.
-std::vector<Point> SampleWallPoints(const std::vector<WallPixel>& wall_pixels, int width, int height,
-                                    double spacing) {
+std::vector<Point> SampleWallPoints(const std::vector<WallPixel>& wall_pixels, int width,
+                                    int height, double spacing) {
   const int cell = std::max(1, static_cast<int>(spacing));
   const int cw = (width + cell - 1) / cell, ch = (height + cell - 1) / cell;
   std::vector<double> sx(size_t(cw) * ch, 0), sy(size_t(cw) * ch, 0);
@@ -349,8 +357,9 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
     const double refined = RefineOrientation(wall_pixels, arrangement.orientations_deg[0],
                                              o.orientation_refine_deg(), o.manhattan());
     const double normalized = std::fmod(refined + 180.0, 180.0);
-    arrangement.orientations_deg = o.manhattan() ? std::vector<double>{normalized, normalized + 90.0}
-                                                 : std::vector<double>{normalized};
+    arrangement.orientations_deg = o.manhattan()
+                                       ? std::vector<double>{normalized, normalized + 90.0}
+                                       : std::vector<double>{normalized};
   }
   arrangement.lines =
       DetectLines(wall_pixels, map.width, map.height, arrangement.orientations_deg, o);
@@ -358,10 +367,9 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
 
   const cv::Mat distance = NormalizedDistanceImage(gray, o);
   const double radius = o.prune_edge_radius(), threshold = o.prune_distance_threshold();
-  const internal::Subdivision subdivision =
-      internal::BuildSubdivision(arrangement.lines, [&](const Segment& edge) {
-        return MeanDistanceAlong(distance, edge, radius) > threshold;
-      });
+  const internal::Subdivision subdivision = internal::BuildSubdivision(
+      arrangement.lines,
+      [&](const Segment& edge) { return MeanDistanceAlong(distance, edge, radius) > threshold; });
 
   std::vector<int> kept_index(subdivision.faces.size(), -1);
   double kept_area = 0;
@@ -394,12 +402,14 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
   }
   for (Face& face : arrangement.faces) {
     std::sort(face.neighbors.begin(), face.neighbors.end());
-    face.neighbors.erase(std::unique(face.neighbors.begin(), face.neighbors.end()), face.neighbors.end());
+    face.neighbors.erase(std::unique(face.neighbors.begin(), face.neighbors.end()),
+                         face.neighbors.end());
   }
   return arrangement;
 }
 
-void WriteArrangementPng(const MapImage& map, const Arrangement& arrangement, const std::string& path) {
+void WriteArrangementPng(const MapImage& map, const Arrangement& arrangement,
+                         const std::string& path) {
   cv::Mat gray = AsMat(map).clone();
   cv::Mat canvas;
   cv::cvtColor(gray, canvas, cv::COLOR_GRAY2BGR);

@@ -20,7 +20,8 @@ MapImage LoadMap(const std::string& path, uint64_t max_pixels) {
   if (std::filesystem::is_directory(path, ec)) Fail(path, "is a directory, not an image");
   std::ifstream file(path, std::ios::binary);
   if (!file) Fail(path, "cannot open file");
-  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(file)),
+                             std::istreambuf_iterator<char>());
   if (bytes.empty()) Fail(path, "empty file (0 bytes)");
 
   uint64_t w = 0, h = 0;

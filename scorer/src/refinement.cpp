@@ -1,13 +1,14 @@
-#include "mapalign/scorer.h"
-
+// Refinement of candidate transforms on wall points (RefinementContext in scorer.h), a
+// deviation from the paper motivated by ../shared/reference/failure-analysis.md.
 #include <algorithm>
 #include <cmath>
 
+#include "mapalign/scorer.h"
 
 namespace mapalign {
 namespace {
 
-// Nearest-neighbour lookups among destination wall points within a fixed radius: a dense
+// Nearest-neighbour lookups among one map's wall points within a fixed radius: a dense
 // uniform grid (compressed rows) with cells as large as the largest radius, so a query looks
 // at 3x3 cells. Points are stored in ascending index order per cell.
 class PointGrid {
@@ -15,7 +16,8 @@ class PointGrid {
   PointGrid(const std::vector<Point>& points, double cell) : points_(points), cell_(cell) {
     double x0 = 0, y0 = 0, x1 = 1, y1 = 1;
     for (const Point& p : points) {
-      x0 = std::min(x0, p.x), y0 = std::min(y0, p.y), x1 = std::max(x1, p.x), y1 = std::max(y1, p.y);
+      x0 = std::min(x0, p.x), y0 = std::min(y0, p.y), x1 = std::max(x1, p.x),
+      y1 = std::max(y1, p.y);
     }
     ox_ = x0, oy_ = y0;
     nx_ = static_cast<int>((x1 - x0) / cell_) + 1;
@@ -99,10 +101,12 @@ Transform RefineByWalls(const std::vector<Point>& src_points, const PointGrid& d
           std::max<size_t>(8, static_cast<size_t>(matches.size() * options.trim_fraction()));
       std::nth_element(matches.begin(), matches.begin() + (keep - 1), matches.end(),
                        [](const Match& a, const Match& b) {
-                         return a.distance2 < b.distance2 || (a.distance2 == b.distance2 && a.src < b.src);
+                         return a.distance2 < b.distance2 ||
+                                (a.distance2 == b.distance2 && a.src < b.src);
                        });
       matches.resize(keep);
-      std::sort(matches.begin(), matches.end(), [](const Match& a, const Match& b) { return a.src < b.src; });
+      std::sort(matches.begin(), matches.end(),
+                [](const Match& a, const Match& b) { return a.src < b.src; });
       from.clear();
       to.clear();
       for (const Match& m : matches) {
@@ -111,10 +115,9 @@ Transform RefineByWalls(const std::vector<Point>& src_points, const PointGrid& d
       }
       Transform next;
       if (!FitSimilarity(from, to, &next)) return current;
-      const bool settled = std::abs(next.m[2] - current.m[2]) < 1e-2 &&
-                           std::abs(next.m[5] - current.m[5]) < 1e-2 &&
-                           std::abs(next.m[0] - current.m[0]) < 1e-5 &&
-                           std::abs(next.m[1] - current.m[1]) < 1e-5;
+      const bool settled =
+          std::abs(next.m[2] - current.m[2]) < 1e-2 && std::abs(next.m[5] - current.m[5]) < 1e-2 &&
+          std::abs(next.m[0] - current.m[0]) < 1e-5 && std::abs(next.m[1] - current.m[1]) < 1e-5;
       current = next;
       if (settled) break;
     }
@@ -125,8 +128,8 @@ Transform RefineByWalls(const std::vector<Point>& src_points, const PointGrid& d
 // Fraction of source wall points that land within `radius` of a destination wall point, among
 // those that land inside the destination image: how well the walls coincide where both maps
 // can be compared.
-double WallAgreement(const std::vector<Point>& src_points, const PointGrid& dst_grid, const Arrangement& dst,
-                     const Transform& t, double radius) {
+double WallAgreement(const std::vector<Point>& src_points, const PointGrid& dst_grid,
+                     const Arrangement& dst, const Transform& t, double radius) {
   uint64_t inside = 0, agreeing = 0;
   for (const Point& p : src_points) {
     const Point q = t.Apply(p);
@@ -194,8 +197,12 @@ double ReverseWallAgreement(const std::vector<Point>& dst_points, const PointGri
 
 struct RefinementContext::Impl {
   Impl(const Arrangement& src, const Arrangement& dst, const proto::RefinementOptions& o)
-      : src(src), dst(dst), options(o), dst_grid(dst.wall_points, o.gate_px()),
-        src_grid(src.wall_points, o.gate_px()), src_rooms(src) {}
+      : src(src),
+        dst(dst),
+        options(o),
+        dst_grid(dst.wall_points, o.gate_px()),
+        src_grid(src.wall_points, o.gate_px()),
+        src_rooms(src) {}
   const Arrangement& src;
   const Arrangement& dst;
   const proto::RefinementOptions options;

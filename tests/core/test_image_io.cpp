@@ -1,5 +1,4 @@
 #include <gtest/gtest.h>
-
 #include <unistd.h>
 
 #include <filesystem>
@@ -54,12 +53,14 @@ TEST(ImageIoTest, DecodesPgmVariants) {
             (std::vector<uint8_t>{0, 127, 255, 3}));
   EXPECT_EQ(DecodeImage(path, Bytes(std::string("P5 2 1 65535\n\xff\xff\x00\x00", 17))).pixels,
             (std::vector<uint8_t>{255, 0}));
-  EXPECT_EQ(DecodeImage(path, Bytes("P3 1 1 255\n255 255 255\n")).pixels, std::vector<uint8_t>{255});
+  EXPECT_EQ(DecodeImage(path, Bytes("P3 1 1 255\n255 255 255\n")).pixels,
+            std::vector<uint8_t>{255});
 }
 
 TEST(ImageIoTest, BadBytesAreInputErrorsNamingTheFile) {
-  for (const std::string& bad : {std::string("P5 4 4 255\n\x01", 12), std::string("P2 1 1 255\n300"),
-                                 std::string("hello"), std::string("\x89PNG\r\n\x1a\nxxxx", 12)}) {
+  for (const std::string& bad :
+       {std::string("P5 4 4 255\n\x01", 12), std::string("P2 1 1 255\n300"), std::string("hello"),
+        std::string("\x89PNG\r\n\x1a\nxxxx", 12)}) {
     try {
       DecodeImage("bad.img", Bytes(bad));
       ADD_FAILURE() << "no error";

@@ -12,7 +12,8 @@ constexpr double kPi = 3.14159265358979323846;
 std::vector<Point> RotatedRectangle(double cx, double cy, double w, double h, double deg) {
   const double a = deg * kPi / 180.0, c = std::cos(a), s = std::sin(a);
   std::vector<Point> out;
-  for (auto [u, v] : {std::pair{-w / 2, -h / 2}, {w / 2, -h / 2}, {w / 2, h / 2}, {-w / 2, h / 2}}) {
+  for (auto [u, v] :
+       {std::pair{-w / 2, -h / 2}, {w / 2, -h / 2}, {w / 2, h / 2}, {-w / 2, h / 2}}) {
     out.push_back({cx + c * u - s * v, cy + s * u + c * v});
   }
   return out;
@@ -27,7 +28,8 @@ TEST(GeometryTest, OmbbOfRotatedRectangleIsTheRectangle) {
   EXPECT_NEAR(SignedArea(Polygon(box.begin(), box.end())), 300.0, 1e-6);
   for (const Point& corner : RotatedRectangle(50, 40, 30, 10, 25)) {
     double nearest = 1e9;
-    for (const Point& b : box) nearest = std::min(nearest, std::hypot(b.x - corner.x, b.y - corner.y));
+    for (const Point& b : box)
+      nearest = std::min(nearest, std::hypot(b.x - corner.x, b.y - corner.y));
     EXPECT_LT(nearest, 1e-6);
   }
 }

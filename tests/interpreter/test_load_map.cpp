@@ -66,7 +66,8 @@ TEST_F(LoadMapTest, ReadsPgm) {
 TEST_F(LoadMapTest, RejectsBadFilesNamingThem) {
   EXPECT_NE(InputError((dir_ / "missing.png").string()).find("no such file"), std::string::npos);
   EXPECT_NE(InputError(Write("empty.png", "")).find("empty"), std::string::npos);
-  EXPECT_NE(InputError(Write("text.png", "hello, not an image")).find("not a PNG"), std::string::npos);
+  EXPECT_NE(InputError(Write("text.png", "hello, not an image")).find("not a PNG"),
+            std::string::npos);
   InputError(dir_.string());  // a directory
   // A valid PNG signature and IHDR, then garbage.
   std::string png("\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR\0\0\0\x10\0\0\0\x10\x08\0\0\0\0garbage", 37);

@@ -61,7 +61,9 @@ struct Arrangement {
 // A 2D affine transform, row-major 2x3: [a b tx; c d ty].
 struct Transform {
   std::array<double, 6> m{1, 0, 0, 0, 1, 0};
-  Point Apply(Point p) const { return {m[0] * p.x + m[1] * p.y + m[2], m[3] * p.x + m[4] * p.y + m[5]}; }
+  Point Apply(Point p) const {
+    return {m[0] * p.x + m[1] * p.y + m[2], m[3] * p.x + m[4] * p.y + m[5]};
+  }
 };
 
 Transform Compose(const Transform& outer, const Transform& inner);  // outer after inner
@@ -109,10 +111,10 @@ struct AlignmentResult {
   bool aligned = false;
   std::string reason;  // why not aligned
   Transform transform;
-  double score = 0;                // match score of the chosen transform
-  uint32_t hypothesis_id = 0;      // the hypothesis the chosen transform came from
+  double score = 0;            // match score of the chosen transform
+  uint32_t hypothesis_id = 0;  // the hypothesis the chosen transform came from
   uint64_t hypotheses_generated = 0;
-  uint64_t hypotheses_kept = 0;    // after rejection
+  uint64_t hypotheses_kept = 0;  // after rejection
   uint64_t hypotheses_scored = 0;
   uint32_t src_faces = 0;
   uint32_t dst_faces = 0;

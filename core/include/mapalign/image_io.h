@@ -23,7 +23,6 @@ MapImage DecodeImage(const std::string& path, const std::vector<uint8_t>& bytes)
 
 // Writes an 8-bit PNG; `channels` is 1 (gray) or 3 (in B, G, R order, as OpenCV stores color).
 // Throws Error(kInput) naming `path` when it cannot be written.
-void WritePng(const std::string& path, int width, int height, int channels,
-              const uint8_t* pixels);
+void WritePng(const std::string& path, int width, int height, int channels, const uint8_t* pixels);
 
 }  // namespace mapalign
