@@ -67,6 +67,18 @@ class Pipeline:
                 raise RuntimeError("%s: no %r in time:\n%s" % (name, text, self.log(name)))
             time.sleep(0.01)
 
+    def cpu_seconds(self):
+        """User + system CPU seconds so far of each process, by name (where the time goes)."""
+        out = {}
+        for name, p in zip(self.logs, self.procs):
+            try:
+                with open("/proc/%d/stat" % p.pid) as f:
+                    fields = f.read().rsplit(")", 1)[1].split()
+                out[name] = (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+            except (OSError, IndexError, ValueError):
+                pass
+        return out
+
     def stop(self):
         for p in self.procs:
             if p.poll() is None:
@@ -206,6 +218,7 @@ def throughput(args, maps, mapalign, work, cfg, domain):
                     run([mapalign, "submit", paths[i], paths[(i + 1) % len(paths)], "--domain",
                          str(domain), "--config", cfg, "--timeout", "120"])
                 before = pipe.log("coordinator").count("' ok: score")
+                cpu_before = pipe.cpu_seconds()
                 # One client for the whole batch (`submit --pairs`): 20 client processes would
                 # cost about as much CPU as the scorers' work.
                 took, r = run([mapalign, "submit", "--pairs", pairs_file, "--domain", str(domain),
@@ -225,6 +238,9 @@ def throughput(args, maps, mapalign, work, cfg, domain):
                 if scorers == 2:
                     shares = [pipe.log("scorer%d" % (k + 1)).count(" refined in ") for k in (0, 1)]
                     line += "; candidates refined per scorer: %s" % "/".join(map(str, shares))
+                cpu = pipe.cpu_seconds()
+                line += "; CPU s: " + ", ".join(
+                    "%s %.2f" % (k, cpu[k] - cpu_before.get(k, 0)) for k in sorted(cpu))
                 done = pipe.log("coordinator").count("' ok: score") - before
                 print(line + "; results ok: %d of %d; parallel capacity before: %.2f"
                       % (done, len(batch), capacity), flush=True)

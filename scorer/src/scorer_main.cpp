@@ -21,7 +21,9 @@ namespace mapalign::wire {
 namespace {
 
 constexpr size_t kArrangementCache = 32;
-constexpr size_t kContextCache = 4;
+// Pairs whose scoring/refinement contexts are kept: jobs submitted together interleave their
+// batches, and rebuilding a context per batch cost the scorers measurable CPU.
+constexpr size_t kContextCache = 64;
 constexpr size_t kRefinersPerPair = 4;  // refinement options seen per pair (one per config)
 
 using BatchId = std::tuple<std::string, uint32_t, uint32_t>;  // job, round, index
