@@ -83,6 +83,7 @@ Transform RefineByWalls(const std::vector<Point>& src_points, const PointGrid& d
                         const proto::RefinementOptions& options) {
   Transform current = start;
   std::vector<Match> matches;
+  std::vector<double> distances;
   std::vector<Point> from, to;
   const uint32_t per_stage = std::max<uint32_t>(1, options.iterations() / 3);
   for (int stage = 0; stage < 3; ++stage) {
@@ -99,14 +100,22 @@ Transform RefineByWalls(const std::vector<Point>& src_points, const PointGrid& d
       if (matches.size() < 8) return current;
       const size_t keep =
           std::max<size_t>(8, static_cast<size_t>(matches.size() * options.trim_fraction()));
-      std::nth_element(matches.begin(), matches.begin() + (keep - 1), matches.end(),
-                       [](const Match& a, const Match& b) {
-                         return a.distance2 < b.distance2 ||
-                                (a.distance2 == b.distance2 && a.src < b.src);
-                       });
-      matches.resize(keep);
-      std::sort(matches.begin(), matches.end(),
-                [](const Match& a, const Match& b) { return a.src < b.src; });
+      // The `keep` closest pairs (ties -> lower source index), left in source order: find the
+      // cut-off distance on a copy, then filter, instead of sorting the matches themselves.
+      distances.clear();
+      for (const Match& m : matches) distances.push_back(m.distance2);
+      std::nth_element(distances.begin(), distances.begin() + (keep - 1), distances.end());
+      const double cut = distances[keep - 1];
+      size_t below = 0;
+      for (const Match& m : matches) below += m.distance2 < cut ? 1 : 0;
+      size_t ties_left = keep - below, kept = 0;
+      for (const Match& m : matches) {
+        if (m.distance2 < cut || (m.distance2 == cut && ties_left > 0)) {
+          if (m.distance2 == cut) --ties_left;
+          matches[kept++] = m;
+        }
+      }
+      matches.resize(kept);
       from.clear();
       to.clear();
       for (const Match& m : matches) {
