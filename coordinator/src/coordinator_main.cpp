@@ -25,7 +25,9 @@ namespace {
 constexpr size_t kArrangementCache = 64;
 constexpr size_t kResultsKept = 1024;  // results late joiners can still read
 constexpr size_t kJobsRemembered = 4096;
-constexpr size_t kEarlyKept = 256;  // hypothesis batches that came before their request
+constexpr size_t kEarlyKept = 256;
+constexpr size_t kMinScoringBatch =
+    128;  // hypotheses; see StartRound  // hypothesis batches that came before their request
 constexpr double kEarlyMs = 60000;
 
 struct WorkBatch {
@@ -284,7 +286,8 @@ class Coordinator {
 
   // Cuts a round into batches: enough of them that every live scorer gets several (sharing
   // stays even at the end of a job, a joining scorer finds work), not so many that the
-  // per-batch overhead shows.
+  // per-batch overhead shows. A hypothesis scores in microseconds, so a scoring batch holds
+  // at least kMinScoringBatch of them (messages, not scoring, would dominate below that).
   void StartRound(Job& job, uint32_t round, const std::vector<uint32_t>& indices) {
     job.round = round;
     job.batches.clear();
@@ -292,7 +295,8 @@ class Coordinator {
     size_t capacity = 0;
     for (const auto& [id, s] : scorers_by_id_) capacity += s.alive ? s.info.capacity : 0;
     const size_t target = std::max<size_t>(16, 4 * capacity);
-    const size_t size = std::clamp<size_t>((indices.size() + target - 1) / target, 4, 5000);
+    const size_t size =
+        std::clamp<size_t>((indices.size() + target - 1) / target, kMinScoringBatch, 5000);
     for (size_t lo = 0; lo < indices.size(); lo += size) {
       WorkBatch b;
       for (size_t i = lo; i < std::min(indices.size(), lo + size); ++i) {
