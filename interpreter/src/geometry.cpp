@@ -78,31 +78,6 @@ std::array<Point, 4> OrientedMinimumBoundingBox(const std::vector<Point>& points
   return box;
 }
 
-double AreaInsideBox(const Polygon& polygon, double x0, double y0, double x1, double y1) {
-  Polygon cur = polygon;
-  // Clip against each half-plane: keep points with sign * (coord - bound) >= 0.
-  const double bounds[4] = {x0, x1, y0, y1};
-  for (int k = 0; k < 4 && !cur.empty(); ++k) {
-    const bool is_x = k < 2;
-    const double sign = (k % 2 == 0) ? 1.0 : -1.0;
-    auto inside = [&](const Point& p) { return sign * ((is_x ? p.x : p.y) - bounds[k]) >= 0; };
-    Polygon next;
-    for (size_t i = 0; i < cur.size(); ++i) {
-      const Point& p = cur[i];
-      const Point& q = cur[(i + 1) % cur.size()];
-      const bool pin = inside(p), qin = inside(q);
-      if (pin) next.push_back(p);
-      if (pin != qin) {
-        const double pc = is_x ? p.x : p.y, qc = is_x ? q.x : q.y;
-        const double t = (bounds[k] - pc) / (qc - pc);
-        next.push_back({p.x + t * (q.x - p.x), p.y + t * (q.y - p.y)});
-      }
-    }
-    cur.swap(next);
-  }
-  return cur.size() < 3 ? 0.0 : std::abs(SignedArea(cur));
-}
-
 bool ClipLineToBox(double angle_deg, double offset, double x0, double y0, double x1, double y1,
                    Segment* out) {
   const double a = angle_deg * M_PI / 180.0;

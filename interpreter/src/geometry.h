@@ -15,9 +15,6 @@ Polygon ConvexHull(std::vector<Point> points);
 // corners with positive shoelace area, starting at the corner of smallest (y, x).
 std::array<Point, 4> OrientedMinimumBoundingBox(const std::vector<Point>& points);
 
-// Area of `polygon` inside the axis-aligned box [x0, x1] x [y0, y1] (Sutherland-Hodgman).
-double AreaInsideBox(const Polygon& polygon, double x0, double y0, double x1, double y1);
-
 // The part of the infinite line {p : n . p = offset} (n = (-sin a, cos a)) inside the box, if any.
 bool ClipLineToBox(double angle_deg, double offset, double x0, double y0, double x1, double y1,
                    Segment* out);

@@ -100,6 +100,7 @@ proto::AlignOptions NodeOptions(const Args& args) {
 int RunNode(const std::string& name, int argc, char** argv, int (*body)(const Args&),
             const std::vector<std::string>& known_keys) {
   SetProcessName(name);
+  ReuseFreedMemory();  // nodes handle map after map
   try {
     std::vector<std::string> v(argv + 1, argv + argc);
     for (const auto& a : v) {
