@@ -52,16 +52,28 @@ int RunEval(const EvalFlags& f) {
 
   // Each map is interpreted once; a pair's time is what `mapalign align` would spend on it
   // (interpreting both maps, then hypothesize, score, select), without reading the files.
+  // A map that cannot be read fails its pairs (null matrix) without stopping the others; the
+  // exit code says so at the end.
   std::map<std::string, Arrangement> cache;
+  std::map<std::string, std::string> unreadable;  // map name -> why
   std::map<std::string, double> interpret_seconds;
-  auto arrangement = [&](const std::string& name) -> const Arrangement& {
+  auto arrangement = [&](const std::string& name) -> const Arrangement* {
     auto it = cache.find(name);
-    if (it != cache.end()) return it->second;
-    const MapImage map = LoadMap(gt.MapPath(name), options.interpreter().max_pixels());
-    const auto start = Clock::now();
-    Arrangement a = Interpret(map, options.interpreter());
-    interpret_seconds[name] = SecondsSince(start);
-    return cache.emplace(name, std::move(a)).first->second;
+    if (it != cache.end()) return &it->second;
+    if (unreadable.count(name)) return nullptr;
+    try {
+      const MapImage map = LoadMap(gt.MapPath(name), options.interpreter().max_pixels());
+      const auto start = Clock::now();
+      Arrangement a = Interpret(map, options.interpreter());
+      interpret_seconds[name] = SecondsSince(start);
+      return &cache.emplace(name, std::move(a)).first->second;
+    } catch (const Error& e) {
+      if (e.kind() != Error::Kind::kInput) throw;
+      unreadable[name] = e.what();
+      std::fprintf(stderr, "%smapalign eval: %s (its pairs count as failures)\n",
+                   progress ? "\r\033[K" : "", e.what());
+      return nullptr;
+    }
   };
 
   std::vector<Verdict> verdicts;
@@ -75,12 +87,17 @@ int RunEval(const EvalFlags& f) {
                    p.dst.c_str());
       std::fflush(stderr);
     }
-    const Arrangement& src = arrangement(p.src);
-    const Arrangement& dst = arrangement(p.dst);
+    const Arrangement* src = arrangement(p.src);
+    const Arrangement* dst = arrangement(p.dst);
     const auto start = Clock::now();
-    const AlignmentResult r = AlignArrangements(src, dst, options);
+    AlignmentResult r;
+    if (src != nullptr && dst != nullptr) r = AlignArrangements(*src, *dst, options);
     const double align = SecondsSince(start);
-    const double seconds = align + interpret_seconds[p.src] + interpret_seconds[p.dst];
+    auto interpreted = [&](const std::string& name) {
+      const auto it = interpret_seconds.find(name);
+      return it == interpret_seconds.end() ? 0.0 : it->second;
+    };
+    const double seconds = align + interpreted(p.src) + interpreted(p.dst);
     if (seconds > slowest_seconds) {
       slowest_seconds = seconds;
       slowest = p.src + "->" + p.dst;
@@ -114,6 +131,11 @@ int RunEval(const EvalFlags& f) {
                 Median(pair_seconds), slowest_seconds, slowest.c_str(), Median(align_seconds),
                 Median(interpretations), interpretations.size());
   std::fputs(Report(verdicts, f.quiet, extra).c_str(), stdout);
+  if (!unreadable.empty()) {
+    std::fprintf(stderr, "mapalign eval: %zu map(s) could not be read; their pairs failed\n",
+                 unreadable.size());
+    return kExitInput;
+  }
   return kExitOk;
 }
 

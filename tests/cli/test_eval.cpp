@@ -152,6 +152,23 @@ TEST(Eval, PairsFlagSelectsKinds) {
   EXPECT_EQ(r.out.find("sensor->layout"), std::string::npos) << r.out;
 }
 
+TEST(Eval, UnreadableMapFailsItsPairsAndTheOthersStillRun) {
+  const std::string dir = TempDir("eval_unreadable");
+  const std::string gt = WriteSyntheticGroundTruth(dir);
+  std::ofstream(dir + "/maps_blank.png") << "not an image";
+  const CommandResult r = RunMapalign({"eval", "--gt", gt, "--out", dir + "/results.jsonl"});
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find(dir + "/maps_blank.png"), std::string::npos) << r.err;
+  // The readable pair is still aligned and judged; every pair is in the results.
+  EXPECT_NE(r.out.find("sensor->layout 1/2 50.0% ; sensor->sensor 0/1 0.0%\n"), std::string::npos)
+      << r.out;
+  const std::string results = ReadFile(dir + "/results.jsonl");
+  EXPECT_EQ(std::count(results.begin(), results.end(), '\n'), 3) << results;
+  EXPECT_NE(results.find("{\"src\":\"blank\",\"dst\":\"layout\",\"matrix\":null"),
+            std::string::npos)
+      << results;
+}
+
 TEST(Eval, BadGroundTruthIsAnInputErrorNamingTheFile) {
   const std::string dir = TempDir("eval_bad");
   std::ofstream(dir + "/gt.json") << "{\"maps\": {}, \"pairs\": {\"a->b\": {\"src\": \"a\"}}}";
