@@ -199,13 +199,7 @@ class Coordinator {
           auto in = std::make_shared<ArrangementIn>();
           std::string why;
           if (!FromWire(s, limits_, in.get(), &why)) return Drop(kArrangementsTopic, why);
-          const ArrangementKey key = in->key;
-          if (cache_.count(key) == 0) cache_order_.push_back(key);
-          cache_[key] = std::move(in);
-          if (cache_order_.size() > kArrangementCache) {
-            cache_.erase(cache_order_.front());
-            cache_order_.pop_front();
-          }
+          cache_.Add(std::move(in));
         });
   }
 
@@ -546,8 +540,7 @@ class Coordinator {
   }
 
   std::shared_ptr<const ArrangementIn> Cached(const ArrangementKey& key) const {
-    auto it = cache_.find(key);
-    return it == cache_.end() ? nullptr : it->second;
+    return cache_.Find(key);
   }
 
   Limits limits_;
@@ -558,8 +551,7 @@ class Coordinator {
   Writer work_, results_;
   WaitSet waitset_;
 
-  std::map<ArrangementKey, std::shared_ptr<const ArrangementIn>> cache_;
-  std::deque<ArrangementKey> cache_order_;
+  ArrangementCache cache_{kArrangementCache};
   std::map<uint64_t, Job> jobs_;  // by arrival: older jobs are served first
   std::map<std::string, uint64_t> by_id_;
   uint64_t next_seq_ = 0;

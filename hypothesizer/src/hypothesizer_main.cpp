@@ -45,8 +45,7 @@ int Run(const Args& args) {
   waitset.Attach(arrangements);
   waitset.Attach(results);
 
-  std::map<ArrangementKey, std::shared_ptr<const ArrangementIn>> cache;
-  std::deque<ArrangementKey> cache_order;
+  ArrangementCache cache(kArrangementCache);
   std::map<std::string, Job> jobs;
   std::set<std::string> done;
   std::deque<std::string> done_order;
@@ -87,13 +86,7 @@ int Run(const Args& args) {
           auto in = std::make_shared<ArrangementIn>();
           std::string why;
           if (!FromWire(s, limits, in.get(), &why)) return Drop(kArrangementsTopic, why);
-          const ArrangementKey key = in->key;
-          if (cache.count(key) == 0) cache_order.push_back(key);
-          cache[key] = std::move(in);
-          if (cache_order.size() > kArrangementCache) {
-            cache.erase(cache_order.front());
-            cache_order.pop_front();
-          }
+          cache.Add(std::move(in));
         });
     results.TakeEach<mapalign_wire_AlignmentResultSample>(
         [&](const auto& s, const dds_sample_info_t& info) {
@@ -115,8 +108,8 @@ int Run(const Args& args) {
 
     for (auto it = jobs.begin(); it != jobs.end() && !StopRequested();) {
       Job& job = it->second;
-      const auto src = cache.find(job.src), dst = cache.find(job.dst);
-      if (src == cache.end() || dst == cache.end()) {
+      const auto src = cache.Find(job.src), dst = cache.Find(job.dst);
+      if (src == nullptr || dst == nullptr) {
         if (NowMs() > job.deadline_ms) {
           Log("job '" + it->first + "': gave up waiting for its arrangements");
           remember_done(it->first);
@@ -135,7 +128,7 @@ int Run(const Args& args) {
       head.dst_version = job.dst.version;
       head.interpreter_config = job.src.interpreter_config;
       std::vector<Batch> batches;
-      if (!src->second->error.empty() || !dst->second->error.empty()) {
+      if (!src->error.empty() || !dst->error.empty()) {
         // The coordinator reports the interpretation error itself; an empty set lets it finish.
         head.error = "interpretation failed";
         batches.push_back(head);
@@ -143,8 +136,7 @@ int Run(const Args& args) {
         const double start = NowMs();
         HypothesisSet set;
         try {
-          set = Hypothesize(src->second->arrangement, dst->second->arrangement,
-                            job.options.hypothesizer());
+          set = Hypothesize(src->arrangement, dst->arrangement, job.options.hypothesizer());
         } catch (const std::exception& e) {
           head.error = std::string("hypothesizing failed: ") + e.what();
           head.error = head.error.substr(0, 1000);

@@ -97,8 +97,7 @@ int Run(const Args& args) {
   waitset.Attach(arrangements);
   waitset.Attach(work);
 
-  std::map<ArrangementKey, std::shared_ptr<const ArrangementIn>> cache;
-  std::deque<ArrangementKey> cache_order;
+  ArrangementCache cache(kArrangementCache);
   std::deque<std::pair<ArrangementKey, ArrangementKey>> context_order;
   std::map<std::pair<ArrangementKey, ArrangementKey>, PairContext> contexts;
   std::deque<Batch> queue;
@@ -124,13 +123,7 @@ int Run(const Args& args) {
           auto in = std::make_shared<ArrangementIn>();
           std::string why;
           if (!FromWire(s, limits, in.get(), &why)) return Drop(kArrangementsTopic, why);
-          const ArrangementKey key = in->key;
-          if (cache.count(key) == 0) cache_order.push_back(key);
-          cache[key] = std::move(in);
-          if (cache_order.size() > kArrangementCache) {
-            cache.erase(cache_order.front());
-            cache_order.pop_front();
-          }
+          cache.Add(std::move(in));
         });
     work.TakeEach<mapalign_wire_HypothesisBatch>([&](const auto& s, const dds_sample_info_t& info) {
       if (!info.valid_data) {
@@ -168,12 +161,12 @@ int Run(const Args& args) {
     for (auto it = queue.begin(); it != queue.end(); ++it) {
       const ArrangementKey src{it->src_map_id, it->src_version, it->interpreter_config};
       const ArrangementKey dst{it->dst_map_id, it->dst_version, it->interpreter_config};
-      const auto a = cache.find(src), b = cache.find(dst);
-      if (a == cache.end() || b == cache.end()) continue;
+      const auto a = cache.Find(src), b = cache.Find(dst);
+      if (a == nullptr || b == nullptr) continue;
       const auto pair = std::make_pair(src, dst);
       auto ctx = contexts.find(pair);
       if (ctx == contexts.end()) {
-        PairContext pc{a->second, b->second, nullptr, {}};
+        PairContext pc{a, b, nullptr, {}};
         pc.context = std::make_unique<ScoringContext>(pc.src->arrangement, pc.dst->arrangement);
         ctx = contexts.emplace(pair, std::move(pc)).first;
         context_order.push_back(pair);

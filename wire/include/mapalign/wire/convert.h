@@ -5,6 +5,9 @@
 #pragma once
 
 #include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -102,6 +105,32 @@ struct ArrangementIn {
 };
 bool FromWire(const mapalign_wire_ArrangementSample& s, const Limits& limits, ArrangementIn* out,
               std::string* why);
+
+// The arrangements a node has received, the oldest forgotten beyond `capacity` keys (a newer
+// version of a key replaces it in place). Entries are shared so that work in progress keeps
+// its arrangements alive after eviction.
+class ArrangementCache {
+ public:
+  explicit ArrangementCache(size_t capacity) : capacity_(capacity) {}
+  void Add(std::shared_ptr<const ArrangementIn> in) {
+    const ArrangementKey key = in->key;
+    if (entries_.count(key) == 0) order_.push_back(key);
+    entries_[key] = std::move(in);
+    if (order_.size() > capacity_) {
+      entries_.erase(order_.front());
+      order_.pop_front();
+    }
+  }
+  std::shared_ptr<const ArrangementIn> Find(const ArrangementKey& key) const {
+    const auto it = entries_.find(key);
+    return it == entries_.end() ? nullptr : it->second;
+  }
+
+ private:
+  size_t capacity_;
+  std::map<ArrangementKey, std::shared_ptr<const ArrangementIn>> entries_;
+  std::deque<ArrangementKey> order_;
+};
 
 // ---- requests
 struct Request {
