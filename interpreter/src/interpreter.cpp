@@ -113,19 +113,23 @@ std::vector<double> DominantOrientations(const cv::Mat& gray, const proto::Inter
 
 // Sharpness of the wall projections at `angle_deg` (and at +90 degrees when Manhattan): the sum
 // of squared 1 px bin counts, largest when the walls are exactly parallel to the projection.
-double ProjectionSharpness(const std::vector<WallPixel>& wall_pixels, double angle_deg,
-                           bool manhattan, std::vector<int>* bins) {
+double ProjectionSharpness(const std::vector<WallPixel>& wall_pixels, const WallPixel& lower,
+                           const WallPixel& upper, double angle_deg, bool manhattan,
+                           std::vector<int>* bins) {
   double total = 0;
   for (int k = 0; k < (manhattan ? 2 : 1); ++k) {
     const double a = (angle_deg + 90.0 * k) * kPi / 180.0;
     const double nx = -std::sin(a), ny = std::cos(a);
-    int lo = std::numeric_limits<int>::max(), hi = std::numeric_limits<int>::min();
-    for (const WallPixel& p : wall_pixels) {
-      const int b = static_cast<int>(std::lround(nx * p.x + ny * p.y));
-      lo = std::min(lo, b), hi = std::max(hi, b);
+    // The offsets' range from the corners of the pixels' bounding box (one pass, not two).
+    double lo = std::numeric_limits<double>::max(), hi = std::numeric_limits<double>::lowest();
+    for (int cx : {lower.x, upper.x}) {
+      for (int cy : {lower.y, upper.y}) {
+        lo = std::min(lo, nx * cx + ny * cy), hi = std::max(hi, nx * cx + ny * cy);
+      }
     }
-    bins->assign(size_t(hi - lo) + 1, 0);
-    for (const WallPixel& p : wall_pixels) ++(*bins)[std::lround(nx * p.x + ny * p.y) - lo];
+    const long first = std::lround(lo) - 1;
+    bins->assign(size_t(std::lround(hi) + 1 - first) + 1, 0);
+    for (const WallPixel& p : wall_pixels) ++(*bins)[std::lround(nx * p.x + ny * p.y) - first];
     for (int c : *bins) total += double(c) * c;
   }
   return total;
@@ -135,15 +139,20 @@ double ProjectionSharpness(const std::vector<WallPixel>& wall_pixels, double ang
 // around it for the sharpest projections, coarse to fine (a deviation from the reference).
 double RefineOrientation(const std::vector<WallPixel>& wall_pixels, double coarse_deg, double range,
                          bool manhattan) {
+  WallPixel lower = wall_pixels.front(), upper = wall_pixels.front();
+  for (const WallPixel& p : wall_pixels) {
+    lower = {std::min(lower.x, p.x), std::min(lower.y, p.y)};
+    upper = {std::max(upper.x, p.x), std::max(upper.y, p.y)};
+  }
   std::vector<int> bins;
   double best = coarse_deg;
-  double best_value = ProjectionSharpness(wall_pixels, best, manhattan, &bins);
+  double best_value = ProjectionSharpness(wall_pixels, lower, upper, best, manhattan, &bins);
   for (double step : {range / 4, range / 20}) {
     const double centre = best;
     for (int k = -4; k <= 4; ++k) {
       if (k == 0) continue;
       const double angle = centre + k * step;
-      const double value = ProjectionSharpness(wall_pixels, angle, manhattan, &bins);
+      const double value = ProjectionSharpness(wall_pixels, lower, upper, angle, manhattan, &bins);
       if (value > best_value) best_value = value, best = angle;
     }
   }
