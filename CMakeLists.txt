@@ -31,6 +31,7 @@ set(MAPALIGN_HALMSTAD_DIR "${CMAKE_SOURCE_DIR}/../shared/halmstad" CACHE PATH
 add_subdirectory(idl)
 add_subdirectory(wire)
 add_subdirectory(core)
+add_subdirectory(formats)
 add_subdirectory(interpreter)
 add_subdirectory(hypothesizer)
 add_subdirectory(scorer)

@@ -20,6 +20,7 @@
 
 #include "evaluation.h"
 #include "mapalign/coordinator.h"
+#include "mapalign/formats.h"
 #include "mapalign/interpreter.h"
 #include "mapalign/options.h"
 
@@ -104,8 +105,8 @@ int main(int argc, char** argv) {
       AlignmentResult result;
       for (int r = 0; r < repeat; ++r) {
         const auto start = Clock::now();
-        const MapImage src = LoadMap(gt.MapPath(p.src), options.interpreter().max_pixels());
-        const MapImage dst = LoadMap(gt.MapPath(p.dst), options.interpreter().max_pixels());
+        const MapImage src = LoadMapFile(gt.MapPath(p.src), options).image;
+        const MapImage dst = LoadMapFile(gt.MapPath(p.dst), options).image;
         const double load_ms =
             std::chrono::duration<double, std::milli>(Clock::now() - start).count();
         result = Align(src, dst, options);

@@ -12,8 +12,10 @@ target_compile_options(mapalign_proto PRIVATE -Wno-error)
 
 # DDS: the wire types of the distributed pipeline, compiled by idlc (mapalign.c/.h); the
 # generated .c is compiled once, here, and wrapped by wire/ (the only code that includes it).
-idlc_generate(TARGET mapalign_idl FILES mapalign.idl)
-add_library(mapalign_dds_types STATIC ${CMAKE_CURRENT_BINARY_DIR}/mapalign.c)
+# ros2.idl: the ROS 2 messages of the fleet (maps in, frames and the merged map out).
+idlc_generate(TARGET mapalign_idl FILES mapalign.idl ros2.idl)
+add_library(mapalign_dds_types STATIC ${CMAKE_CURRENT_BINARY_DIR}/mapalign.c
+                                      ${CMAKE_CURRENT_BINARY_DIR}/ros2.c)
 add_dependencies(mapalign_dds_types mapalign_idl_generate)
 target_include_directories(mapalign_dds_types SYSTEM PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(mapalign_dds_types PUBLIC CycloneDDS::ddsc)

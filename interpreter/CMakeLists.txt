@@ -1,6 +1,6 @@
 find_package(CGAL 5.5 REQUIRED)
 
-add_library(mapalign_interpreter STATIC src/interpreter.cpp src/load.cpp src/geometry.cpp
+add_library(mapalign_interpreter STATIC src/interpreter.cpp src/geometry.cpp
                                         src/arrangement.cpp)
 target_include_directories(mapalign_interpreter PUBLIC include)
 target_link_libraries(mapalign_interpreter PUBLIC mapalign_core

@@ -14,7 +14,7 @@ PACKAGES=(
   libcgal-dev libgmp-dev libmpfr-dev libboost-dev
   libopencv-dev libpng-dev libeigen3-dev
   libprotobuf-dev protobuf-compiler
-  libgtest-dev libcli11-dev
+  libgtest-dev libcli11-dev libyaml-cpp-dev libpugixml-dev
   python3-numpy python3-opencv
 )
 

@@ -4,7 +4,7 @@ find_package(CLI11 QUIET CONFIG)
 
 add_library(mapalign_cli STATIC subcommand.cpp result_json.cpp overlay.cpp evaluation.cpp)
 target_include_directories(mapalign_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mapalign_cli PUBLIC mapalign_core opencv_core opencv_imgproc)
+target_link_libraries(mapalign_cli PUBLIC mapalign_core mapalign_formats opencv_core opencv_imgproc)
 if(TARGET CLI11::CLI11)
   target_link_libraries(mapalign_cli PUBLIC CLI11::CLI11)
 endif()

@@ -4,7 +4,7 @@
 #include <memory>
 
 #include "mapalign/coordinator.h"
-#include "mapalign/interpreter.h"
+#include "mapalign/formats.h"
 #include "overlay.h"
 #include "result_json.h"
 #include "subcommand.h"
@@ -13,38 +13,40 @@ namespace mapalign::cli {
 namespace {
 
 struct AlignFlags {
-  std::string src, dst, config, json, overlay, record;
+  std::string src, dst, config, json, overlay, record, frames;
   int threads = -1;
 };
 
 int RunAlign(const AlignFlags& f) {
   const proto::AlignOptions options = LoadConfig(f.config, f.threads);
   const auto start = std::chrono::steady_clock::now();
-  const uint64_t max_pixels = options.interpreter().max_pixels();
-  const MapImage src = LoadMap(f.src, max_pixels);
-  const MapImage dst = LoadMap(f.dst, max_pixels);
-  AlignmentResult result = Align(src, dst, options);
+  const LoadedMap src = LoadMapFile(f.src, options);
+  const LoadedMap dst = LoadMapFile(f.dst, options);
+  const ResultMaps maps = MapsOf(src, dst, f.frames);
+  AlignmentResult result = Align(src.image, dst.image, options);
   // Total includes loading the two files.
   result.times.total_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-  const std::string json = AlignmentJson(result, f.src, f.dst);
+  const std::string json = AlignmentJson(result, maps);
   std::printf("%s\n", json.c_str());
   std::fflush(stdout);
   if (!f.json.empty()) WriteTextFile(f.json, json + "\n");
-  if (!f.record.empty()) WriteTextFile(f.record, AlignmentRecordJson(result, f.src, f.dst) + "\n");
-  if (!f.overlay.empty()) WriteOverlayPng(src, dst, result, f.overlay);
+  if (!f.record.empty()) WriteTextFile(f.record, AlignmentRecordJson(result, maps) + "\n");
+  if (!f.overlay.empty()) WriteOverlayPng(src.image, dst.image, result, f.overlay);
   return result.aligned ? kExitOk : kExitNoAlignment;
 }
 
 Runner SetupAlign(CLI::App* cmd) {
   auto f = std::make_shared<AlignFlags>();
-  cmd->add_option("SRC", f->src, "source map (PNG/PGM)")->required();
-  cmd->add_option("DST", f->dst, "destination map (PNG/PGM)")->required();
+  cmd->add_option("SRC", f->src, "source map (PNG/PGM, ROS map YAML, SVG)")->required();
+  cmd->add_option("DST", f->dst, "destination map (PNG/PGM, ROS map YAML, SVG)")->required();
   cmd->add_option("--config", f->config, "text-format options (configs/default.textproto)");
   cmd->add_option("--json", f->json, "also write the JSON result to this file");
   cmd->add_option("--record", f->record,
                   "also write the result as protobuf JSON (AlignmentRecord of idl/mapalign.proto)");
   cmd->add_option("--overlay", f->overlay, "write a PNG of the warped source over the destination");
+  cmd->add_option("--frames", f->frames,
+                  "SRC_FRAME,DST_FRAME: names of the maps' metric frames (default: the maps' own)");
   cmd->add_option("--threads", f->threads, "scorer threads (0 = all cores); overrides the config")
       ->check(CLI::Range(0, 256));
   return [f] { return RunAlign(*f); };

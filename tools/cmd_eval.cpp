@@ -5,12 +5,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <memory>
 
 #include "evaluation.h"
 #include "mapalign/coordinator.h"
+#include "mapalign/formats.h"
 #include "mapalign/interpreter.h"
 #include "result_json.h"
 #include "subcommand.h"
@@ -21,7 +23,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 struct EvalFlags {
-  std::string gt, pairs = "all", out, config;
+  std::string gt, pairs = "all", out, config, prefer_ext;
   int threads = -1;
   bool quiet = false;
 };
@@ -37,9 +39,23 @@ double Median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
+// --prefer-ext svg: every map that has a file of the same name with that extension beside it
+// is read from that file instead (e.g. a layout's SVG drawing instead of its PNG export).
+void PreferExtension(GroundTruth* gt, const std::string& extension) {
+  for (auto& [name, path] : gt->maps) {
+    const std::filesystem::path file(gt->MapPath(name));
+    const std::filesystem::path other = std::filesystem::path(file).replace_extension(extension);
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(other, ec)) {
+      path = std::filesystem::path(path).replace_extension(extension).string();
+    }
+  }
+}
+
 int RunEval(const EvalFlags& f) {
   const proto::AlignOptions options = LoadConfig(f.config, f.threads);
-  const GroundTruth gt = LoadGroundTruth(f.gt);
+  GroundTruth gt = LoadGroundTruth(f.gt);
+  if (!f.prefer_ext.empty()) PreferExtension(&gt, f.prefer_ext);
   const std::vector<GtPair> pairs = SelectPairs(gt, f.pairs);
   if (pairs.empty()) throw Error(Error::Kind::kInput, f.gt + ": no pair of kind " + f.pairs);
 
@@ -62,7 +78,7 @@ int RunEval(const EvalFlags& f) {
     if (it != cache.end()) return &it->second;
     if (unreadable.count(name)) return nullptr;
     try {
-      const MapImage map = LoadMap(gt.MapPath(name), options.interpreter().max_pixels());
+      const MapImage map = LoadMapFile(gt.MapPath(name), options).image;
       const auto start = Clock::now();
       Arrangement a = Interpret(map, options.interpreter());
       interpret_seconds[name] = SecondsSince(start);
@@ -148,6 +164,9 @@ Runner SetupEval(CLI::App* cmd) {
   cmd->add_option("--config", f->config, "text-format options (configs/default.textproto)");
   cmd->add_option("--threads", f->threads, "scorer threads (0 = all cores); overrides the config")
       ->check(CLI::Range(0, 256));
+  cmd->add_option("--prefer-ext", f->prefer_ext,
+                  "read each map from the file of the same name with this extension where one "
+                  "exists (e.g. svg: the layouts' vector drawings)");
   cmd->add_flag("--quiet", f->quiet, "no per-pair lines, only the table");
   return [f] { return RunEval(*f); };
 }

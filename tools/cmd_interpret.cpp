@@ -2,7 +2,9 @@
 #include <cstdio>
 #include <memory>
 
+#include "mapalign/formats.h"
 #include "mapalign/interpreter.h"
+#include "overlay.h"
 #include "result_json.h"
 #include "subcommand.h"
 
@@ -15,7 +17,7 @@ struct InterpretFlags {
 
 int RunInterpret(const InterpretFlags& f) {
   const proto::AlignOptions options = LoadConfig(f.config, -1);
-  const MapImage map = LoadMap(f.map, options.interpreter().max_pixels());
+  const MapImage map = LoadMapFile(f.map, options).image;
   const Arrangement arrangement = Interpret(map, options.interpreter());
   const std::string json = ArrangementJson(arrangement, f.map);
   std::printf("%s\n", json.c_str());
@@ -27,7 +29,7 @@ int RunInterpret(const InterpretFlags& f) {
 
 Runner SetupInterpret(CLI::App* cmd) {
   auto f = std::make_shared<InterpretFlags>();
-  cmd->add_option("MAP", f->map, "map (PNG/PGM)")->required();
+  cmd->add_option("MAP", f->map, "map (PNG/PGM, ROS map YAML, SVG)")->required();
   cmd->add_option("--config", f->config, "text-format options (configs/default.textproto)");
   cmd->add_option("--json", f->json, "also write the JSON arrangement to this file");
   cmd->add_option("--png", f->png, "write a picture of the faces and walls");

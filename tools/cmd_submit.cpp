@@ -14,7 +14,7 @@
 #include <thread>
 #include <vector>
 
-#include "mapalign/interpreter.h"
+#include "mapalign/formats.h"
 #include "mapalign/wire/convert.h"
 #include "mapalign/wire/node.h"
 #include "result_json.h"
@@ -26,7 +26,7 @@ namespace {
 constexpr int kExitTimeout = 5;
 
 struct SubmitFlags {
-  std::string src, dst, config, json, pairs;
+  std::string src, dst, config, json, pairs, frames;
   int domain = 0;
   double timeout_s = 120;
 };
@@ -76,13 +76,12 @@ int RunSubmit(const SubmitFlags& f) {
   };
   const auto pairs =
       batch ? ReadPairs(f.pairs) : std::vector<std::pair<std::string, std::string>>{{f.src, f.dst}};
-  const uint64_t max_pixels = options.interpreter().max_pixels();
-  std::map<std::string, std::pair<MapImage, uint64_t>> images;  // by path: map, version
+  std::map<std::string, std::pair<LoadedMap, uint64_t>> images;  // by path: map, version
   for (const auto& [a, b] : pairs) {
     for (const std::string& path : {a, b}) {
       if (images.count(path)) continue;
-      MapImage m = LoadMap(path, max_pixels);
-      const uint64_t version = ContentVersion(m);
+      LoadedMap m = LoadMapFile(path, options);
+      const uint64_t version = ContentVersion(m.image);
       images.emplace(path, std::make_pair(std::move(m), version));
     }
   }
@@ -114,7 +113,7 @@ int RunSubmit(const SubmitFlags& f) {
 
   // Map ids are the paths as given; the version (content hash) tells versions apart.
   for (const auto& [path, image] : images) {
-    MapOut out(path, image.second, image.first);
+    MapOut out(path, image.second, image.first.image);
     maps.Write(out.sample());
   }
   const std::string config = OptionsToText(options);
@@ -182,7 +181,8 @@ int RunSubmit(const SubmitFlags& f) {
       } else {
         // Total as `align` counts it: from loading the files to the result.
         got[i]->result.times.total_ms = done_ms[i];
-        const std::string json = AlignmentJson(got[i]->result, src, dst);
+        const std::string json = AlignmentJson(
+            got[i]->result, MapsOf(images.at(src).first, images.at(dst).first, f.frames));
         std::printf("%s\n", json.c_str());
         all_json += json + "\n";
         code = got[i]->result.aligned ? kExitOk : kExitNoAlignment;
@@ -201,8 +201,8 @@ int RunSubmit(const SubmitFlags& f) {
 
 Runner SetupSubmit(CLI::App* cmd) {
   auto f = std::make_shared<SubmitFlags>();
-  cmd->add_option("SRC", f->src, "source map (PNG/PGM)");
-  cmd->add_option("DST", f->dst, "destination map (PNG/PGM)");
+  cmd->add_option("SRC", f->src, "source map (PNG/PGM, ROS map YAML, SVG)");
+  cmd->add_option("DST", f->dst, "destination map (PNG/PGM, ROS map YAML, SVG)");
   cmd->add_option("--pairs", f->pairs,
                   "instead of SRC DST: a file of pairs, \"SRC DST\" per line, submitted together "
                   "(one JSON line per pair, in order)");
@@ -212,6 +212,8 @@ Runner SetupSubmit(CLI::App* cmd) {
   cmd->add_option("--timeout", f->timeout_s, "seconds to wait for the result (exit 5 after)")
       ->check(CLI::Range(0.1, 86400.0));
   cmd->add_option("--json", f->json, "also write the JSON result(s) to this file");
+  cmd->add_option("--frames", f->frames,
+                  "SRC_FRAME,DST_FRAME: names of the maps' metric frames (default: the maps' own)");
   return [f] { return RunSubmit(*f); };
 }
 

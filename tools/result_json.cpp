@@ -76,13 +76,38 @@ std::string MatrixJson(const Transform& t) {
          JsonNumber(m[3]) + "," + JsonNumber(m[4]) + "," + JsonNumber(m[5]) + "],[0,0,1]]";
 }
 
-std::string AlignmentJson(const AlignmentResult& r, const std::string& src_path,
-                          const std::string& dst_path) {
+std::optional<MetricTransform> ResultMaps::Metric(const AlignmentResult& r) const {
+  if (!r.aligned || !src_frame || !dst_frame) return std::nullopt;
+  return ToMetric(r.transform, *src_frame, src_height, *dst_frame, dst_height);
+}
+
+ResultMaps MapsOf(const LoadedMap& src, const LoadedMap& dst, const std::string& frames) {
+  ResultMaps maps;
+  maps.src = src.path;
+  maps.dst = dst.path;
+  maps.src_frame = src.frame;
+  maps.dst_frame = dst.frame;
+  maps.src_height = src.image.height;
+  maps.dst_height = dst.image.height;
+  if (!frames.empty()) {
+    const size_t comma = frames.find(',');
+    const std::string a = frames.substr(0, comma);
+    const std::string b = comma == std::string::npos ? "" : frames.substr(comma + 1);
+    if (a.empty() || b.empty() || b.find(',') != std::string::npos) {
+      throw Error(Error::Kind::kUsage, "--frames takes SRC_FRAME,DST_FRAME, got '" + frames + "'");
+    }
+    if (maps.src_frame) maps.src_frame->frame_id = a;
+    if (maps.dst_frame) maps.dst_frame->frame_id = b;
+  }
+  return maps;
+}
+
+std::string AlignmentJson(const AlignmentResult& r, const ResultMaps& maps) {
   std::string out = "{";
   out += "\"status\":" + JsonString(r.aligned ? "ok" : "no_alignment");
   out += ",\"reason\":" + JsonString(r.reason);
-  out += ",\"src\":" + JsonString(src_path);
-  out += ",\"dst\":" + JsonString(dst_path);
+  out += ",\"src\":" + JsonString(maps.src);
+  out += ",\"dst\":" + JsonString(maps.dst);
   if (r.aligned) {
     const Similarity s = ToSimilarity(r.transform);
     out += ",\"matrix\":" + MatrixJson(r.transform);
@@ -91,6 +116,17 @@ std::string AlignmentJson(const AlignmentResult& r, const std::string& src_path,
            ",\"ty\":" + JsonNumber(s.ty) + "}";
   } else {
     out += ",\"matrix\":null,\"similarity\":null";
+  }
+  if (maps.src_frame && maps.dst_frame) {
+    if (const std::optional<MetricTransform> m = maps.Metric(r)) {
+      out += ",\"metric\":{\"src_frame\":" + JsonString(maps.src_frame->frame_id) +
+             ",\"dst_frame\":" + JsonString(maps.dst_frame->frame_id) +
+             ",\"matrix\":" + MatrixJson(m->matrix) + ",\"x\":" + JsonNumber(m->x) +
+             ",\"y\":" + JsonNumber(m->y) + ",\"yaw\":" + JsonNumber(m->yaw) +
+             ",\"scale\":" + JsonNumber(m->scale) + "}";
+    } else {
+      out += ",\"metric\":null";
+    }
   }
   out += ",\"score\":" + JsonNumber(r.score);
   out += ",\"hypothesis_id\":" + std::to_string(r.hypothesis_id);
@@ -108,13 +144,23 @@ std::string AlignmentJson(const AlignmentResult& r, const std::string& src_path,
   return out + "}";
 }
 
-proto::AlignmentRecord AlignmentRecordOf(const AlignmentResult& r, const std::string& src_path,
-                                         const std::string& dst_path) {
+proto::AlignmentRecord AlignmentRecordOf(const AlignmentResult& r, const ResultMaps& maps) {
   proto::AlignmentRecord record;
   record.set_status(r.aligned ? "ok" : "no_alignment");
   record.set_reason(r.reason);
-  record.set_src(src_path);
-  record.set_dst(dst_path);
+  record.set_src(maps.src);
+  record.set_dst(maps.dst);
+  if (const std::optional<MetricTransform> m = maps.Metric(r)) {
+    auto* metric = record.mutable_metric();
+    metric->set_src_frame(maps.src_frame->frame_id);
+    metric->set_dst_frame(maps.dst_frame->frame_id);
+    for (double v : m->matrix.m) metric->add_matrix(v);
+    for (double v : {0.0, 0.0, 1.0}) metric->add_matrix(v);
+    metric->set_x(m->x);
+    metric->set_y(m->y);
+    metric->set_yaw(m->yaw);
+    metric->set_scale(m->scale);
+  }
   if (r.aligned) {
     for (double v : r.transform.m) record.add_matrix(v);
     for (double v : {0.0, 0.0, 1.0}) record.add_matrix(v);
@@ -142,14 +188,13 @@ proto::AlignmentRecord AlignmentRecordOf(const AlignmentResult& r, const std::st
   return record;
 }
 
-std::string AlignmentRecordJson(const AlignmentResult& r, const std::string& src_path,
-                                const std::string& dst_path) {
+std::string AlignmentRecordJson(const AlignmentResult& r, const ResultMaps& maps) {
   google::protobuf::util::JsonPrintOptions options;
   options.always_print_primitive_fields = true;
   options.preserve_proto_field_names = true;
   std::string out;
-  const auto status = google::protobuf::util::MessageToJsonString(
-      AlignmentRecordOf(r, src_path, dst_path), &out, options);
+  const auto status =
+      google::protobuf::util::MessageToJsonString(AlignmentRecordOf(r, maps), &out, options);
   if (!status.ok()) throw Error(Error::Kind::kInternal, "result record: " + status.ToString());
   return out;
 }

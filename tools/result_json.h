@@ -3,10 +3,12 @@
 // bit for bit on their text.
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include "mapalign.pb.h"
 #include "mapalign/core.h"
+#include "mapalign/formats.h"
 
 namespace mapalign::cli {
 
@@ -17,22 +19,34 @@ std::string JsonString(const std::string& text);
 // The 3x3 matrix [[a,b,tx],[c,d,ty],[0,0,1]] (source px -> destination px, gt.json's convention).
 std::string MatrixJson(const Transform& transform);
 
+// The two maps a result answers, as results name them: their paths, and their metric frames
+// (with the raster heights the pixel <-> metric conversion needs) when they have them.
+struct ResultMaps {
+  std::string src, dst;
+  std::optional<MapFrame> src_frame, dst_frame;
+  int src_height = 0, dst_height = 0;
+  // The metric transform, when both frames are known and the result is aligned.
+  std::optional<MetricTransform> Metric(const AlignmentResult& result) const;
+};
+
+// From loaded maps; `frames` ("SRC_FRAME,DST_FRAME", empty = the maps' own, e.g. "map") names
+// the frames. Throws Error(kUsage) when `frames` is not two non-empty names.
+ResultMaps MapsOf(const LoadedMap& src, const LoadedMap& dst, const std::string& frames);
+
 // The object `mapalign align` prints, on one line:
 // {"status":"ok"|"no_alignment","reason":...,"src":...,"dst":...,"matrix":[[...],[...],[0,0,1]]
 //  (null when not aligned),"similarity":{"scale","rotation_deg","tx","ty"} (null when not
-//  aligned),"score","hypothesis_id","hypotheses":{"generated","kept","scored"},
-//  "faces":{"src","dst"},"times_ms":{"interpret_src","interpret_dst","hypothesize","score",
-//  "select","total"}}
-std::string AlignmentJson(const AlignmentResult& result, const std::string& src_path,
-                          const std::string& dst_path);
+//  aligned),"metric":{"src_frame","dst_frame","matrix","x","y","yaw","scale"} (only when both
+//  maps have a metric frame; null when not aligned),"score","hypothesis_id",
+//  "hypotheses":{"generated","kept","scored"},"faces":{"src","dst"},"times_ms":{"interpret_src",
+//  "interpret_dst","hypothesize","score","select","total"}}
+std::string AlignmentJson(const AlignmentResult& result, const ResultMaps& maps);
 
 // The same result as the protobuf record (idl/mapalign.proto, AlignmentRecord), and its text in
 // the protobuf JSON mapping (field names as in the .proto, every field printed): the form for
-// programs that read results with protobuf. The matrix is 9 numbers, row-major.
-proto::AlignmentRecord AlignmentRecordOf(const AlignmentResult& result, const std::string& src_path,
-                                         const std::string& dst_path);
-std::string AlignmentRecordJson(const AlignmentResult& result, const std::string& src_path,
-                                const std::string& dst_path);
+// programs that read results with protobuf. The matrices are 9 numbers, row-major.
+proto::AlignmentRecord AlignmentRecordOf(const AlignmentResult& result, const ResultMaps& maps);
+std::string AlignmentRecordJson(const AlignmentResult& result, const ResultMaps& maps);
 
 // The arrangement `mapalign interpret` prints: image size, orientations, lines, walls, faces
 // (polygon, area, occupancy, center, ombb, weight, neighbors), and the wall point count.

@@ -4,7 +4,7 @@
 add_library(mapalign_wire STATIC src/convert.cpp src/dds.cpp src/log.cpp)
 target_include_directories(mapalign_wire PUBLIC include)
 # mapalign_scorer for RefinedCandidate, the plain type of a refinement round's results.
-target_link_libraries(mapalign_wire PUBLIC mapalign_core mapalign_scorer mapalign_dds_types
+target_link_libraries(mapalign_wire PUBLIC mapalign_core mapalign_formats mapalign_scorer mapalign_dds_types
                       Threads::Threads)
 
 # `mapalign submit` and `mapalign launch` (tools/cmd_submit.cpp, cmd_launch.cpp) need it too.

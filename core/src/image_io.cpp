@@ -51,7 +51,7 @@ uint64_t PnmNumber(const std::string& path, const std::vector<uint8_t>& b, size_
   return v;
 }
 
-MapImage DecodePnm(const std::string& path, const std::vector<uint8_t>& b) {
+ImageSamples DecodePnm(const std::string& path, const std::vector<uint8_t>& b) {
   const bool ascii = b[1] == '2' || b[1] == '3';
   const int channels = (b[1] == '3' || b[1] == '6') ? 3 : 1;
   size_t i = 2;
@@ -59,17 +59,18 @@ MapImage DecodePnm(const std::string& path, const std::vector<uint8_t>& b) {
                  maxval = PnmNumber(path, b, &i);
   if (maxval == 0 || maxval > 65535)
     Fail(path, "malformed PNM file (maximum value " + std::to_string(maxval) + ")");
-  MapImage map;
-  map.width = static_cast<int>(w);
-  map.height = static_cast<int>(h);
-  map.pixels.resize(w * h);
+  ImageSamples image;
+  image.width = static_cast<int>(w);
+  image.height = static_cast<int>(h);
+  image.channels = channels;
   const size_t samples = static_cast<size_t>(w * h) * channels;
   const int bytes_per_sample = maxval > 255 ? 2 : 1;
   if (!ascii) {
     ++i;  // the single whitespace after maxval
     if (b.size() < i + samples * bytes_per_sample) Fail(path, "truncated PNM file");
   }
-  auto sample = [&](size_t k) -> uint32_t {
+  image.samples.resize(samples);
+  for (size_t k = 0; k < samples; ++k) {
     uint64_t v;
     if (ascii) {
       v = PnmNumber(path, b, &i);
@@ -79,66 +80,51 @@ MapImage DecodePnm(const std::string& path, const std::vector<uint8_t>& b) {
       v = b[i + k];
     }
     if (v > maxval) Fail(path, "PNM sample above the maximum value");
-    return static_cast<uint32_t>((v * 255 + maxval / 2) / maxval);
-  };
-  for (size_t p = 0; p < static_cast<size_t>(w * h); ++p) {
-    if (channels == 1) {
-      map.pixels[p] = static_cast<uint8_t>(sample(p));
-    } else {
-      const uint32_t r = sample(3 * p), g = sample(3 * p + 1), bl = sample(3 * p + 2);
-      map.pixels[p] = Gray(r, g, bl);
-    }
+    image.samples[k] = static_cast<uint8_t>((v * 255 + maxval / 2) / maxval);
   }
-  return map;
+  return image;
 }
 
-MapImage DecodePng(const std::string& path, const std::vector<uint8_t>& bytes) {
+ImageSamples DecodePng(const std::string& path, const std::vector<uint8_t>& bytes) {
   png_image image;
   std::memset(&image, 0, sizeof image);
   image.version = PNG_IMAGE_VERSION;
   if (!png_image_begin_read_from_memory(&image, bytes.data(), bytes.size())) {
     Fail(path, std::string("cannot decode PNG: ") + image.message);
   }
-  // Read samples as stored (linear formats for 16-bit so that libpng applies no gamma), then
-  // reduce to gray ourselves.
-  // Alpha is read (so that libpng does not composite it onto a background) and then ignored,
-  // as OpenCV does.
+  // Samples as stored: 16-bit read in libpng's linear format (so that it applies no gamma) and
+  // scaled to 8 bits here; palettes are expanded by libpng (a tRNS chunk becomes alpha).
   const bool color = (image.format & PNG_FORMAT_FLAG_COLOR) != 0;
   const bool wide = (image.format & PNG_FORMAT_FLAG_LINEAR) != 0;
   const bool alpha = (image.format & PNG_FORMAT_FLAG_ALPHA) != 0;
   image.format = (color ? PNG_FORMAT_FLAG_COLOR : 0) | (alpha ? PNG_FORMAT_FLAG_ALPHA : 0) |
                  (wide ? PNG_FORMAT_FLAG_LINEAR : 0);
-  const int stride = (color ? 3 : 1) + (alpha ? 1 : 0);
-  const size_t count = size_t(image.width) * image.height * stride;
-  MapImage map;
-  map.width = static_cast<int>(image.width);
-  map.height = static_cast<int>(image.height);
-  if (!wide && !color && !alpha) {
-    map.pixels.resize(count);
-    if (!png_image_finish_read(&image, nullptr, map.pixels.data(), 0, nullptr)) {
+  ImageSamples out;
+  out.width = static_cast<int>(image.width);
+  out.height = static_cast<int>(image.height);
+  out.channels = (color ? 3 : 1) + (alpha ? 1 : 0);
+  const size_t count = size_t(image.width) * image.height * out.channels;
+  if (!wide) {
+    out.samples.resize(count);
+    if (!png_image_finish_read(&image, nullptr, out.samples.data(), 0, nullptr)) {
       Fail(path, std::string("cannot decode PNG: ") + image.message);
     }
-    return map;
+    return out;
   }
-  std::vector<uint16_t> wide_samples(wide ? count : 0);
-  std::vector<uint8_t> narrow_samples(wide ? 0 : count);
-  void* buffer = wide ? static_cast<void*>(wide_samples.data()) : narrow_samples.data();
-  if (!png_image_finish_read(&image, nullptr, buffer, 0, nullptr)) {
+  std::vector<uint16_t> wide_samples(count);
+  if (!png_image_finish_read(&image, nullptr, wide_samples.data(), 0, nullptr)) {
     Fail(path, std::string("cannot decode PNG: ") + image.message);
   }
-  auto at = [&](size_t k) -> uint32_t {
-    return wide ? (uint32_t{wide_samples[k]} * 255 + 32767) / 65535 : narrow_samples[k];
-  };
-  const size_t n = size_t(image.width) * image.height;
-  map.pixels.resize(n);
-  for (size_t p = 0; p < n; ++p) {
-    const size_t k = p * stride;
-    map.pixels[p] = color ? Gray(at(k), at(k + 1), at(k + 2)) : static_cast<uint8_t>(at(k));
+  out.samples.resize(count);
+  for (size_t k = 0; k < count; ++k) {
+    out.samples[k] = static_cast<uint8_t>((uint32_t{wide_samples[k]} * 255 + 32767) / 65535);
   }
-  return map;
+  return out;
 }
 
 }  // namespace
+
+bool LooksLikeImage(const std::vector<uint8_t>& bytes) { return IsPng(bytes) || IsPnm(bytes); }
 
 void ReadImageHeader(const std::string& path, const std::vector<uint8_t>& b, uint64_t* w,
                      uint64_t* h) {
@@ -159,10 +145,36 @@ void ReadImageHeader(const std::string& path, const std::vector<uint8_t>& b, uin
   Fail(path, "not a PNG or PGM image");
 }
 
-MapImage DecodeImage(const std::string& path, const std::vector<uint8_t>& bytes) {
+ImageSamples DecodeImageSamples(const std::string& path, const std::vector<uint8_t>& bytes) {
   if (IsPng(bytes)) return DecodePng(path, bytes);
   if (IsPnm(bytes)) return DecodePnm(path, bytes);
   Fail(path, "not a PNG or PGM image");
+}
+
+MapImage ToGray(ImageSamples image) {
+  MapImage map;
+  map.width = image.width;
+  map.height = image.height;
+  if (image.channels == 1) {
+    map.pixels = std::move(image.samples);
+    return map;
+  }
+  const bool color = image.channels >= 3;
+  const bool alpha = image.channels == 2 || image.channels == 4;
+  const size_t n = size_t(image.width) * image.height;
+  map.pixels.resize(n);
+  for (size_t p = 0; p < n; ++p) {
+    const uint8_t* s = image.samples.data() + p * image.channels;
+    const uint32_t gray = color ? Gray(s[0], s[1], s[2]) : s[0];
+    // Transparent is the paper under a drawing: composite onto white.
+    const uint32_t a = alpha ? s[image.channels - 1] : 255;
+    map.pixels[p] = static_cast<uint8_t>((gray * a + 255 * (255 - a) + 127) / 255);
+  }
+  return map;
+}
+
+MapImage DecodeImage(const std::string& path, const std::vector<uint8_t>& bytes) {
+  return ToGray(DecodeImageSamples(path, bytes));
 }
 
 void WritePng(const std::string& path, int width, int height, int channels, const uint8_t* pixels) {

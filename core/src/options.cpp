@@ -59,6 +59,17 @@ proto::AlignOptions DefaultOptions() {
   re->set_distinct_px(8);
   re->set_distinct_deg(1.5);
   re->set_reverse_check(true);
+
+  auto* fo = o.mutable_formats();
+  fo->set_min_side_px(8);
+  fo->set_max_file_bytes(uint64_t{256} << 20);
+  fo->set_svg_pixels_per_px(0);
+  fo->set_svg_max_side_px(2000);
+  fo->set_svg_curve_tolerance_px(0.25);
+  fo->set_svg_max_elements(100000);
+  fo->set_svg_max_depth(64);
+  fo->set_svg_max_segments(1000000);
+  fo->set_svg_y_up(false);
   return o;
 }
 
@@ -69,7 +80,8 @@ class ErrorCollector : public google::protobuf::io::ErrorCollector {
   explicit ErrorCollector(std::string path) : path_(std::move(path)) {}
   void AddError(int line, int column, const std::string& message) override {
     if (first_.empty()) {
-      first_ = path_ + ":" + std::to_string(line + 1) + ":" + std::to_string(column + 1) + ": " + message;
+      first_ = path_ + ":" + std::to_string(line + 1) + ":" + std::to_string(column + 1) + ": " +
+               message;
     }
   }
   void AddWarning(int, int, const std::string&) override {}
@@ -99,7 +111,8 @@ proto::AlignOptions LoadOptions(const std::string& path) {
   ErrorCollector errors(path);
   parser.RecordErrorsTo(&errors);
   if (!parser.MergeFromString(text.str(), &options)) {
-    throw Error(Error::Kind::kConfig, errors.first().empty() ? path + ": cannot parse config" : errors.first());
+    throw Error(Error::Kind::kConfig,
+                errors.first().empty() ? path + ": cannot parse config" : errors.first());
   }
   ValidateOptions(options, path);
   return options;
@@ -108,23 +121,32 @@ proto::AlignOptions LoadOptions(const std::string& path) {
 void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
   const auto& in = o.interpreter();
   Require(in.max_pixels() > 0, where, "interpreter.max_pixels", "must be > 0");
-  Require(in.occupied_below() >= 1 && in.occupied_below() <= 255, where, "interpreter.occupied_below", "must be in [1, 255]");
-  Require(in.wall_below() >= 1 && in.wall_below() <= 255, where, "interpreter.wall_below", "must be in [1, 255]");
+  Require(in.occupied_below() >= 1 && in.occupied_below() <= 255, where,
+          "interpreter.occupied_below", "must be in [1, 255]");
+  Require(in.wall_below() >= 1 && in.wall_below() <= 255, where, "interpreter.wall_below",
+          "must be in [1, 255]");
   Require(Odd(in.free_erode_kernel()), where, "interpreter.free_erode_kernel", "must be odd");
   Require(Odd(in.free_median_blur()), where, "interpreter.free_median_blur", "must be odd");
-  Require(in.orientation_box_blur() >= 1, where, "interpreter.orientation_box_blur", "must be >= 1");
-  Require(Odd(in.orientation_gaussian_blur()), where, "interpreter.orientation_gaussian_blur", "must be odd");
+  Require(in.orientation_box_blur() >= 1, where, "interpreter.orientation_box_blur",
+          "must be >= 1");
+  Require(Odd(in.orientation_gaussian_blur()), where, "interpreter.orientation_gaussian_blur",
+          "must be odd");
   Require(Odd(in.orientation_sobel_kernel()) && in.orientation_sobel_kernel() <= 31, where,
           "interpreter.orientation_sobel_kernel", "must be odd and <= 31");
   Require(in.orientation_bins() >= 4, where, "interpreter.orientation_bins", "must be >= 4");
-  Require(in.orientation_smoothing() >= 1, where, "interpreter.orientation_smoothing", "must be >= 1");
-  Require(in.projection_smoothing() >= 1, where, "interpreter.projection_smoothing", "must be >= 1");
+  Require(in.orientation_smoothing() >= 1, where, "interpreter.orientation_smoothing",
+          "must be >= 1");
+  Require(in.projection_smoothing() >= 1, where, "interpreter.projection_smoothing",
+          "must be >= 1");
   Require(in.peak_window() >= 1, where, "interpreter.peak_window", "must be >= 1");
-  Require(in.peak_min_fraction() >= 0 && in.peak_min_fraction() < 1, where, "interpreter.peak_min_fraction", "must be in [0, 1)");
+  Require(in.peak_min_fraction() >= 0 && in.peak_min_fraction() < 1, where,
+          "interpreter.peak_min_fraction", "must be in [0, 1)");
   Require(in.line_clip_margin() >= 0, where, "interpreter.line_clip_margin", "must be >= 0");
   Require(in.prune_edge_radius() > 0, where, "interpreter.prune_edge_radius", "must be > 0");
-  Require(in.prune_distance_threshold() >= 0, where, "interpreter.prune_distance_threshold", "must be >= 0");
-  Require(in.max_face_occupancy() > 0 && in.max_face_occupancy() <= 1, where, "interpreter.max_face_occupancy", "must be in (0, 1]");
+  Require(in.prune_distance_threshold() >= 0, where, "interpreter.prune_distance_threshold",
+          "must be >= 0");
+  Require(in.max_face_occupancy() > 0 && in.max_face_occupancy() <= 1, where,
+          "interpreter.max_face_occupancy", "must be in (0, 1]");
   Require(in.wall_point_spacing() >= 1, where, "interpreter.wall_point_spacing", "must be >= 1");
   Require(in.orientation_downsample() >= 1 && in.orientation_downsample() <= 16, where,
           "interpreter.orientation_downsample", "must be in [1, 16]");
@@ -132,7 +154,8 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
           "interpreter.orientation_refine_deg", "must be in [0, 45]");
 
   const auto& hy = o.hypothesizer();
-  Require(hy.max_axis_scale_mismatch() > 0, where, "hypothesizer.max_axis_scale_mismatch", "must be > 0");
+  Require(hy.max_axis_scale_mismatch() > 0, where, "hypothesizer.max_axis_scale_mismatch",
+          "must be > 0");
   Require(hy.min_scale() > 0 && hy.min_scale() <= hy.max_scale(), where, "hypothesizer.min_scale",
           "must be > 0 and <= max_scale");
 
@@ -145,9 +168,28 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
   const auto& re = o.refinement();
   Require(re.candidates() >= 1, where, "refinement.candidates", "must be >= 1");
   Require(re.gate_px() > 0, where, "refinement.gate_px", "must be > 0");
-  Require(re.trim_fraction() > 0 && re.trim_fraction() <= 1, where, "refinement.trim_fraction", "must be in (0, 1]");
+  Require(re.trim_fraction() > 0 && re.trim_fraction() <= 1, where, "refinement.trim_fraction",
+          "must be in (0, 1]");
   Require(re.distinct_px() >= 0, where, "refinement.distinct_px", "must be >= 0");
   Require(re.distinct_deg() >= 0, where, "refinement.distinct_deg", "must be >= 0");
+
+  const auto& fo = o.formats();
+  Require(fo.min_side_px() >= 1 && fo.min_side_px() <= 4096, where, "formats.min_side_px",
+          "must be in [1, 4096]");
+  Require(fo.max_file_bytes() >= 1024 && fo.max_file_bytes() <= (uint64_t{4} << 30), where,
+          "formats.max_file_bytes", "must be in [1024, 4 GiB]");
+  Require(fo.svg_pixels_per_px() >= 0 && fo.svg_pixels_per_px() <= 100, where,
+          "formats.svg_pixels_per_px", "must be in [0, 100]");
+  Require(fo.svg_max_side_px() >= 16 && fo.svg_max_side_px() <= 46340, where,
+          "formats.svg_max_side_px", "must be in [16, 46340]");
+  Require(fo.svg_curve_tolerance_px() >= 0.01 && fo.svg_curve_tolerance_px() <= 10, where,
+          "formats.svg_curve_tolerance_px", "must be in [0.01, 10]");
+  Require(fo.svg_max_elements() >= 1 && fo.svg_max_elements() <= 10000000, where,
+          "formats.svg_max_elements", "must be in [1, 10000000]");
+  Require(fo.svg_max_depth() >= 1 && fo.svg_max_depth() <= 1000, where, "formats.svg_max_depth",
+          "must be in [1, 1000]");
+  Require(fo.svg_max_segments() >= 1 && fo.svg_max_segments() <= 100000000, where,
+          "formats.svg_max_segments", "must be in [1, 100000000]");
 }
 
 }  // namespace mapalign

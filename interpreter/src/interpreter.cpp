@@ -10,7 +10,6 @@
 
 #include "arrangement.h"
 #include "geometry.h"
-#include "mapalign/image_io.h"
 
 namespace mapalign {
 namespace {
@@ -159,18 +158,11 @@ double RefineOrientation(const std::vector<WallPixel>& wall_pixels, double coars
   return best;
 }
 
-// Offsets (along the normal (-sin a, cos a)) of the wall lines of orientation `angle_deg`: the
-// peaks of the projection of the wall pixels, as method-notes.md describes.
-std::vector<double> ProjectionPeaks(const std::vector<WallPixel>& wall_pixels, double angle_deg,
-                                    double lo, double hi, const proto::InterpreterOptions& o) {
-  const double a = angle_deg * kPi / 180.0;
-  const double nx = -std::sin(a), ny = std::cos(a);
-  const int n = static_cast<int>(std::ceil(hi - lo)) + 1;
-  std::vector<double> projection(n, 0.0);
-  for (const WallPixel& p : wall_pixels) {
-    const int bin = static_cast<int>(std::lround(nx * p.x + ny * p.y - lo));
-    if (bin >= 0 && bin < n) projection[bin] += 1.0;
-  }
+// The peaks of a projection (bin i at offset lo + i), as method-notes.md describes: smoothed,
+// each the first maximum within +-peak_window, weak ones dropped. Returns bin indices.
+std::vector<int> ProjectionPeaks(const std::vector<double>& projection,
+                                 const proto::InterpreterOptions& o) {
+  const int n = static_cast<int>(projection.size());
   // Moving average (not circular: the ends are the image borders).
   const int half = OddAtLeast1(o.projection_smoothing()) / 2;
   std::vector<double> prefix(n + 1, 0.0);
@@ -200,10 +192,144 @@ std::vector<double> ProjectionPeaks(const std::vector<WallPixel>& wall_pixels, d
     }
     peaks.push_back(i);
   }
+  return peaks;
+}
+
+// The normal (-sin a, cos a) of orientation `angle_deg`, and the range of offsets along it that
+// the image rectangle spans (the low end rounded down to a whole pixel).
+struct Projection {
+  double nx, ny, lo, hi;
+};
+Projection ProjectionAcross(double angle_deg, int width, int height) {
+  const double a = angle_deg * kPi / 180.0;
+  Projection p{-std::sin(a), std::cos(a), 1e300, -1e300};
+  for (Point c : {Point{0, 0}, Point{double(width - 1), 0}, Point{0, double(height - 1)},
+                  Point{double(width - 1), double(height - 1)}}) {
+    p.lo = std::min(p.lo, p.nx * c.x + p.ny * c.y);
+    p.hi = std::max(p.hi, p.nx * c.x + p.ny * c.y);
+  }
+  p.lo = std::floor(p.lo);
+  return p;
+}
+
+// Offsets of the wall lines of one orientation: the peaks of the projection of the wall pixels.
+std::vector<double> PixelLineOffsets(const std::vector<WallPixel>& wall_pixels,
+                                     const Projection& pr, const proto::InterpreterOptions& o) {
+  const int n = static_cast<int>(std::ceil(pr.hi - pr.lo)) + 1;
+  std::vector<double> projection(n, 0.0);
+  for (const WallPixel& p : wall_pixels) {
+    const int bin = static_cast<int>(std::lround(pr.nx * p.x + pr.ny * p.y - pr.lo));
+    if (bin >= 0 && bin < n) projection[bin] += 1.0;
+  }
   std::vector<double> offsets;
-  offsets.reserve(peaks.size());
-  for (int i : peaks) offsets.push_back(lo + i);
+  for (int i : ProjectionPeaks(projection, o)) offsets.push_back(pr.lo + i);
   return offsets;
+}
+
+double SegmentAngleDeg(const Segment& s) {
+  return std::fmod(std::atan2(s.b.y - s.a.y, s.b.x - s.a.x) * 180.0 / kPi + 360.0, 180.0);
+}
+
+// Smallest difference between two line angles, degrees in [0, range / 2].
+double AngleGap(double a, double b, double range) {
+  const double d = std::fmod(std::fabs(a - b), range);
+  return std::min(d, range - d);
+}
+
+// Offsets of the wall lines of one orientation for a drawing: which lines exist is decided on
+// the raster as for any map (the peaks of the wall pixels' projection, so that walls count by
+// how much ink they carry, as in the drawing's PNG export), and each is then placed exactly on
+// the drawn segments under it (their length-weighted mean offset, within the smoothing
+// window). A peak with no drawn segment under it keeps its pixel offset.
+std::vector<double> DrawnLineOffsets(const std::vector<WallPixel>& wall_pixels,
+                                     const std::vector<Segment>& segments, double angle_deg,
+                                     const Projection& pr, const proto::InterpreterOptions& o) {
+  const double tolerance = std::max(0.5, o.orientation_refine_deg());
+  struct Drawn {
+    double offset, length;
+  };
+  std::vector<Drawn> drawn;
+  for (const Segment& s : segments) {
+    if (AngleGap(SegmentAngleDeg(s), angle_deg, 180.0) > tolerance) continue;
+    const double mx = (s.a.x + s.b.x) / 2, my = (s.a.y + s.b.y) / 2;
+    drawn.push_back({pr.nx * mx + pr.ny * my, std::hypot(s.b.x - s.a.x, s.b.y - s.a.y)});
+  }
+  const double half = OddAtLeast1(o.projection_smoothing()) / 2 + 0.5;
+  std::vector<double> offsets;
+  for (double peak : PixelLineOffsets(wall_pixels, pr, o)) {
+    double sum = 0, weight = 0;
+    for (const Drawn& d : drawn) {
+      if (std::fabs(d.offset - peak) <= half) sum += d.offset * d.length, weight += d.length;
+    }
+    offsets.push_back(weight > 0 ? sum / weight : peak);
+  }
+  return offsets;
+}
+
+// The drawn segments that are walls by the same rule as pixels: most of their length runs over
+// wall pixels (< wall_below, within a pixel). Edges of light or gray fills (a room's floor, the
+// unexplored outside, the drawing's frame) are drawn segments too, but not walls.
+std::vector<Segment> WallSegments(const std::vector<Segment>& drawn, const cv::Mat& gray,
+                                  uint32_t wall_below) {
+  std::vector<Segment> walls;
+  for (const Segment& s : drawn) {
+    const double length = std::hypot(s.b.x - s.a.x, s.b.y - s.a.y);
+    const int steps = std::max(1, static_cast<int>(std::ceil(length)));
+    int on_wall = 0;
+    for (int t = 0; t <= steps; ++t) {
+      const double f = double(t) / steps;
+      const int x = static_cast<int>(std::lround(s.a.x + f * (s.b.x - s.a.x)));
+      const int y = static_cast<int>(std::lround(s.a.y + f * (s.b.y - s.a.y)));
+      bool dark = false;
+      for (int dy = -1; dy <= 1 && !dark; ++dy) {
+        for (int dx = -1; dx <= 1 && !dark; ++dx) {
+          const int px = x + dx, py = y + dy;
+          dark = px >= 0 && py >= 0 && px < gray.cols && py < gray.rows &&
+                 gray.at<uint8_t>(py, px) < wall_below;
+        }
+      }
+      on_wall += dark ? 1 : 0;
+    }
+    if (2 * on_wall > steps + 1) walls.push_back(s);
+  }
+  return walls;
+}
+
+// The dominant orientations of a drawing: the histogram of its segments' angles weighted by
+// length (folded as for gradients when Manhattan), then the weighted mean angle of the segments
+// within the refinement range of its peak.
+std::vector<double> DrawnOrientations(const std::vector<Segment>& segments,
+                                      const proto::InterpreterOptions& o) {
+  const int bins = static_cast<int>(o.orientation_bins());
+  const double range = o.manhattan() ? 90.0 : 180.0;
+  const int used_bins = o.manhattan() ? std::max(1, bins / 2) : bins;
+  std::vector<double> histogram(used_bins, 0.0);
+  for (const Segment& s : segments) {
+    const double angle = std::fmod(SegmentAngleDeg(s), range);
+    const int bin = std::min(used_bins - 1, static_cast<int>(angle / range * used_bins));
+    histogram[bin] += std::hypot(s.b.x - s.a.x, s.b.y - s.a.y);
+  }
+  const std::vector<double> smoothed =
+      SmoothCircular(histogram, OddAtLeast1(o.orientation_smoothing()));
+  const int best =
+      static_cast<int>(std::max_element(smoothed.begin(), smoothed.end()) - smoothed.begin());
+  if (!(smoothed[best] > 0)) return {};
+  const double peak = (best + 0.5) * range / used_bins;
+  const double window = std::max(range / used_bins, o.orientation_refine_deg());
+  double sum = 0, weight = 0;
+  for (const Segment& s : segments) {
+    const double angle = std::fmod(SegmentAngleDeg(s), range);
+    if (AngleGap(angle, peak, range) > window) continue;
+    // Unwrapped next to the peak so that 89.9 and 0.1 average to 0, not 45.
+    double d = angle - peak;
+    if (d > range / 2) d -= range;
+    if (d < -range / 2) d += range;
+    const double length = std::hypot(s.b.x - s.a.x, s.b.y - s.a.y);
+    sum += d * length, weight += length;
+  }
+  const double first = std::fmod(peak + (weight > 0 ? sum / weight : 0) + range, range);
+  if (o.manhattan()) return {first, first + 90.0};
+  return {first};
 }
 
 std::vector<WallPixel> WallPixels(const cv::Mat& gray, uint32_t wall_below) {
@@ -217,25 +343,22 @@ std::vector<WallPixel> WallPixels(const cv::Mat& gray, uint32_t wall_below) {
   return out;
 }
 
-// The wall lines: peaks of the projections along each dominant orientation, clipped to the
-// image rectangle grown by the margin.
-std::vector<Segment> DetectLines(const std::vector<WallPixel>& wall_pixels, int width, int height,
+// The wall lines: peaks of the projections (of the wall pixels, or of the drawn segments when
+// the map is a drawing) along each dominant orientation, clipped to the image rectangle grown
+// by the margin.
+std::vector<Segment> DetectLines(const std::vector<WallPixel>& wall_pixels,
+                                 const std::vector<Segment>& drawn_walls, int width, int height,
                                  const std::vector<double>& orientations,
                                  const proto::InterpreterOptions& o) {
   std::vector<Segment> lines;
   const double m = o.line_clip_margin();
   const double x0 = -m, y0 = -m, x1 = width - 1 + m, y1 = height - 1 + m;
   for (double angle : orientations) {
-    const double a = angle * kPi / 180.0;
-    const double nx = -std::sin(a), ny = std::cos(a);
-    double lo = 1e300, hi = -1e300;
-    for (Point c : {Point{0, 0}, Point{double(width - 1), 0}, Point{0, double(height - 1)},
-                    Point{double(width - 1), double(height - 1)}}) {
-      lo = std::min(lo, nx * c.x + ny * c.y);
-      hi = std::max(hi, nx * c.x + ny * c.y);
-    }
-    lo = std::floor(lo);
-    for (double offset : ProjectionPeaks(wall_pixels, angle, lo, hi, o)) {
+    const Projection pr = ProjectionAcross(angle, width, height);
+    const std::vector<double> offsets =
+        drawn_walls.empty() ? PixelLineOffsets(wall_pixels, pr, o)
+                            : DrawnLineOffsets(wall_pixels, drawn_walls, angle, pr, o);
+    for (double offset : offsets) {
       Segment s;
       if (internal::ClipLineToBox(angle, offset, x0, y0, x1, y1, &s)) lines.push_back(s);
     }
@@ -359,10 +482,16 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
   const std::vector<WallPixel> wall_pixels = WallPixels(gray, o.wall_below());
   arrangement.wall_points =
       SampleWallPoints(wall_pixels, map.width, map.height, o.wall_point_spacing());
-  if (wall_pixels.empty()) return arrangement;
+  const std::vector<Segment> drawn_walls = WallSegments(map.drawn_walls, gray, o.wall_below());
+  const bool drawn = !map.drawn_walls.empty();
+  if (wall_pixels.empty() && !drawn) return arrangement;
 
-  arrangement.orientations_deg = DominantOrientations(gray, o);
-  if (!arrangement.orientations_deg.empty() && o.orientation_refine_deg() > 0) {
+  if (drawn) {
+    arrangement.orientations_deg = DrawnOrientations(drawn_walls, o);
+  } else {
+    arrangement.orientations_deg = DominantOrientations(gray, o);
+  }
+  if (!drawn && !arrangement.orientations_deg.empty() && o.orientation_refine_deg() > 0) {
     const double refined = RefineOrientation(wall_pixels, arrangement.orientations_deg[0],
                                              o.orientation_refine_deg(), o.manhattan());
     const double normalized = std::fmod(refined + 180.0, 180.0);
@@ -370,8 +499,9 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
                                        ? std::vector<double>{normalized, normalized + 90.0}
                                        : std::vector<double>{normalized};
   }
+  if (drawn && drawn_walls.empty()) return arrangement;
   arrangement.lines =
-      DetectLines(wall_pixels, map.width, map.height, arrangement.orientations_deg, o);
+      DetectLines(wall_pixels, drawn_walls, map.width, map.height, arrangement.orientations_deg, o);
   if (arrangement.lines.size() < 4) return arrangement;  // cannot enclose a region
 
   const cv::Mat distance = NormalizedDistanceImage(gray, o);
@@ -415,36 +545,6 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
                          face.neighbors.end());
   }
   return arrangement;
-}
-
-void WriteArrangementPng(const MapImage& map, const Arrangement& arrangement,
-                         const std::string& path) {
-  cv::Mat gray = AsMat(map).clone();
-  cv::Mat canvas;
-  cv::cvtColor(gray, canvas, cv::COLOR_GRAY2BGR);
-  cv::Mat fill = canvas.clone();
-  for (size_t i = 0; i < arrangement.faces.size(); ++i) {
-    // Golden-angle hues give neighbouring indices clearly different colors.
-    cv::Mat hsv(1, 1, CV_8UC3, cv::Scalar(static_cast<int>(i * 137.508) % 180, 160, 230));
-    cv::Mat bgr;
-    cv::cvtColor(hsv, bgr, cv::COLOR_HSV2BGR);
-    const cv::Vec3b c = bgr.at<cv::Vec3b>(0, 0);
-    std::vector<cv::Point> pts;
-    for (const Point& p : arrangement.faces[i].polygon) {
-      pts.emplace_back(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
-    }
-    cv::fillPoly(fill, std::vector<std::vector<cv::Point>>{pts}, cv::Scalar(c[0], c[1], c[2]));
-  }
-  cv::addWeighted(canvas, 0.45, fill, 0.55, 0, canvas);
-  for (const Segment& s : arrangement.walls) {
-    cv::line(canvas, cv::Point(int(std::lround(s.a.x)), int(std::lround(s.a.y))),
-             cv::Point(int(std::lround(s.b.x)), int(std::lround(s.b.y))), cv::Scalar(0, 0, 200), 2);
-  }
-  for (const Face& f : arrangement.faces) {
-    cv::circle(canvas, cv::Point(int(std::lround(f.center.x)), int(std::lround(f.center.y))), 4,
-               cv::Scalar(0, 0, 0), cv::FILLED);
-  }
-  WritePng(path, canvas.cols, canvas.rows, 3, canvas.ptr<uint8_t>(0));
 }
 
 }  // namespace mapalign

@@ -11,6 +11,7 @@
 
 #include "evaluation.h"
 #include "mapalign/coordinator.h"
+#include "mapalign/formats.h"
 #include "mapalign/interpreter.h"
 #include "mapalign/options.h"
 #include "run_command.h"
@@ -39,7 +40,7 @@ int CountSuccesses(const std::string& which, size_t expected_pairs) {
   auto arrangement = [&](const std::string& name) -> const Arrangement& {
     auto it = arrangements.find(name);
     if (it == arrangements.end()) {
-      const MapImage map = LoadMap(gt.MapPath(name), options.interpreter().max_pixels());
+      const MapImage map = LoadMapFile(gt.MapPath(name), options).image;
       it = arrangements.emplace(name, Interpret(map, options.interpreter())).first;
     }
     return it->second;
@@ -80,7 +81,7 @@ TEST(HalmstadRegression, SensorToLayoutIdenticalWithOneAndThreeThreads) {
   for (const cli::GtPair& p : cli::SelectPairs(gt, "sensor-layout")) {
     for (const std::string& name : {p.src, p.dst}) {
       if (!arrangements.count(name)) {
-        const MapImage map = LoadMap(gt.MapPath(name), options.interpreter().max_pixels());
+        const MapImage map = LoadMapFile(gt.MapPath(name), options).image;
         arrangements.emplace(name, Interpret(map, options.interpreter()));
       }
     }
@@ -129,6 +130,19 @@ TEST(HalmstadRegression, EvalAgreesWithEvaluatePy) {
     begin = end == std::string::npos ? ours.out.size() : end + 1;
   }
   EXPECT_EQ(without_times, theirs.out);
+}
+
+// The SVG drawings of the layouts (their lines taken from the drawing) align with the sensor maps
+// at least as well as the PNG exports: all 22.
+TEST(HalmstadRegression, SvgLayoutsAlignAsWellAsThePngs) {
+  const std::string dir = MAPALIGN_HALMSTAD_DIR;
+  if (!std::filesystem::exists(dir + "/gt.json")) GTEST_SKIP() << dir << " has no gt.json";
+  const testing::CommandResult r = testing::RunMapalign(
+      {"eval", "--gt", dir + "/gt.json", "--pairs", "sensor-layout", "--prefer-ext", "svg",
+       "--config", std::string(MAPALIGN_SOURCE_DIR) + "/configs/halmstad_svg.textproto",
+       "--threads", "2", "--quiet"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("sensor->layout 22/22"), std::string::npos) << r.out;
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
+#include <png.h>
 #include <unistd.h>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
@@ -45,6 +47,54 @@ TEST(ImageIoTest, ColorPngBecomesGrayWithOpenCvWeights) {
   // round(255 * 0.114), round(255 * 0.587), round(255 * 0.299), 255
   EXPECT_EQ(m.pixels, (std::vector<uint8_t>{29, 150, 76, 255}));
   std::filesystem::remove(path);
+}
+
+// A PNG of the given libpng simplified format (and colormap, for palettes) in memory.
+std::vector<uint8_t> EncodePng(int width, int height, uint32_t format, const void* pixels,
+                               const void* colormap = nullptr, int colormap_entries = 0) {
+  png_image image;
+  std::memset(&image, 0, sizeof image);
+  image.version = PNG_IMAGE_VERSION;
+  image.width = width;
+  image.height = height;
+  image.format = format;
+  image.colormap_entries = colormap_entries;
+  png_alloc_size_t size = 0;
+  EXPECT_TRUE(png_image_write_to_memory(&image, nullptr, &size, 0, pixels, 0, colormap));
+  std::vector<uint8_t> bytes(size);
+  EXPECT_TRUE(png_image_write_to_memory(&image, bytes.data(), &size, 0, pixels, 0, colormap));
+  bytes.resize(size);
+  return bytes;
+}
+
+TEST(ImageIoTest, AlphaIsCompositedOntoWhite) {
+  // Gray + alpha: opaque black, transparent black (paper), half-transparent black.
+  const std::vector<uint8_t> ga = {0, 255, 0, 0, 0, 128};
+  EXPECT_EQ(DecodeImage("ga.png", EncodePng(3, 1, PNG_FORMAT_GA, ga.data())).pixels,
+            (std::vector<uint8_t>{0, 255, 127}));
+  // RGBA: opaque white, transparent red, opaque red.
+  const std::vector<uint8_t> rgba = {255, 255, 255, 255, 255, 0, 0, 0, 255, 0, 0, 255};
+  EXPECT_EQ(DecodeImage("rgba.png", EncodePng(3, 1, PNG_FORMAT_RGBA, rgba.data())).pixels,
+            (std::vector<uint8_t>{255, 255, 76}));
+}
+
+TEST(ImageIoTest, SixteenBitSamplesScaleToEightBits) {
+  // libpng's linear 16-bit gray: stored as is, no gamma applied on the way back.
+  const std::vector<uint16_t> wide = {0, 32896, 65535};
+  const MapImage m = DecodeImage("16.png", EncodePng(3, 1, PNG_FORMAT_LINEAR_Y, wide.data()));
+  EXPECT_EQ(m.pixels, (std::vector<uint8_t>{0, 128, 255}));
+}
+
+TEST(ImageIoTest, PalettePngIsExpanded) {
+  // Three palette entries (RGB): black, white, mid gray; one index per pixel.
+  const std::vector<uint8_t> palette = {0, 0, 0, 255, 255, 255, 127, 127, 127};
+  const std::vector<uint8_t> indices = {1, 0, 2, 1};
+  const MapImage m = DecodeImage(
+      "palette.png", EncodePng(4, 1, PNG_FORMAT_RGB_COLORMAP, indices.data(), palette.data(), 3));
+  EXPECT_EQ(m.pixels, (std::vector<uint8_t>{255, 0, 127, 255}));
+  const ImageSamples samples = DecodeImageSamples(
+      "palette.png", EncodePng(4, 1, PNG_FORMAT_RGB_COLORMAP, indices.data(), palette.data(), 3));
+  EXPECT_EQ(samples.channels, 3);
 }
 
 TEST(ImageIoTest, DecodesPgmVariants) {

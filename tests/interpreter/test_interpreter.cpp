@@ -94,18 +94,18 @@ TEST(InterpreterTest, WallPointsLieOnWalls) {
 }
 
 TEST(InterpreterTest, DegenerateMapsGiveNoFacesAndNoError) {
-  MapImage tiny{1, 1, {255}};
+  MapImage tiny{1, 1, {255}, {}};
   EXPECT_TRUE(Interpret(tiny, Options()).faces.empty());
-  MapImage free_map{64, 48, std::vector<uint8_t>(64 * 48, 255)};
+  MapImage free_map{64, 48, std::vector<uint8_t>(64 * 48, 255), {}};
   EXPECT_TRUE(Interpret(free_map, Options()).faces.empty());
-  MapImage occupied{64, 48, std::vector<uint8_t>(64 * 48, 0)};
+  MapImage occupied{64, 48, std::vector<uint8_t>(64 * 48, 0), {}};
   EXPECT_TRUE(Interpret(occupied, Options()).faces.empty());
-  MapImage unknown{64, 48, std::vector<uint8_t>(64 * 48, 127)};
+  MapImage unknown{64, 48, std::vector<uint8_t>(64 * 48, 127), {}};
   EXPECT_TRUE(Interpret(unknown, Options()).faces.empty());
 }
 
 TEST(InterpreterTest, InconsistentImageIsAnInputError) {
-  MapImage broken{10, 10, std::vector<uint8_t>(5, 0)};
+  MapImage broken{10, 10, std::vector<uint8_t>(5, 0), {}};
   try {
     Interpret(broken, Options());
     FAIL() << "expected an error";

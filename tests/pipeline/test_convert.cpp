@@ -215,5 +215,81 @@ TEST(WireConvert, RefusesBadRefinementSamplesWithAReason) {
   }
 }
 
+TEST(WireConvert, DrawnWallsTravelWithTheMapAndChangeItsVersion) {
+  MapImage map = testing::Draw(testing::TwoRoomPlan());
+  const uint64_t raster_version = ContentVersion(map);
+  map.drawn_walls = {{{10.5, 20}, {300, 20}}, {{10.5, 20}, {10.5, 200}}};
+  EXPECT_NE(ContentVersion(map), raster_version);
+  MapOut out("plan.svg", ContentVersion(map), map);
+  MapImage back;
+  std::string why;
+  ASSERT_TRUE(FromWire(*out.sample(), Limits{}, &back, &why)) << why;
+  ASSERT_EQ(back.drawn_walls.size(), 2u);
+  EXPECT_EQ(back.drawn_walls[1].b.y, 200);
+  MapImage far = map;
+  far.drawn_walls[0].b.x = 1e12;
+  MapOut bad("far.svg", ContentVersion(far), far);
+  EXPECT_FALSE(FromWire(*bad.sample(), Limits{}, &back, &why));
+  EXPECT_NE(why.find("drawn wall 0"), std::string::npos) << why;
+}
+
+TEST(WireConvert, OccupancyGridRoundTripsWithItsFrame) {
+  OccupancyGrid grid;
+  grid.width = 4;
+  grid.height = 3;
+  grid.frame.resolution = 0.05f;  // float on the ROS 2 wire
+  grid.frame.origin_x = -12.5;
+  grid.frame.origin_y = 3.25;
+  grid.frame.origin_yaw = 0.75;
+  grid.frame.frame_id = "robot1/map";
+  grid.cells = {-1, 0, 100, 50, 0, 0, 0, 0, 100, 100, -1, -1};
+  OccupancyGridOut out(grid, {17, 500});
+  OccupancyGrid back;
+  RosTime stamp;
+  std::string why;
+  ASSERT_TRUE(FromWire(*out.sample(), Limits{}, &back, &stamp, &why)) << why;
+  EXPECT_EQ(back.cells, grid.cells);
+  EXPECT_EQ(back.width, 4u);
+  EXPECT_EQ(back.frame.frame_id, "robot1/map");
+  EXPECT_DOUBLE_EQ(back.frame.origin_x, -12.5);
+  EXPECT_NEAR(back.frame.origin_yaw, 0.75, 1e-12);
+  EXPECT_FLOAT_EQ(static_cast<float>(back.frame.resolution), 0.05f);
+  EXPECT_EQ(stamp.sec, 17);
+  EXPECT_EQ(stamp.nanosec, 500u);
+}
+
+TEST(WireConvert, BadOccupancyGridsAreRefusedWithAReason) {
+  OccupancyGrid grid;
+  grid.width = 2;
+  grid.height = 2;
+  grid.frame.resolution = 0.1;
+  grid.cells = {0, 0, 0, 0};
+  auto refused = [](const nav_msgs_msg_dds__OccupancyGrid_& s) {
+    OccupancyGrid g;
+    RosTime t;
+    std::string why;
+    EXPECT_FALSE(FromWire(s, Limits{}, &g, &t, &why));
+    return why;
+  };
+  {
+    OccupancyGridOut out(grid, {});
+    nav_msgs_msg_dds__OccupancyGrid_ s = *out.sample();
+    s.data._length = 3;
+    EXPECT_NE(refused(s).find("width*height"), std::string::npos);
+    s = *out.sample();
+    s.info.resolution = -1;
+    EXPECT_NE(refused(s).find("resolution"), std::string::npos);
+    s = *out.sample();
+    s.info.origin.orientation = {0.7, 0, 0, 0.7};  // a roll: not a planar map
+    EXPECT_NE(refused(s).find("turn about z"), std::string::npos);
+    s = *out.sample();
+    s.info.origin.position.x = std::nan("");
+    EXPECT_NE(refused(s).find("origin"), std::string::npos);
+  }
+  grid.cells[3] = 101;
+  OccupancyGridOut out(grid, {});
+  EXPECT_NE(refused(*out.sample()).find("outside -1..100"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace mapalign::wire

@@ -2,6 +2,7 @@
 
 #include <google/protobuf/text_format.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
@@ -83,6 +84,14 @@ uint64_t ContentVersion(const MapImage& map) {
   for (int v : {map.width, map.height})
     for (int i = 0; i < 4; ++i) mix(static_cast<uint8_t>(v >> (8 * i)));
   for (uint8_t p : map.pixels) mix(p);
+  // Raster maps hash as they always did; a drawing's segments are part of its content.
+  for (const Segment& s : map.drawn_walls) {
+    for (double v : {s.a.x, s.a.y, s.b.x, s.b.y}) {
+      uint64_t bits;
+      std::memcpy(&bits, &v, sizeof bits);
+      for (int i = 0; i < 8; ++i) mix(static_cast<uint8_t>(bits >> (8 * i)));
+    }
+  }
   return h;
 }
 
@@ -137,6 +146,8 @@ MapOut::MapOut(const std::string& map_id, uint64_t version, const MapImage& map)
   s_.pixels._maximum = s_.pixels._length = static_cast<uint32_t>(map.pixels.size());
   s_.pixels._buffer = const_cast<uint8_t*>(map.pixels.data());
   s_.pixels._release = false;
+  for (const Segment& w : map.drawn_walls) drawn_walls_.push_back({P(w.a), P(w.b)});
+  Borrow(&s_.drawn_walls, drawn_walls_);
 }
 
 bool FromWire(const mapalign_wire_MapSample& s, const Limits& limits, MapImage* out,
@@ -159,6 +170,25 @@ bool FromWire(const mapalign_wire_MapSample& s, const Limits& limits, MapImage* 
   m.width = s.width;
   m.height = s.height;
   m.pixels.assign(s.pixels._buffer, s.pixels._buffer + n);
+  if (!c(s.drawn_walls._length <= limits.max_points,
+         "map '" + id + "': " + std::to_string(s.drawn_walls._length) + " drawn walls exceed " +
+             std::to_string(limits.max_points))) {
+    return false;
+  }
+  // Drawn walls may reach past the raster, but not absurdly: the interpreter clips lines to it.
+  const double reach = 4.0 * std::max(s.width, s.height);
+  auto near = [reach](const mapalign_wire_Point2& p) {
+    return FiniteP(p) && std::fabs(p.x) <= reach && std::fabs(p.y) <= reach;
+  };
+  m.drawn_walls.reserve(s.drawn_walls._length);
+  for (uint32_t i = 0; i < s.drawn_walls._length; ++i) {
+    const auto& g = s.drawn_walls._buffer[i];
+    if (!c(near(g.a) && near(g.b), "map '" + id + "': drawn wall " + std::to_string(i) +
+                                       " not finite or far outside the map")) {
+      return false;
+    }
+    m.drawn_walls.push_back({P(g.a), P(g.b)});
+  }
   if (!c(ContentVersion(m) == s.version, "map '" + id + "': version is not the content's hash"))
     return false;
   *out = std::move(m);
@@ -599,6 +629,67 @@ bool FromWire(const mapalign_wire_ScorerStatus& s, const Limits& limits, ScorerI
   out->pid = s.pid;
   out->capacity = s.capacity;
   out->threads = s.threads;
+  return true;
+}
+
+// ---- ROS 2 occupancy grids
+OccupancyGridOut::OccupancyGridOut(const OccupancyGrid& grid, RosTime stamp)
+    : frame_id_(grid.frame.frame_id) {
+  s_.header.stamp = {stamp.sec, stamp.nanosec};
+  s_.header.frame_id = Str(frame_id_);
+  s_.info.map_load_time = s_.header.stamp;
+  s_.info.resolution = static_cast<float>(grid.frame.resolution);
+  s_.info.width = grid.width;
+  s_.info.height = grid.height;
+  s_.info.origin.position = {grid.frame.origin_x, grid.frame.origin_y, 0};
+  s_.info.origin.orientation = {0, 0, std::sin(grid.frame.origin_yaw / 2),
+                                std::cos(grid.frame.origin_yaw / 2)};
+  s_.data._maximum = s_.data._length = static_cast<uint32_t>(grid.cells.size());
+  s_.data._buffer = const_cast<int8_t*>(grid.cells.data());
+  s_.data._release = false;
+}
+
+bool FromWire(const nav_msgs_msg_dds__OccupancyGrid_& s, const Limits& limits, OccupancyGrid* out,
+              RosTime* stamp, std::string* why) {
+  Checker c{why};
+  c(GoodString(s.header.frame_id, limits.max_string, false), "header.frame_id too long");
+  const uint64_t n = uint64_t{s.info.width} * s.info.height;
+  c(s.info.width > 0 && s.info.height > 0,
+    "grid of " + std::to_string(s.info.width) + "x" + std::to_string(s.info.height) + " cells");
+  c(n <= limits.max_pixels, "grid of " + std::to_string(n) + " cells exceeds the limit " +
+                                std::to_string(limits.max_pixels));
+  c(s.data._length == n, "grid data holds " + std::to_string(s.data._length) +
+                             " cells, width*height = " + std::to_string(n));
+  c(std::isfinite(s.info.resolution) && s.info.resolution > 0,
+    "grid resolution is not a positive number");
+  const auto& p = s.info.origin.position;
+  const auto& q = s.info.origin.orientation;
+  c(Finite(p.x) && Finite(p.y) && Finite(p.z) && Finite(q.x) && Finite(q.y) && Finite(q.z) &&
+        Finite(q.w) && std::fabs(p.x) < 1e7 && std::fabs(p.y) < 1e7,
+    "grid origin not finite or beyond 10000 km");
+  const double norm = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w);
+  // A map is planar: its orientation is a turn about z (x and y components ~0).
+  c(norm > 0.5 && norm < 1.5 && std::fabs(q.x) <= 1e-3 * norm && std::fabs(q.y) <= 1e-3 * norm,
+    "grid origin orientation is not a unit turn about z");
+  if (!c.ok) return false;
+  for (uint32_t i = 0; i < s.data._length; ++i) {
+    const int v = s.data._buffer[i];
+    if (!c(v >= -1 && v <= 100,
+           "cell " + std::to_string(i) + " holds " + std::to_string(v) + ", outside -1..100")) {
+      return false;
+    }
+  }
+  OccupancyGrid g;
+  g.width = s.info.width;
+  g.height = s.info.height;
+  g.frame.resolution = s.info.resolution;
+  g.frame.origin_x = p.x;
+  g.frame.origin_y = p.y;
+  g.frame.origin_yaw = 2 * std::atan2(q.z, q.w);
+  g.frame.frame_id = S(s.header.frame_id);
+  g.cells.assign(s.data._buffer, s.data._buffer + n);
+  *out = std::move(g);
+  *stamp = {s.header.stamp.sec, s.header.stamp.nanosec};
   return true;
 }
 

@@ -14,14 +14,6 @@
 
 namespace mapalign {
 
-// An 8-bit gray occupancy map: 255 = free, 0 = occupied, ~127 = unknown.
-struct MapImage {
-  int width = 0;
-  int height = 0;
-  std::vector<uint8_t> pixels;  // row-major, width * height
-  uint8_t at(int x, int y) const { return pixels[static_cast<size_t>(y) * width + x]; }
-};
-
 struct Point {
   double x = 0;
   double y = 0;
@@ -30,6 +22,18 @@ struct Point {
 struct Segment {
   Point a;
   Point b;
+};
+
+// An 8-bit gray occupancy map: 255 = free, 0 = occupied, ~127 = unknown.
+struct MapImage {
+  int width = 0;
+  int height = 0;
+  std::vector<uint8_t> pixels;  // row-major, width * height
+  // A vector drawing (SVG) rasterized into `pixels` keeps the wall segments it draws, in pixel
+  // coordinates: the interpreter takes its lines from them instead of detecting them in the
+  // raster (as the paper does with drawings). Empty for raster maps.
+  std::vector<Segment> drawn_walls;
+  uint8_t at(int x, int y) const { return pixels[static_cast<size_t>(y) * width + x]; }
 };
 
 // A simple polygon with positive shoelace area (counter-clockwise in x-right, y-up terms,

@@ -11,14 +11,29 @@
 
 namespace mapalign {
 
+// True when the bytes start like a PNG (signature) or a PNM (P2/P3/P5/P6).
+bool LooksLikeImage(const std::vector<uint8_t>& bytes);
+
 // Width and height declared by a PNG (IHDR) or PNM (P2/P3/P5/P6) header, read without decoding.
 // Throws Error(kInput) naming `path` when the bytes are neither.
 void ReadImageHeader(const std::string& path, const std::vector<uint8_t>& bytes, uint64_t* width,
                      uint64_t* height);
 
-// Decodes a PNG or PNM to 8-bit gray: color as OpenCV's BGR2GRAY computes it (fixed point,
-// 0.299 R + 0.587 G + 0.114 B), alpha ignored, 16-bit samples scaled to 8 bits. Throws
-// Error(kInput) naming `path` and the problem.
+// The samples of a PNG or PNM as stored, 8 bits each (16-bit scaled, palettes expanded):
+// `channels` 1 gray, 2 gray + alpha, 3 RGB, 4 RGBA, interleaved, rows from the top.
+struct ImageSamples {
+  int width = 0;
+  int height = 0;
+  int channels = 1;
+  std::vector<uint8_t> samples;
+};
+ImageSamples DecodeImageSamples(const std::string& path, const std::vector<uint8_t>& bytes);
+
+// To 8-bit gray: color as OpenCV's BGR2GRAY computes it (fixed point, 0.299 R + 0.587 G +
+// 0.114 B), then alpha composited onto white (a transparent pixel of a drawing is paper).
+MapImage ToGray(ImageSamples image);
+
+// DecodeImageSamples then ToGray. Throws Error(kInput) naming `path` and the problem.
 MapImage DecodeImage(const std::string& path, const std::vector<uint8_t>& bytes);
 
 // Writes an 8-bit PNG; `channels` is 1 (gray) or 3 (in B, G, R order, as OpenCV stores color).

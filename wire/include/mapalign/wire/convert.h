@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "mapalign/core.h"
+#include "mapalign/formats.h"
 #include "mapalign/options.h"
 #include "mapalign/scorer.h"
 #include "mapalign/wire/dds.h"
@@ -70,6 +71,7 @@ class MapOut {
 
  private:
   std::string id_;
+  std::vector<mapalign_wire_Segment2> drawn_walls_;
   mapalign_wire_MapSample s_{};
 };
 // Also checks that the version is the content's (ContentVersion).
@@ -268,5 +270,28 @@ class ScorerOut {
 };
 bool FromWire(const mapalign_wire_ScorerStatus& s, const Limits& limits, ScorerInfo* out,
               std::string* why);
+
+// ---- ROS 2 occupancy grids (nav_msgs/msg/OccupancyGrid, rt/<ns>/map)
+// Time in ROS 2's split form.
+struct RosTime {
+  int32_t sec = 0;
+  uint32_t nanosec = 0;
+};
+class OccupancyGridOut {
+ public:
+  OccupancyGridOut(const OccupancyGrid& grid, RosTime stamp);  // borrows the cells
+  OccupancyGridOut(const OccupancyGridOut&) = delete;
+  OccupancyGridOut& operator=(const OccupancyGridOut&) = delete;
+  const nav_msgs_msg_dds__OccupancyGrid_* sample() const { return &s_; }
+
+ private:
+  std::string frame_id_;
+  nav_msgs_msg_dds__OccupancyGrid_ s_{};
+};
+// The grid, its frame from header.frame_id and info (origin yaw from the quaternion, which must
+// be a turn about z); `stamp` gets header.stamp. False with the reason when the sizes disagree,
+// a number is not finite, the resolution is not positive or the orientation is not planar.
+bool FromWire(const nav_msgs_msg_dds__OccupancyGrid_& s, const Limits& limits, OccupancyGrid* out,
+              RosTime* stamp, std::string* why);
 
 }  // namespace mapalign::wire

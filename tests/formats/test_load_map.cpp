@@ -5,12 +5,22 @@
 #include <fstream>
 
 #include "floor_plan.h"
-#include "mapalign/interpreter.h"
+#include "mapalign/formats.h"
 
 namespace mapalign {
 namespace {
 
 namespace fs = std::filesystem;
+
+proto::AlignOptions WithMaxPixels(uint64_t max_pixels) {
+  proto::AlignOptions options = DefaultOptions();
+  options.mutable_interpreter()->set_max_pixels(max_pixels);
+  return options;
+}
+
+MapImage LoadMap(const std::string& path, uint64_t max_pixels) {
+  return LoadMapFile(path, WithMaxPixels(max_pixels)).image;
+}
 
 class LoadMapTest : public ::testing::Test {
  protected:
@@ -55,18 +65,20 @@ TEST_F(LoadMapTest, RoundTripsAGrayPng) {
 }
 
 TEST_F(LoadMapTest, ReadsPgm) {
-  const std::string path = Write("m.pgm", std::string("P5\n# comment\n3 2\n255\n") +
-                                              std::string("\x00\x7f\xff\xff\x7f\x00", 6));
+  std::string pixels;
+  for (int i = 0; i < 80; ++i) pixels += "\x00\x7f\xff"[i % 3];
+  const std::string path = Write("m.pgm", "P5\n# comment\n10 8\n255\n" + pixels);
   const MapImage m = LoadMap(path, 100);
-  EXPECT_EQ(m.width, 3);
-  EXPECT_EQ(m.height, 2);
-  EXPECT_EQ(m.pixels, (std::vector<uint8_t>{0, 127, 255, 255, 127, 0}));
+  EXPECT_EQ(m.width, 10);
+  EXPECT_EQ(m.height, 8);
+  ASSERT_EQ(m.pixels.size(), 80u);
+  for (int i = 0; i < 80; ++i) EXPECT_EQ(m.pixels[i], uint8_t(pixels[i]));
 }
 
 TEST_F(LoadMapTest, RejectsBadFilesNamingThem) {
   EXPECT_NE(InputError((dir_ / "missing.png").string()).find("no such file"), std::string::npos);
   EXPECT_NE(InputError(Write("empty.png", "")).find("empty"), std::string::npos);
-  EXPECT_NE(InputError(Write("text.png", "hello, not an image")).find("not a PNG"),
+  EXPECT_NE(InputError(Write("text.png", "hello, not an image")).find("unknown map format"),
             std::string::npos);
   InputError(dir_.string());  // a directory
   // A valid PNG signature and IHDR, then garbage.
@@ -82,6 +94,23 @@ TEST_F(LoadMapTest, RejectsHugeHeaderBeforeDecoding) {
   EXPECT_NE(message.find("max_pixels"), std::string::npos) << message;
   const std::string pgm = Write("huge.pgm", "P5 70000 70000 255\n");
   EXPECT_NE(InputError(pgm).find("max_pixels"), std::string::npos);
+}
+
+TEST_F(LoadMapTest, RejectsTinyMapsNamingTheLimit) {
+  const std::string pgm = Write("tiny.pgm", std::string("P5 3 2 255\n") + std::string(6, '\xff'));
+  EXPECT_NE(InputError(pgm).find("formats.min_side_px"), std::string::npos);
+}
+
+TEST_F(LoadMapTest, RejectsFilesAboveTheByteLimit) {
+  proto::AlignOptions options = DefaultOptions();
+  options.mutable_formats()->set_max_file_bytes(1024);
+  const std::string path = Write("big.pgm", "P5 40 40 255\n" + std::string(1600, '\xff'));
+  try {
+    LoadMapFile(path, options);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("formats.max_file_bytes"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -1,0 +1,138 @@
+// Map formats through the real binary: ROS map YAML pairs give the metric transform between
+// the two maps' frames; plain images give none.
+#include <google/protobuf/util/json_util.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+
+#include "floor_plan.h"
+#include "mapalign.pb.h"
+#include "mapalign/formats.h"
+#include "run_command.h"
+
+namespace mapalign::testing {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// The map as map_saver writes it: a trinary PGM (254 free, 0 occupied, 205 unknown) and its YAML.
+std::string WriteRosMap(const std::string& dir, const std::string& name, const MapImage& map,
+                        const MapFrame& frame, const std::string& free_thresh) {
+  std::string pgm =
+      "P5\n" + std::to_string(map.width) + " " + std::to_string(map.height) + "\n255\n";
+  for (uint8_t v : map.pixels) pgm += static_cast<char>(v == 255 ? 254 : v == 0 ? 0 : 205);
+  std::ofstream(dir + "/" + name + ".pgm", std::ios::binary) << pgm;
+  char yaml[512];
+  std::snprintf(yaml, sizeof yaml,
+                "image: %s.pgm\nmode: trinary\nresolution: %.17g\norigin: [%.17g, %.17g, %.17g]\n"
+                "negate: 0\noccupied_thresh: 0.65\nfree_thresh: %s\n",
+                name.c_str(), frame.resolution, frame.origin_x, frame.origin_y, frame.origin_yaw,
+                free_thresh.c_str());
+  const std::string path = dir + "/" + name + ".yaml";
+  std::ofstream(path) << yaml;
+  return path;
+}
+
+proto::AlignmentRecord ReadRecord(const std::string& path) {
+  proto::AlignmentRecord record;
+  EXPECT_TRUE(google::protobuf::util::JsonStringToMessage(ReadFile(path), &record).ok());
+  return record;
+}
+
+TEST(FormatsCli, RosMapPairGivesTheMetricTransformBetweenTheirFrames) {
+  const std::string dir = TempDir("formats_metric");
+  const FloorPlan plan = OfficePlan();
+  const MapImage a = Draw(plan);
+  MapFrame frame_a;
+  frame_a.resolution = 0.05, frame_a.origin_x = -3.2, frame_a.origin_y = 1.7;
+  frame_a.origin_yaw = 0.3;
+  // B: the same building seen by another robot, its raster turned, 1.25x finer, elsewhere.
+  Distortion d;
+  d.similarity = {1.25, 17.0, 200.0, 20.0};
+  d.width = 1000, d.height = 900;
+  d.seed = 7;
+  const MapImage b = Distort(a, d);
+  MapFrame frame_b;
+  frame_b.resolution = 0.05 / 1.25, frame_b.origin_x = 5, frame_b.origin_y = -2;
+  frame_b.origin_yaw = -0.4;
+  const std::string yaml_a = WriteRosMap(dir, "a", a, frame_a, "0.196");
+  const std::string yaml_b = WriteRosMap(dir, "b", b, frame_b, "0.25");
+
+  const CommandResult r = RunMapalign(
+      {"align", yaml_a, yaml_b, "--record", dir + "/record.json", "--frames", "robot1/map,map"});
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  EXPECT_NE(r.out.find("\"metric\":{\"src_frame\":\"robot1/map\",\"dst_frame\":\"map\""),
+            std::string::npos)
+      << r.out;
+  const proto::AlignmentRecord record = ReadRecord(dir + "/record.json");
+  ASSERT_EQ(record.metric().matrix_size(), 9);
+  EXPECT_EQ(record.metric().src_frame(), "robot1/map");
+
+  // The truth, in meters: B's frame of A's frame, from the warp that made B.
+  Transform inverse_a;
+  ASSERT_TRUE(Invert(PixelToMetric(frame_a, a.height), &inverse_a));
+  const Transform truth =
+      Compose(PixelToMetric(frame_b, b.height), Compose(FromSimilarity(d.similarity), inverse_a));
+  Transform estimate;
+  for (int i = 0; i < 6; ++i) estimate.m[i] = record.metric().matrix(i);
+  // Over the room corners: RMS within half a cell of the coarser map, none beyond one cell.
+  const Transform to_meters = PixelToMetric(frame_a, a.height);
+  double sum = 0;
+  int n = 0;
+  for (const Rect& room : plan.rooms) {
+    for (Point corner :
+         {Point{double(room.x0), double(room.y0)}, Point{double(room.x1), double(room.y0)},
+          Point{double(room.x1), double(room.y1)}, Point{double(room.x0), double(room.y1)}}) {
+      const Point p = to_meters.Apply(corner);
+      const Point want = truth.Apply(p), got = estimate.Apply(p);
+      const double error = std::hypot(want.x - got.x, want.y - got.y);
+      EXPECT_LT(error, frame_a.resolution)
+          << "room corner (" << corner.x << ", " << corner.y << ")";
+      sum += error * error, ++n;
+    }
+  }
+  const double rms = std::sqrt(sum / n);
+  EXPECT_LT(rms, 0.5 * frame_a.resolution);
+  std::printf("metric corner error: RMS %.4f m (cells: %.2f source, %.2f destination)\n", rms,
+              rms / frame_a.resolution, rms / frame_b.resolution);
+  const double true_yaw = std::atan2(truth.m[3], truth.m[0]);
+  double yaw_error = std::fabs(record.metric().yaw() - true_yaw);
+  yaw_error = std::min(yaw_error, 2 * kPi - yaw_error);
+  EXPECT_LT(yaw_error, 0.3 * kPi / 180);
+  EXPECT_NEAR(record.metric().scale(), 1.0, 0.01);
+  EXPECT_DOUBLE_EQ(record.metric().x(), estimate.m[2]);
+  EXPECT_DOUBLE_EQ(record.metric().y(), estimate.m[5]);
+}
+
+TEST(FormatsCli, ImagesWithoutFramesGiveNoMetric) {
+  const std::string samples = std::string(MAPALIGN_SOURCE_DIR) + "/samples/";
+  const CommandResult r =
+      RunMapalign({"align", samples + "office_scan.png", samples + "office_layout.png"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.out.find("\"metric\""), std::string::npos) << r.out;
+}
+
+TEST(FormatsCli, BadFramesFlagIsAUsageError) {
+  const std::string samples = std::string(MAPALIGN_SOURCE_DIR) + "/samples/";
+  const CommandResult r = RunMapalign(
+      {"align", samples + "office_scan.png", samples + "office_layout.png", "--frames", "onlyone"});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("SRC_FRAME,DST_FRAME"), std::string::npos) << r.err;
+}
+
+TEST(FormatsCli, PicturesWorkForYamlMaps) {
+  const std::string dir = TempDir("formats_pictures");
+  MapFrame frame;
+  frame.resolution = 0.05;
+  const std::string yaml = WriteRosMap(dir, "m", Draw(OfficePlan()), frame, "0.25");
+  const CommandResult r = RunMapalign({"interpret", yaml, "--png", dir + "/faces.png"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_GT(ReadFile(dir + "/faces.png").size(), 1000u);
+  const CommandResult o = RunMapalign({"align", yaml, yaml, "--overlay", dir + "/overlay.png"});
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  EXPECT_GT(ReadFile(dir + "/overlay.png").size(), 1000u);
+}
+
+}  // namespace
+}  // namespace mapalign::testing
