@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "cluster.h"
+#include "floor_plan.h"
 #include "mapalign/wire/convert.h"
 #include "mapalign/wire/dds.h"
 
@@ -76,6 +77,39 @@ TEST(Pipeline, SubmitPrintsTheSameResultAsAlign) {
   ASSERT_NE(newline, std::string::npos) << batch.out;
   EXPECT_EQ(WithoutTimes(batch.out.substr(0, newline + 1)), want);
   EXPECT_EQ(WithoutTimes(batch.out.substr(newline + 1)), want_other);
+}
+
+// ROS map YAML and SVG inputs through the pipeline: the same JSON as align, metric included,
+// and an SVG's drawn walls travel with its map.
+TEST(Pipeline, RosYamlAndSvgMapsGiveTheSameResultAsAlign) {
+  Cluster c(57, "formats");
+  const auto pair = WritePair(c.dir(), 1);
+  const std::string src_yaml = c.dir() + "/src.yaml", dst_yaml = c.dir() + "/dst.yaml";
+  std::ofstream(src_yaml) << "image: " << pair.first << "\nresolution: 0.05\norigin: [1, 2, 0.3]\n";
+  std::ofstream(dst_yaml) << "image: " << pair.second << "\nresolution: 0.04\norigin: [-4, 0, 0]\n";
+  // The plan as a drawing: gray outside, each room a white rect with a black 6 px outline.
+  const std::string svg = c.dir() + "/plan.svg";
+  {
+    std::ofstream f(svg);
+    f << "<svg xmlns='http://www.w3.org/2000/svg' width='640' height='480'>"
+      << "<rect width='640' height='480' fill='#7f7f7f'/>";
+    for (const testing::Rect& r : testing::OfficePlan().rooms) {
+      f << "<rect x='" << r.x0 << "' y='" << r.y0 << "' width='" << r.x1 - r.x0 << "' height='"
+        << r.y1 - r.y0 << "' fill='white' stroke='black' stroke-width='6'/>";
+    }
+    f << "</svg>";
+  }
+  const Finished yaml_align = c.RunCli({"align", src_yaml, dst_yaml});
+  ASSERT_EQ(yaml_align.exit_code, 0) << yaml_align.err;
+  ASSERT_NE(yaml_align.out.find("\"metric\":{"), std::string::npos) << yaml_align.out;
+  const Finished svg_align = c.RunCli({"align", pair.first, svg});
+  c.StartPipeline(1);
+  const Finished yaml_submit = c.RunCli(Submit(c, {src_yaml, dst_yaml}));
+  ASSERT_EQ(yaml_submit.exit_code, 0) << yaml_submit.err << c.Log("coordinator");
+  EXPECT_EQ(WithoutTimes(yaml_submit.out), WithoutTimes(yaml_align.out));
+  const Finished svg_submit = c.RunCli(Submit(c, {pair.first, svg}));
+  EXPECT_EQ(svg_submit.exit_code, svg_align.exit_code) << svg_submit.err;
+  EXPECT_EQ(WithoutTimes(svg_submit.out), WithoutTimes(svg_align.out));
 }
 
 TEST(Pipeline, KilledScorerMidJobGivesTheIdenticalResult) {
