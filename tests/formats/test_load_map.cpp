@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "file_test_helpers.h"
 #include "floor_plan.h"
 #include "mapalign/formats.h"
 
@@ -22,22 +23,8 @@ MapImage LoadMap(const std::string& path, uint64_t max_pixels) {
   return LoadMapFile(path, WithMaxPixels(max_pixels)).image;
 }
 
-class LoadMapTest : public ::testing::Test {
+class LoadMapTest : public testing::FileTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("mapalign_load_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  std::string Write(const std::string& name, const std::string& bytes) {
-    const std::string path = (dir_ / name).string();
-    std::ofstream(path, std::ios::binary) << bytes;
-    return path;
-  }
-
   // The error message of LoadMap, which must be an input error naming the file.
   std::string InputError(const std::string& path, uint64_t max_pixels = 50000000) {
     try {
@@ -50,8 +37,6 @@ class LoadMapTest : public ::testing::Test {
     ADD_FAILURE() << "no error for " << path;
     return "";
   }
-
-  fs::path dir_;
 };
 
 TEST_F(LoadMapTest, RoundTripsAGrayPng) {

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "file_test_helpers.h"
 #include "mapalign/formats.h"
 
 namespace mapalign {
@@ -11,21 +12,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class RosYamlTest : public ::testing::Test {
+class RosYamlTest : public testing::FileTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("mapalign_yaml_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  std::string Write(const std::string& name, const std::string& bytes) {
-    const std::string path = (dir_ / name).string();
-    std::ofstream(path, std::ios::binary) << bytes;
-    return path;
-  }
   // A binary PGM of `width` x `height` whose every row is `row` repeated.
   std::string WritePgm(const std::string& name, int width, int height,
                        const std::vector<uint8_t>& values) {
@@ -48,8 +36,6 @@ class RosYamlTest : public ::testing::Test {
     ADD_FAILURE() << "no error for " << path;
     return "";
   }
-
-  fs::path dir_;
 };
 
 TEST_F(RosYamlTest, MapSaverTrinaryValuesAreFreeOccupiedUnknown) {
