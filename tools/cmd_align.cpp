@@ -19,10 +19,11 @@ struct AlignFlags {
 
 int RunAlign(const AlignFlags& f) {
   const proto::AlignOptions options = LoadConfig(f.config, f.threads);
+  const FrameNames frames = ParseFrames(f.frames);
   const auto start = std::chrono::steady_clock::now();
   const LoadedMap src = LoadMapFile(f.src, options);
   const LoadedMap dst = LoadMapFile(f.dst, options);
-  const ResultMaps maps = MapsOf(src, dst, f.frames);
+  const ResultMaps maps = MapsOf(src, dst, frames);
   AlignmentResult result = Align(src.image, dst.image, options);
   // Total includes loading the two files.
   result.times.total_ms =

@@ -69,6 +69,7 @@ int RunSubmit(const SubmitFlags& f) {
     throw Error(Error::Kind::kUsage, "submit takes SRC DST or --pairs FILE");
   }
   const proto::AlignOptions options = LoadConfig(f.config, -1);
+  const FrameNames frames = ParseFrames(f.frames);
   const auto start = std::chrono::steady_clock::now();
   auto elapsed_ms = [&start] {
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
@@ -182,7 +183,7 @@ int RunSubmit(const SubmitFlags& f) {
         // Total as `align` counts it: from loading the files to the result.
         got[i]->result.times.total_ms = done_ms[i];
         const std::string json = AlignmentJson(
-            got[i]->result, MapsOf(images.at(src).first, images.at(dst).first, f.frames));
+            got[i]->result, MapsOf(images.at(src).first, images.at(dst).first, frames));
         std::printf("%s\n", json.c_str());
         all_json += json + "\n";
         code = got[i]->result.aligned ? kExitOk : kExitNoAlignment;

@@ -81,7 +81,17 @@ std::optional<MetricTransform> ResultMaps::Metric(const AlignmentResult& r) cons
   return ToMetric(r.transform, *src_frame, src_height, *dst_frame, dst_height);
 }
 
-ResultMaps MapsOf(const LoadedMap& src, const LoadedMap& dst, const std::string& frames) {
+FrameNames ParseFrames(const std::string& flag) {
+  if (flag.empty()) return {};
+  const size_t comma = flag.find(',');
+  FrameNames names{flag.substr(0, comma), comma == std::string::npos ? "" : flag.substr(comma + 1)};
+  if (names.src.empty() || names.dst.empty() || names.dst.find(',') != std::string::npos) {
+    throw Error(Error::Kind::kUsage, "--frames takes SRC_FRAME,DST_FRAME, got '" + flag + "'");
+  }
+  return names;
+}
+
+ResultMaps MapsOf(const LoadedMap& src, const LoadedMap& dst, const FrameNames& names) {
   ResultMaps maps;
   maps.src = src.path;
   maps.dst = dst.path;
@@ -89,16 +99,8 @@ ResultMaps MapsOf(const LoadedMap& src, const LoadedMap& dst, const std::string&
   maps.dst_frame = dst.frame;
   maps.src_height = src.image.height;
   maps.dst_height = dst.image.height;
-  if (!frames.empty()) {
-    const size_t comma = frames.find(',');
-    const std::string a = frames.substr(0, comma);
-    const std::string b = comma == std::string::npos ? "" : frames.substr(comma + 1);
-    if (a.empty() || b.empty() || b.find(',') != std::string::npos) {
-      throw Error(Error::Kind::kUsage, "--frames takes SRC_FRAME,DST_FRAME, got '" + frames + "'");
-    }
-    if (maps.src_frame) maps.src_frame->frame_id = a;
-    if (maps.dst_frame) maps.dst_frame->frame_id = b;
-  }
+  if (maps.src_frame && !names.src.empty()) maps.src_frame->frame_id = names.src;
+  if (maps.dst_frame && !names.dst.empty()) maps.dst_frame->frame_id = names.dst;
   return maps;
 }
 

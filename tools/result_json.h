@@ -29,9 +29,15 @@ struct ResultMaps {
   std::optional<MetricTransform> Metric(const AlignmentResult& result) const;
 };
 
-// From loaded maps; `frames` ("SRC_FRAME,DST_FRAME", empty = the maps' own, e.g. "map") names
-// the frames. Throws Error(kUsage) when `frames` is not two non-empty names.
-ResultMaps MapsOf(const LoadedMap& src, const LoadedMap& dst, const std::string& frames);
+// The frame names of --frames: "SRC_FRAME,DST_FRAME", or empty ones for the maps' own (e.g.
+// "map"). Throws Error(kUsage) when `flag` is neither empty nor two non-empty names.
+struct FrameNames {
+  std::string src, dst;
+};
+FrameNames ParseFrames(const std::string& flag);
+
+// From loaded maps, their frames renamed by `names` where those are given.
+ResultMaps MapsOf(const LoadedMap& src, const LoadedMap& dst, const FrameNames& names);
 
 // The object `mapalign align` prints, on one line:
 // {"status":"ok"|"no_alignment","reason":...,"src":...,"dst":...,"matrix":[[...],[...],[0,0,1]]

@@ -84,11 +84,11 @@ LoadedMap LoadMapFile(const std::string& path, const proto::AlignOptions& option
     map.image = ToGray(internal::DecodeImageWithinLimits(path, bytes, options));
     return map;
   }
+  const std::string text(bytes.begin(), bytes.end());
   if (StartsLikeXml(bytes)) {
-    return LoadSvg(path, std::string(bytes.begin(), bytes.end()), options.formats(),
-                   options.interpreter().max_pixels());
+    return LoadSvg(path, text, options.formats(), options.interpreter().max_pixels());
   }
-  if (EndsWith(path, ".yaml") || EndsWith(path, ".yml")) return LoadRosMapYaml(path, options);
+  if (EndsWith(path, ".yaml") || EndsWith(path, ".yml")) return LoadRosMapYaml(path, text, options);
   internal::FailInput(path,
                       "unknown map format: not a PNG or PGM image, an SVG drawing or a ROS map "
                       "YAML (.yaml/.yml)");

@@ -59,7 +59,7 @@ OccupancyGrid ImageToGrid(const MapImage& image, const MapFrame& frame) {
     for (int x = 0; x < image.width; ++x) {
       // map_server's reading of a gray level (occupancy 1 - v / 255) with nav2's thresholds.
       const double occupancy = 1.0 - pixels[x] / 255.0;
-      cells[x] = occupancy >= 0.65 ? 100 : occupancy <= 0.25 ? 0 : -1;
+      cells[x] = occupancy >= kOccupiedThresh ? 100 : occupancy <= kFreeThresh ? 0 : -1;
     }
   }
   return grid;

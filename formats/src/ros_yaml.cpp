@@ -19,8 +19,8 @@ struct MapYaml {
   std::string image;
   MapFrame frame;
   bool negate = false;
-  double occupied_thresh = 0.65;
-  double free_thresh = 0.25;
+  double occupied_thresh = kOccupiedThresh;
+  double free_thresh = kFreeThresh;
   Mode mode = Mode::kTrinary;
 };
 
@@ -172,9 +172,9 @@ OccupancyGrid GridOf(const MapYaml& y, const ImageSamples& image) {
 
 }  // namespace
 
-LoadedMap LoadRosMapYaml(const std::string& path, const proto::AlignOptions& options) {
-  const std::vector<uint8_t> bytes = internal::ReadFileBytes(path, 1 << 20);
-  const MapYaml y = ParseMapYaml(path, std::string(bytes.begin(), bytes.end()));
+LoadedMap LoadRosMapYaml(const std::string& path, const std::string& text,
+                         const proto::AlignOptions& options) {
+  const MapYaml y = ParseMapYaml(path, text);
   std::filesystem::path image_path(y.image);
   if (image_path.is_relative()) image_path = std::filesystem::path(path).parent_path() / image_path;
   const std::string image_file = image_path.lexically_normal().string();

@@ -7,6 +7,7 @@
 #include <limits>
 #include <numeric>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 
 #include "arrangement.h"
 #include "geometry.h"
@@ -59,6 +60,46 @@ std::vector<double> SmoothCircular(const std::vector<double>& h, int window) {
   return out;
 }
 
+// The histogram of wall angles that picks the dominant orientation: over [0, 90) when Manhattan
+// (a and a + 90 vote for the same bin), else over [0, 180).
+class AngleHistogram {
+ public:
+  explicit AngleHistogram(const proto::InterpreterOptions& o)
+      : range_(o.manhattan() ? 90.0 : 180.0),
+        bins_(o.manhattan() ? std::max(1, static_cast<int>(o.orientation_bins()) / 2)
+                            : static_cast<int>(o.orientation_bins())),
+        counts_(bins_, 0.0) {}
+  double range() const { return range_; }
+  double bin_width() const { return range_ / bins_; }
+  // `angle` in [0, range()).
+  void Add(double angle, double weight) {
+    const int bin = static_cast<int>(angle / range_ * bins_);
+    counts_[std::min(bin, bins_ - 1)] += weight;
+  }
+  // The center of the bin whose circular moving average (odd width `smoothing`) is largest;
+  // nothing when no weight was added.
+  std::optional<double> Peak(uint32_t smoothing) const {
+    const double total = std::accumulate(counts_.begin(), counts_.end(), 0.0);
+    if (!(total > 0)) return std::nullopt;
+    const std::vector<double> smoothed = SmoothCircular(counts_, OddAtLeast1(smoothing));
+    const int best =
+        static_cast<int>(std::max_element(smoothed.begin(), smoothed.end()) - smoothed.begin());
+    return (best + 0.5) * range_ / bins_;
+  }
+
+ private:
+  double range_;
+  int bins_;
+  std::vector<double> counts_;
+};
+
+// The orientations of a map whose first is `first`: with the Manhattan assumption also the
+// perpendicular one.
+std::vector<double> WithPerpendicular(double first, bool manhattan) {
+  if (manhattan) return {first, first + 90.0};
+  return {first};
+}
+
 // The dominant wall orientations, degrees in [0, 180). Gradients are perpendicular to walls,
 // but with the Manhattan assumption the set {a, a + 90} is the same either way. With it, the
 // histogram is folded onto [0, 90) so that both wall directions vote for the same peak.
@@ -83,31 +124,20 @@ std::vector<double> DominantOrientations(const cv::Mat& gray, const proto::Inter
   cv::Sobel(smooth, dx, CV_32F, 1, 0, sobel);
   cv::Sobel(smooth, dy, CV_32F, 0, 1, sobel);
 
-  const int bins = static_cast<int>(o.orientation_bins());
-  const double range = o.manhattan() ? 90.0 : 180.0;
-  const int used_bins = o.manhattan() ? std::max(1, bins / 2) : bins;
-  std::vector<double> histogram(used_bins, 0.0);
+  AngleHistogram histogram(o);
   for (int y = 0; y < dx.rows; ++y) {
     const float* gx = dx.ptr<float>(y);
     const float* gy = dy.ptr<float>(y);
     for (int x = 0; x < dx.cols; ++x) {
       const double magnitude = std::hypot(gx[x], gy[x]);
       if (!(magnitude > 0)) continue;
-      double angle = std::atan2(gy[x], gx[x]) * 180.0 / kPi;  // (-180, 180]
-      angle = std::fmod(angle + 360.0, range);
-      int bin = static_cast<int>(angle / range * used_bins);
-      histogram[std::min(bin, used_bins - 1)] += magnitude;
+      const double angle = std::atan2(gy[x], gx[x]) * 180.0 / kPi;  // (-180, 180]
+      histogram.Add(std::fmod(angle + 360.0, histogram.range()), magnitude);
     }
   }
-  const double total = std::accumulate(histogram.begin(), histogram.end(), 0.0);
-  if (!(total > 0)) return {};
-  const int window = OddAtLeast1(o.orientation_smoothing());
-  const std::vector<double> smoothed = SmoothCircular(histogram, window);
-  const int best =
-      static_cast<int>(std::max_element(smoothed.begin(), smoothed.end()) - smoothed.begin());
-  const double first = (best + 0.5) * range / used_bins;
-  if (o.manhattan()) return {first, first + 90.0};
-  return {first};
+  const std::optional<double> first = histogram.Peak(o.orientation_smoothing());
+  if (!first) return {};
+  return WithPerpendicular(*first, o.manhattan());
 }
 
 // Sharpness of the wall projections at `angle_deg` (and at +90 degrees when Manhattan): the sum
@@ -300,36 +330,27 @@ std::vector<Segment> WallSegments(const std::vector<Segment>& drawn, const cv::M
 // within the refinement range of its peak.
 std::vector<double> DrawnOrientations(const std::vector<Segment>& segments,
                                       const proto::InterpreterOptions& o) {
-  const int bins = static_cast<int>(o.orientation_bins());
-  const double range = o.manhattan() ? 90.0 : 180.0;
-  const int used_bins = o.manhattan() ? std::max(1, bins / 2) : bins;
-  std::vector<double> histogram(used_bins, 0.0);
+  AngleHistogram histogram(o);
+  const double range = histogram.range();
   for (const Segment& s : segments) {
-    const double angle = std::fmod(SegmentAngleDeg(s), range);
-    const int bin = std::min(used_bins - 1, static_cast<int>(angle / range * used_bins));
-    histogram[bin] += std::hypot(s.b.x - s.a.x, s.b.y - s.a.y);
+    histogram.Add(std::fmod(SegmentAngleDeg(s), range), std::hypot(s.b.x - s.a.x, s.b.y - s.a.y));
   }
-  const std::vector<double> smoothed =
-      SmoothCircular(histogram, OddAtLeast1(o.orientation_smoothing()));
-  const int best =
-      static_cast<int>(std::max_element(smoothed.begin(), smoothed.end()) - smoothed.begin());
-  if (!(smoothed[best] > 0)) return {};
-  const double peak = (best + 0.5) * range / used_bins;
-  const double window = std::max(range / used_bins, o.orientation_refine_deg());
+  const std::optional<double> peak = histogram.Peak(o.orientation_smoothing());
+  if (!peak) return {};
+  const double window = std::max(histogram.bin_width(), o.orientation_refine_deg());
   double sum = 0, weight = 0;
   for (const Segment& s : segments) {
     const double angle = std::fmod(SegmentAngleDeg(s), range);
-    if (AngleGap(angle, peak, range) > window) continue;
+    if (AngleGap(angle, *peak, range) > window) continue;
     // Unwrapped next to the peak so that 89.9 and 0.1 average to 0, not 45.
-    double d = angle - peak;
+    double d = angle - *peak;
     if (d > range / 2) d -= range;
     if (d < -range / 2) d += range;
     const double length = std::hypot(s.b.x - s.a.x, s.b.y - s.a.y);
     sum += d * length, weight += length;
   }
-  const double first = std::fmod(peak + (weight > 0 ? sum / weight : 0) + range, range);
-  if (o.manhattan()) return {first, first + 90.0};
-  return {first};
+  return WithPerpendicular(std::fmod(*peak + (weight > 0 ? sum / weight : 0) + range, range),
+                           o.manhattan());
 }
 
 std::vector<WallPixel> WallPixels(const cv::Mat& gray, uint32_t wall_below) {
@@ -343,9 +364,9 @@ std::vector<WallPixel> WallPixels(const cv::Mat& gray, uint32_t wall_below) {
   return out;
 }
 
-// The wall lines: peaks of the projections (of the wall pixels, or of the drawn segments when
-// the map is a drawing) along each dominant orientation, clipped to the image rectangle grown
-// by the margin.
+// The wall lines: peaks of the wall pixels' projections along each dominant orientation (placed
+// on the drawn segments when the map is a drawing), clipped to the image rectangle grown by the
+// margin.
 std::vector<Segment> DetectLines(const std::vector<WallPixel>& wall_pixels,
                                  const std::vector<Segment>& drawn_walls, int width, int height,
                                  const std::vector<double>& orientations,
@@ -482,24 +503,23 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
   const std::vector<WallPixel> wall_pixels = WallPixels(gray, o.wall_below());
   arrangement.wall_points =
       SampleWallPoints(wall_pixels, map.width, map.height, o.wall_point_spacing());
-  const std::vector<Segment> drawn_walls = WallSegments(map.drawn_walls, gray, o.wall_below());
-  const bool drawn = !map.drawn_walls.empty();
-  if (wall_pixels.empty() && !drawn) return arrangement;
+  if (wall_pixels.empty()) return arrangement;
 
-  if (drawn) {
+  // A drawing's wall segments (none for raster maps, or when none of a drawing's segments is
+  // drawn as a wall: then it is read as any raster).
+  const std::vector<Segment> drawn_walls = WallSegments(map.drawn_walls, gray, o.wall_below());
+
+  if (!drawn_walls.empty()) {
     arrangement.orientations_deg = DrawnOrientations(drawn_walls, o);
   } else {
     arrangement.orientations_deg = DominantOrientations(gray, o);
+    if (!arrangement.orientations_deg.empty() && o.orientation_refine_deg() > 0) {
+      const double refined = RefineOrientation(wall_pixels, arrangement.orientations_deg[0],
+                                               o.orientation_refine_deg(), o.manhattan());
+      arrangement.orientations_deg =
+          WithPerpendicular(std::fmod(refined + 180.0, 180.0), o.manhattan());
+    }
   }
-  if (!drawn && !arrangement.orientations_deg.empty() && o.orientation_refine_deg() > 0) {
-    const double refined = RefineOrientation(wall_pixels, arrangement.orientations_deg[0],
-                                             o.orientation_refine_deg(), o.manhattan());
-    const double normalized = std::fmod(refined + 180.0, 180.0);
-    arrangement.orientations_deg = o.manhattan()
-                                       ? std::vector<double>{normalized, normalized + 90.0}
-                                       : std::vector<double>{normalized};
-  }
-  if (drawn && drawn_walls.empty()) return arrangement;
   arrangement.lines =
       DetectLines(wall_pixels, drawn_walls, map.width, map.height, arrangement.orientations_deg, o);
   if (arrangement.lines.size() < 4) return arrangement;  // cannot enclose a region

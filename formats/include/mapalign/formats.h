@@ -53,6 +53,10 @@ struct OccupancyGrid {
   std::vector<int8_t> cells;
 };
 
+// nav2 map_server's default thresholds (fractions of occupancy).
+constexpr double kOccupiedThresh = 0.65;
+constexpr double kFreeThresh = 0.25;
+
 // The gray values the stages read (MapImage: 255 free, 0 occupied).
 constexpr uint8_t kFreeGray = 255;
 constexpr uint8_t kOccupiedGray = 0;
@@ -63,7 +67,7 @@ constexpr uint8_t kUnknownGray = 127;
 // defaults 0.65 and 0.25), unknown otherwise and at -1. Throws Error(kInput) naming `what` when
 // the grid is inconsistent (cells != width x height, a value outside -1..100, bad resolution).
 MapImage GridToImage(const OccupancyGrid& grid, const std::string& what,
-                     double occupied_thresh = 0.65, double free_thresh = 0.25);
+                     double occupied_thresh = kOccupiedThresh, double free_thresh = kFreeThresh);
 // Image -> grid, reading gray v as map_server does (occupancy 1 - v/255; >= 0.65 -> 100,
 // <= 0.25 -> 0, else -1): the inverse of GridToImage for its three gray levels.
 OccupancyGrid ImageToGrid(const MapImage& image, const MapFrame& frame);
@@ -83,7 +87,8 @@ struct LoadedMap {
 LoadedMap LoadMapFile(const std::string& path, const proto::AlignOptions& options);
 
 // The parts, for callers that hold bytes rather than files (and for tests and fuzzing).
-LoadedMap LoadRosMapYaml(const std::string& path, const proto::AlignOptions& options);
+LoadedMap LoadRosMapYaml(const std::string& path, const std::string& text,
+                         const proto::AlignOptions& options);
 LoadedMap LoadSvg(const std::string& path, const std::string& text,
                   const proto::FormatOptions& options, uint64_t max_pixels);
 
