@@ -13,15 +13,17 @@ endif()
 # subcommands (cmd_submit.cpp, cmd_launch.cpp) join when they exist; their libraries are
 # linked through MAPALIGN_CLI_EXTRA_LIBS (a list the pipeline's CMake code may append to
 # before this directory is added, or edit here).
-set(MAPALIGN_CLI_SOURCES mapalign_main.cpp cmd_align.cpp cmd_interpret.cpp cmd_eval.cpp)
-foreach(extra cmd_submit.cpp cmd_launch.cpp)
+set(MAPALIGN_CLI_SOURCES mapalign_main.cpp cmd_align.cpp cmd_interpret.cpp cmd_eval.cpp
+                         cmd_merge.cpp)
+foreach(extra cmd_submit.cpp cmd_launch.cpp cmd_publish.cpp cmd_results.cpp cmd_replay.cpp
+              robot_publisher.cpp)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${extra})
     list(APPEND MAPALIGN_CLI_SOURCES ${extra})
   endif()
 endforeach()
 add_executable(mapalign ${MAPALIGN_CLI_SOURCES})
 target_link_libraries(mapalign PRIVATE mapalign_cli mapalign_coordinator mapalign_interpreter
-                      ${MAPALIGN_CLI_EXTRA_LIBS})
+                      mapalign_fleet ${MAPALIGN_CLI_EXTRA_LIBS})
 
 # Writes the demo pair of samples/ (run by hand; the PNGs are committed).
 add_executable(mapalign_make_samples ${CMAKE_SOURCE_DIR}/samples/make_samples.cpp)

@@ -1,6 +1,7 @@
 // `mapalign launch`: the distributed pipeline on one machine in one command. Starts the
 // interpreter, the hypothesizer, N scorers and the coordinator (binaries beside `mapalign`),
-// restarts any that dies unexpectedly, and stops them all on Ctrl-C / SIGTERM.
+// restarts any that dies unexpectedly, and stops them all on Ctrl-C / SIGTERM. With
+// --reference MAP or --pairwise it also runs the fleet node (mapalign-fleet).
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
@@ -25,6 +26,10 @@ struct LaunchFlags {
   int scorers = 2;
   int capacity = 2;
   int scorer_threads = -1;  // -1: the scorer's config decides
+  // The fleet (mapalign-fleet): standing goals instead of one-off jobs.
+  std::string reference;
+  bool pairwise = false;
+  std::vector<std::string> fleet_args;  // --fleet-arg KEY=VALUE, passed as --KEY VALUE
 };
 
 struct Child {
@@ -78,6 +83,19 @@ int RunLaunch(const LaunchFlags& f) {
     }
     children.push_back(std::move(c));
   };
+  if (!f.reference.empty() || f.pairwise) {
+    std::vector<std::string> args;
+    if (!f.reference.empty()) args.insert(args.end(), {"--reference", f.reference});
+    if (f.pairwise) args.insert(args.end(), {"--pairwise", "true"});
+    for (const std::string& kv : f.fleet_args) {
+      const size_t eq = kv.find('=');
+      if (eq == std::string::npos || eq == 0) {
+        throw Error(Error::Kind::kUsage, "--fleet-arg takes KEY=VALUE, got '" + kv + "'");
+      }
+      args.insert(args.end(), {"--" + kv.substr(0, eq), kv.substr(eq + 1)});
+    }
+    add("fleet", "mapalign-fleet", args);
+  }
   add("coordinator", "mapalign-coordinator", {});
   add("interpreter", "mapalign-interpreter", {});
   add("hypothesizer", "mapalign-hypothesizer", {});
@@ -164,6 +182,13 @@ Runner SetupLaunch(CLI::App* cmd) {
   cmd->add_option("--scorers", f->scorers, "how many scorers to run")->check(CLI::Range(0, 64));
   cmd->add_option("--domain", f->domain, "DDS domain id")->check(CLI::Range(0, 232));
   cmd->add_option("--config", f->config, "text-format options given to every node");
+  cmd->add_option("--reference", f->reference,
+                  "also run the fleet: keep every robot's latest map aligned to this map");
+  cmd->add_flag("--pairwise", f->pairwise,
+                "also run the fleet: align robots to each other and place them in one frame");
+  cmd->add_option("--fleet-arg", f->fleet_args,
+                  "KEY=VALUE for mapalign-fleet (min-interval, min-change, max-in-flight, "
+                  "job-timeout, merge-period, pattern, merged-topic)");
   cmd->add_option("--capacity", f->capacity, "batches each scorer takes at once")
       ->check(CLI::Range(1, 256));
   cmd->add_option("--scorer-threads", f->scorer_threads,

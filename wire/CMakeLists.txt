@@ -4,8 +4,10 @@
 add_library(mapalign_wire STATIC src/convert.cpp src/dds.cpp src/log.cpp)
 target_include_directories(mapalign_wire PUBLIC include)
 # mapalign_scorer for RefinedCandidate, the plain type of a refinement round's results.
+# zlib (Debian zlib1g-dev, already under libpng): maps travel deflated.
+find_package(ZLIB REQUIRED)
 target_link_libraries(mapalign_wire PUBLIC mapalign_core mapalign_formats mapalign_scorer mapalign_dds_types
-                      Threads::Threads)
+                      Threads::Threads PRIVATE ZLIB::ZLIB)
 
 # `mapalign submit` and `mapalign launch` (tools/cmd_submit.cpp, cmd_launch.cpp) need it too.
 set(MAPALIGN_CLI_EXTRA_LIBS ${MAPALIGN_CLI_EXTRA_LIBS} mapalign_wire PARENT_SCOPE)

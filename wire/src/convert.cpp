@@ -1,6 +1,7 @@
 #include "mapalign/wire/convert.h"
 
 #include <google/protobuf/text_format.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <atomic>
@@ -56,6 +57,47 @@ std::string S(const char* s) { return s ? std::string(s) : std::string(); }
 mapalign_wire_Point2 P(Point p) { return {p.x, p.y}; }
 Point P(const mapalign_wire_Point2& p) { return {p.x, p.y}; }
 bool FiniteP(const mapalign_wire_Point2& p) { return Finite(p.x) && Finite(p.y); }
+
+constexpr uint8_t kRawPixels = 0, kZlibPixels = 1;
+
+// Occupancy maps are long runs of three gray levels: deflate shrinks a 1585 x 1585 map from
+// 2.5 MB to tens of KB, which is what makes a map cheap to send to every interpreter.
+std::vector<uint8_t> Deflate(const std::vector<uint8_t>& pixels) {
+  uLongf size = compressBound(pixels.size());
+  std::vector<uint8_t> out(size);
+  if (compress2(out.data(), &size, pixels.data(), pixels.size(), 6) != Z_OK) {
+    throw Error(Error::Kind::kInternal, "zlib: cannot compress a map");
+  }
+  out.resize(size);
+  return out;
+}
+
+// The pixels of an encoded sample, exactly `expected` of them (the sample's width x height);
+// false with the reason otherwise. Inflating never writes past `expected` bytes.
+bool Decode(uint8_t encoding, const uint8_t* data, uint32_t length, uint64_t expected,
+            std::vector<uint8_t>* pixels, std::string* why) {
+  if (encoding == kRawPixels) {
+    if (length != expected) {
+      *why = std::to_string(length) + " pixels, width*height = " + std::to_string(expected);
+      return false;
+    }
+    pixels->assign(data, data + length);
+    return true;
+  }
+  if (encoding != kZlibPixels) {
+    *why = "unknown pixel encoding " + std::to_string(encoding);
+    return false;
+  }
+  pixels->resize(expected);
+  uLongf size = static_cast<uLongf>(expected);
+  const int rc = uncompress(pixels->data(), &size, data, length);
+  if (rc != Z_OK || size != expected) {
+    *why = rc == Z_BUF_ERROR ? "compressed pixels inflate to more than width*height"
+                             : "compressed pixels are corrupt or fewer than width*height";
+    return false;
+  }
+  return true;
+}
 
 }  // namespace
 
@@ -143,9 +185,9 @@ MapOut::MapOut(const std::string& map_id, uint64_t version, const MapImage& map)
   s_.version = version;
   s_.width = map.width;
   s_.height = map.height;
-  s_.pixels._maximum = s_.pixels._length = static_cast<uint32_t>(map.pixels.size());
-  s_.pixels._buffer = const_cast<uint8_t*>(map.pixels.data());
-  s_.pixels._release = false;
+  s_.encoding = kZlibPixels;
+  encoded_ = Deflate(map.pixels);
+  Borrow(&s_.pixels, encoded_);
   for (const Segment& w : map.drawn_walls) drawn_walls_.push_back({P(w.a), P(w.b)});
   Borrow(&s_.drawn_walls, drawn_walls_);
 }
@@ -161,15 +203,17 @@ bool FromWire(const mapalign_wire_MapSample& s, const Limits& limits, MapImage* 
   const uint64_t n = static_cast<uint64_t>(s.width) * static_cast<uint64_t>(s.height);
   c(n <= limits.max_pixels, "map '" + id + "': " + std::to_string(n) + " pixels exceed the limit " +
                                 std::to_string(limits.max_pixels));
-  c(s.pixels._length == n, "map '" + id + "': " + std::to_string(s.pixels._length) +
-                               " pixels, width*height = " + std::to_string(n));
   c(Finite(s.resolution) && Finite(s.origin_x) && Finite(s.origin_y),
     "map '" + id + "': resolution/origin not finite");
   if (!c.ok) return false;
   MapImage m;
   m.width = s.width;
   m.height = s.height;
-  m.pixels.assign(s.pixels._buffer, s.pixels._buffer + n);
+  std::string problem;
+  if (!c(Decode(s.encoding, s.pixels._buffer, s.pixels._length, n, &m.pixels, &problem),
+         "map '" + id + "': " + problem)) {
+    return false;
+  }
   if (!c(s.drawn_walls._length <= limits.max_points,
          "map '" + id + "': " + std::to_string(s.drawn_walls._length) + " drawn walls exceed " +
              std::to_string(limits.max_points))) {
@@ -690,6 +734,124 @@ bool FromWire(const nav_msgs_msg_dds__OccupancyGrid_& s, const Limits& limits, O
   g.cells.assign(s.data._buffer, s.data._buffer + n);
   *out = std::move(g);
   *stamp = {s.header.stamp.sec, s.header.stamp.nanosec};
+  return true;
+}
+
+// ---- robot maps
+RobotMapOut::RobotMapOut(const std::string& robot, const MapImage& image,
+                         const std::optional<MapFrame>& frame, RosTime stamp)
+    : robot_(robot), frame_id_(frame ? frame->frame_id : "") {
+  s_.robot = Str(robot_);
+  s_.version = ContentVersion(image);
+  s_.stamp_sec = stamp.sec;
+  s_.stamp_nanosec = stamp.nanosec;
+  s_.frame_id = Str(frame_id_);
+  if (frame) {
+    s_.resolution = frame->resolution;
+    s_.origin_x = frame->origin_x;
+    s_.origin_y = frame->origin_y;
+    s_.origin_yaw = frame->origin_yaw;
+  }
+  s_.width = image.width;
+  s_.height = image.height;
+  s_.encoding = kZlibPixels;
+  encoded_ = Deflate(image.pixels);
+  Borrow(&s_.pixels, encoded_);
+}
+
+bool FromWire(const mapalign_wire_RobotMapSample& s, const Limits& limits, RobotMapIn* out,
+              std::string* why) {
+  Checker c{why};
+  c(GoodString(s.robot, 256, true) && s.robot[0] != '@', "robot id empty, too long or reserved");
+  const std::string id = S(s.robot).substr(0, 64);
+  c(GoodString(s.frame_id, limits.max_string, false), "robot '" + id + "': frame_id too long");
+  c(s.width > 0 && s.height > 0, "robot '" + id + "': size " + std::to_string(s.width) + "x" +
+                                     std::to_string(s.height) + " is not positive");
+  c(Finite(s.resolution) && s.resolution >= 0 && Finite(s.origin_x) && Finite(s.origin_y) &&
+        Finite(s.origin_yaw) && std::fabs(s.origin_x) < 1e7 && std::fabs(s.origin_y) < 1e7,
+    "robot '" + id + "': resolution/origin not finite, negative or beyond 10000 km");
+  if (!c.ok) return false;
+  const uint64_t n = static_cast<uint64_t>(s.width) * static_cast<uint64_t>(s.height);
+  if (!c(n <= limits.max_pixels, "robot '" + id + "': " + std::to_string(n) +
+                                     " pixels exceed the limit " +
+                                     std::to_string(limits.max_pixels))) {
+    return false;
+  }
+  RobotMapIn m;
+  m.robot = S(s.robot);
+  m.stamp = {s.stamp_sec, s.stamp_nanosec};
+  m.image.width = s.width;
+  m.image.height = s.height;
+  std::string problem;
+  if (!c(Decode(s.encoding, s.pixels._buffer, s.pixels._length, n, &m.image.pixels, &problem),
+         "robot '" + id + "': " + problem) ||
+      !c(ContentVersion(m.image) == s.version,
+         "robot '" + id + "': version is not the content's hash")) {
+    return false;
+  }
+  m.version = s.version;
+  if (s.resolution > 0) {
+    MapFrame f;
+    f.resolution = s.resolution;
+    f.origin_x = s.origin_x;
+    f.origin_y = s.origin_y;
+    f.origin_yaw = s.origin_yaw;
+    f.frame_id = s.frame_id && s.frame_id[0] ? S(s.frame_id) : m.robot + "/map";
+    m.frame = f;
+  }
+  *out = std::move(m);
+  return true;
+}
+
+// ---- placements
+PlacementOut::PlacementOut(const PlacementRecord& p) : p_(p) {
+  s_.robot = Str(p_.robot);
+  s_.version = p_.version;
+  s_.stamp_sec = p_.stamp.sec;
+  s_.stamp_nanosec = p_.stamp.nanosec;
+  s_.status = Str(p_.status);
+  s_.stale = p_.stale;
+  s_.frame = Str(p_.frame);
+  s_.frame_id = Str(p_.frame_id);
+  std::copy(p_.matrix.m.begin(), p_.matrix.m.end(), s_.matrix);
+  s_.has_metric = p_.metric.has_value();
+  if (p_.metric) std::copy(p_.metric->m.begin(), p_.metric->m.end(), s_.metric);
+  s_.score = p_.score;
+  s_.reason = Str(p_.reason);
+}
+
+bool FromWire(const mapalign_wire_PlacementSample& s, const Limits& limits, PlacementRecord* out,
+              std::string* why) {
+  Checker c{why};
+  c(GoodString(s.robot, 256, true), "placement: robot id empty or too long");
+  const std::string id = S(s.robot).substr(0, 64);
+  for (const char* text : {s.status, s.frame, s.frame_id, s.reason}) {
+    c(GoodString(text, limits.max_string, false), "placement of '" + id + "': text too long");
+  }
+  const std::string status = S(s.status);
+  c(status == "ok" || status == "pending" || status == "no_alignment" || status == "unconnected",
+    "placement of '" + id + "': unknown status '" + status.substr(0, 32) + "'");
+  bool finite = Finite(s.score);
+  for (int i = 0; i < 6; ++i) finite = finite && Finite(s.matrix[i]) && Finite(s.metric[i]);
+  c(finite, "placement of '" + id + "': numbers not finite");
+  if (!c.ok) return false;
+  PlacementRecord p;
+  p.robot = S(s.robot);
+  p.version = s.version;
+  p.stamp = {s.stamp_sec, s.stamp_nanosec};
+  p.status = status;
+  p.stale = s.stale;
+  p.frame = S(s.frame);
+  p.frame_id = S(s.frame_id);
+  std::copy(s.matrix, s.matrix + 6, p.matrix.m.begin());
+  if (s.has_metric) {
+    Transform t;
+    std::copy(s.metric, s.metric + 6, t.m.begin());
+    p.metric = t;
+  }
+  p.score = s.score;
+  p.reason = S(s.reason);
+  *out = std::move(p);
   return true;
 }
 

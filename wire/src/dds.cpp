@@ -65,6 +65,13 @@ TopicQos QosOf(const std::string& topic) {
     q.durability = Durability::kTransientLocal;
     q.liveliness_lease_ms = kScorerLeaseMs;
   }
+  if (t == kRobotMapsTopic || t == kPlacementsTopic || t.rfind("rt/", 0) == 0) {
+    // The latest per robot is all that matters (a newer map or placement supersedes the
+    // older ones), and a late reader gets it. ROS 2 latches maps and tf_static the same way
+    // (RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1).
+    q.durability = Durability::kTransientLocal;
+    q.reader_keep_all = false;
+  }
   // kScoresTopic: volatile; a score batch only matters to the coordinator that asked for it.
   return q;
 }

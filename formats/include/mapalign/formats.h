@@ -92,4 +92,11 @@ LoadedMap LoadRosMapYaml(const std::string& path, const std::string& text,
 LoadedMap LoadSvg(const std::string& path, const std::string& text,
                   const proto::FormatOptions& options, uint64_t max_pixels);
 
+// Writes a ROS map as nav2's map_saver does in trinary mode: `<stem>.pgm` beside `yaml_path`
+// (binary P5: 254 free, 0 occupied, 205 unknown, each pixel read as ImageToGrid reads it) and
+// the YAML (image, mode: trinary, resolution, origin: [x, y, yaw], negate: 0, thresholds 0.65
+// and 0.25; numbers %.17g), so that LoadMapFile gives back the three gray levels and the
+// frame exactly. Throws Error(kInput) naming the path when it cannot write.
+void WriteRosMap(const std::string& yaml_path, const MapImage& image, const MapFrame& frame);
+
 }  // namespace mapalign

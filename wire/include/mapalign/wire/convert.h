@@ -8,6 +8,7 @@
 #include <deque>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -61,16 +62,23 @@ struct ArrangementKey {
 std::string OptionsToText(const proto::AlignOptions& options);
 bool OptionsFromText(const std::string& text, proto::AlignOptions* out, std::string* why);
 
+// Time in ROS 2's split form.
+struct RosTime {
+  int32_t sec = 0;
+  uint32_t nanosec = 0;
+};
+
 // ---- maps
 class MapOut {
  public:
-  MapOut(const std::string& map_id, uint64_t version, const MapImage& map);  // borrows pixels
+  MapOut(const std::string& map_id, uint64_t version, const MapImage& map);  // deflates pixels
   MapOut(const MapOut&) = delete;
   MapOut& operator=(const MapOut&) = delete;
   const mapalign_wire_MapSample* sample() const { return &s_; }
 
  private:
   std::string id_;
+  std::vector<uint8_t> encoded_;  // the pixels, deflated
   std::vector<mapalign_wire_Segment2> drawn_walls_;
   mapalign_wire_MapSample s_{};
 };
@@ -272,11 +280,6 @@ bool FromWire(const mapalign_wire_ScorerStatus& s, const Limits& limits, ScorerI
               std::string* why);
 
 // ---- ROS 2 occupancy grids (nav_msgs/msg/OccupancyGrid, rt/<ns>/map)
-// Time in ROS 2's split form.
-struct RosTime {
-  int32_t sec = 0;
-  uint32_t nanosec = 0;
-};
 class OccupancyGridOut {
  public:
   OccupancyGridOut(const OccupancyGrid& grid, RosTime stamp);  // borrows the cells
@@ -293,5 +296,57 @@ class OccupancyGridOut {
 // a number is not finite, the resolution is not positive or the orientation is not planar.
 bool FromWire(const nav_msgs_msg_dds__OccupancyGrid_& s, const Limits& limits, OccupancyGrid* out,
               RosTime* stamp, std::string* why);
+
+// ---- robot maps (mapalign/robot_maps: `mapalign publish`)
+struct RobotMapIn {
+  std::string robot;
+  uint64_t version = 0;
+  RosTime stamp;
+  MapImage image;
+  std::optional<MapFrame> frame;  // when resolution > 0
+};
+class RobotMapOut {
+ public:
+  RobotMapOut(const std::string& robot, const MapImage& image,
+              const std::optional<MapFrame>& frame, RosTime stamp);  // deflates the pixels
+  RobotMapOut(const RobotMapOut&) = delete;
+  RobotMapOut& operator=(const RobotMapOut&) = delete;
+  const mapalign_wire_RobotMapSample* sample() const { return &s_; }
+
+ private:
+  std::string robot_, frame_id_;
+  std::vector<uint8_t> encoded_;
+  mapalign_wire_RobotMapSample s_{};
+};
+// Also checks the version against the pixels and the frame's numbers.
+bool FromWire(const mapalign_wire_RobotMapSample& s, const Limits& limits, RobotMapIn* out,
+              std::string* why);
+
+// ---- placements (mapalign/placements)
+struct PlacementRecord {
+  std::string robot;
+  uint64_t version = 0;
+  RosTime stamp;
+  std::string status;
+  bool stale = false;
+  std::string frame, frame_id;
+  Transform matrix;                 // robot px -> frame px
+  std::optional<Transform> metric;  // robot metres -> frame metres
+  double score = 0;
+  std::string reason;
+};
+class PlacementOut {
+ public:
+  explicit PlacementOut(const PlacementRecord& p);
+  PlacementOut(const PlacementOut&) = delete;
+  PlacementOut& operator=(const PlacementOut&) = delete;
+  const mapalign_wire_PlacementSample* sample() const { return &s_; }
+
+ private:
+  PlacementRecord p_;
+  mapalign_wire_PlacementSample s_{};
+};
+bool FromWire(const mapalign_wire_PlacementSample& s, const Limits& limits, PlacementRecord* out,
+              std::string* why);
 
 }  // namespace mapalign::wire

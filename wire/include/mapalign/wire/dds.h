@@ -22,6 +22,11 @@ inline constexpr const char* kWorkTopic = "mapalign/work";
 inline constexpr const char* kScoresTopic = "mapalign/scores";
 inline constexpr const char* kResultsTopic = "mapalign/results";
 inline constexpr const char* kScorersTopic = "mapalign/scorers";
+inline constexpr const char* kRobotMapsTopic = "mapalign/robot_maps";
+inline constexpr const char* kPlacementsTopic = "mapalign/placements";
+// ROS 2 topics (ros2-wire-notes.md): robots' maps rt/<ns>/map; what the fleet publishes.
+inline constexpr const char* kRosTfStaticTopic = "rt/tf_static";
+inline constexpr const char* kRosMergedMapTopic = "rt/map_merged";
 
 // Liveliness lease of the scorers' writers: a killed scorer is noticed in about this long.
 inline constexpr int64_t kScorerLeaseMs = 1000;

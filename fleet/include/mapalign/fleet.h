@@ -1,0 +1,180 @@
+// The fleet: robots stream maps that keep growing; the fleet keeps every robot placed in one
+// frame (a reference map, or a common frame built from pairwise alignments) and merges the
+// placed maps. Plain types and a clock passed in (seconds, any monotonic origin): no DDS here,
+// so the goal logic is unit-tested without processes; the node (fleet_main.cpp) only moves
+// samples in and out.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "mapalign/core.h"
+#include "mapalign/formats.h"
+
+namespace mapalign::fleet {
+
+// The name of the reference map in jobs and placements (robot ids are never empty and never
+// start with '@').
+inline const std::string kReference = "@reference";
+
+struct FleetOptions {
+  double min_interval_s = 2;   // a robot is re-aligned at most this often
+  double min_change = 0.002;   // ... and only when this fraction of its cells changed
+  double job_timeout_s = 30;   // a job without result after this is given up (retried)
+  double stale_after_s = 10;   // a robot whose writer vanished this long ago is stale
+  uint32_t max_in_flight = 4;  // jobs outstanding at once over the whole fleet
+  bool pairwise = false;       // also align robots to each other (needed without reference)
+  // Pairwise: two paths between the same maps agree when their transforms move the corners of
+  // the source map by at most this RMS (destination pixels); an edge on a cycle that does not
+  // agree is rejected (the least confident edge of the cycle).
+  double cycle_tolerance_px = 20;
+};
+
+// One version of a robot's map as the fleet holds it.
+struct RobotMap {
+  std::string robot;     // its id: the ROS 2 namespace, or `mapalign publish --robot ID`
+  uint64_t version = 0;  // content hash of the map
+  double stamp_s = 0;    // the map's own stamp (ROS header.stamp), 0 when it has none
+  int width = 0;         // raster size, pixels
+  int height = 0;
+};
+
+// An alignment the fleet wants from the pipeline: source map -> destination map.
+struct Job {
+  std::string job_id;  // unique: names source and destination versions and a sequence number
+  std::string src;     // robot id
+  uint64_t src_version = 0;
+  std::string dst;  // robot id, or kReference
+  uint64_t dst_version = 0;
+};
+
+// What came back for a job.
+struct JobResult {
+  std::string job_id;
+  bool aligned = false;  // false: no alignment, error or timeout
+  Transform transform;   // source px -> destination px (when aligned)
+  double score = 0;
+  std::string reason;  // why not aligned
+};
+
+// Where a robot's map sits: the latest answer for it.
+struct Placement {
+  std::string robot;
+  // The map version this placement answers ("pending", "unconnected" and the common frame's
+  // own robot: the newest version received; pairwise "ok": the version the edge attaching the
+  // robot aligned).
+  uint64_t version = 0;
+  double stamp_s = 0;  // that version's stamp
+  // "ok" (placed), "pending" (no answer yet), "no_alignment", "unconnected" (pairwise: no
+  // accepted path to the common frame).
+  std::string status = "pending";
+  bool stale = false;  // the robot's writer vanished (the last placement is kept)
+  std::string frame;   // kReference, or the robot whose map is the common frame (pairwise)
+  Transform to_frame;  // robot px -> frame px (when status == "ok")
+  double score = 0;    // the score of the alignment(s) the placement rests on (the smallest)
+  std::string reason;
+  bool operator==(const Placement& o) const;
+};
+
+class FleetTracker {
+ public:
+  // `reference`: the reference map's version and size, when there is one (pairwise then adds
+  // robot-robot edges that can place robots whose own alignment to the reference failed).
+  // Throws Error(kUsage) without a reference unless options.pairwise.
+  FleetTracker(const FleetOptions& options, std::optional<RobotMap> reference);
+
+  // A robot's map, new or a new version. `changed_fraction`: fraction of cells that differ
+  // from the version last aligned (1 for the first version). The newest version supersedes
+  // older ones that wait: only the newest of a robot is ever started. Throws Error(kInput) for
+  // an empty id or one starting with '@'.
+  void OnMap(const RobotMap& map, double changed_fraction, double now_s);
+  // The robot's writer vanished (or came back: OnMap clears it).
+  void OnRobotGone(const std::string& robot, double now_s);
+
+  // The jobs to send now, at most max_in_flight outstanding, at most one per robot (pairwise:
+  // per pair), robots that waited longest first (no robot starves under load).
+  std::vector<Job> JobsToStart(double now_s);
+  // A result; one for a job the tracker no longer knows (timed out, or a duplicate) is ignored.
+  void OnResult(const JobResult& result, double now_s);
+  // Gives up on jobs past their timeout (their robots become eligible again); returns them.
+  std::vector<Job> ExpireJobs(double now_s);
+
+  // The latest placement of every robot known, sorted by robot id.
+  std::vector<Placement> Placements() const;
+  // The placements that changed since the last call (what to publish).
+  std::vector<Placement> TakeChangedPlacements();
+  size_t jobs_in_flight() const;
+
+ private:
+  // One alignment the tracker keeps up to date: a robot against the reference (src = robot,
+  // dst = kReference), or, pairwise, two robots (src < dst). Its latest answer is the edge.
+  struct Unit {
+    std::string src, dst;
+    bool started = false;  // a job was ever started (last_start_s is meaningful)
+    double last_start_s = 0;
+    double change = 0;  // the largest changed_fraction of src or dst since the last start
+    bool in_flight = false;
+    bool answered = false;        // a result came back (done_*, ok, ... are meaningful)
+    RobotMap done_src, done_dst;  // the versions the latest answer aligned
+    bool ok = false;
+    Transform transform;  // src px -> dst px
+    double score = 0;
+    std::string reason;
+  };
+  using UnitKey = std::pair<std::string, std::string>;
+  struct InFlight {
+    Job job;
+    UnitKey unit;
+    double started_s = 0;
+    double change = 0;  // the unit's change when started (given back when the job expires)
+    RobotMap src, dst;
+  };
+  struct Robot {
+    RobotMap map;  // the newest version
+    bool stale = false;
+    // Reference mode: the latest placement, and the last "ok" one (kept when a newer version
+    // fails to align).
+    Placement placement;
+    std::optional<Placement> last_ok;
+  };
+
+  static Unit NewUnit(const std::string& src, const std::string& dst);
+  const RobotMap& MapOf(const std::string& id) const;
+  bool Eligible(const Unit& unit, double now_s) const;
+  std::vector<Placement> GraphPlacements() const;
+
+  FleetOptions options_;
+  std::optional<RobotMap> reference_;
+  std::map<std::string, Robot> robots_;
+  std::map<UnitKey, Unit> units_;
+  std::map<uint64_t, InFlight> jobs_;        // by sequence number: the order they were started
+  std::map<std::string, uint64_t> job_seq_;  // job id -> sequence number
+  uint64_t next_seq_ = 1;
+  std::map<std::string, Placement> taken_;  // what TakeChangedPlacements returned last
+};
+
+// Fraction of pixels that differ between two versions of a map (1 when the sizes differ).
+double ChangedFraction(const MapImage& a, const MapImage& b);
+
+// Merged map: every placed map drawn into the frame's pixels (the frame map's raster grown to
+// hold them all). A cell is occupied if any map says occupied, else free if any says free,
+// else unknown. `origin_shift` gets the merged raster's pixel (0, 0) in frame pixels, so frame
+// px -> merged px is a translation by -origin_shift.
+struct PlacedMap {
+  const MapImage* image = nullptr;
+  Transform to_frame;  // its px -> frame px
+};
+MapImage MergePlaced(const std::vector<PlacedMap>& maps, int frame_width, int frame_height,
+                     Point* origin_shift);
+// The metric frame of the merged raster, given the frame map's own (same resolution and yaw,
+// origin moved to the merged raster's lower-left corner).
+MapFrame MergedFrame(const MapFrame& frame, int frame_height, const Point& origin_shift,
+                     int merged_height);
+
+}  // namespace mapalign::fleet

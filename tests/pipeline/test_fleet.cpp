@@ -1,0 +1,174 @@
+// The fleet over real processes: robots (ROS 2 OccupancyGrid topics and the project's own
+// topic, mixed) publish maps; mapalign-fleet keeps each placed and publishes the placements.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "cluster.h"
+#include "floor_plan.h"
+#include "mapalign/formats.h"
+
+namespace mapalign::testing {
+namespace {
+
+// Robot k sees the office plan warped by its own similarity (plan px -> robot px), cropped to
+// the part `keep` it has explored.
+Distortion RobotView(int k, const Rect& keep) {
+  Distortion d;
+  d.width = 1100;
+  d.height = 1100;
+  // Turned and scaled about the plan's middle, which lands in the middle of the robot's map.
+  const Similarity turn{0.9 + 0.1 * k, 20.0 + 35.0 * k, 0, 0};
+  const Point middle = FromSimilarity(turn).Apply({320, 240});
+  d.similarity = {turn.scale, turn.rotation_deg, 550 - middle.x, 550 - middle.y};
+  d.noise_fraction = 0.001;
+  d.seed = static_cast<unsigned>(11 + k);
+  d.keep = keep;
+  return d;
+}
+
+std::string WriteView(const std::string& dir, const std::string& name, const Distortion& d) {
+  const std::string path = dir + "/" + name + ".png";
+  WritePng(Distort(Draw(OfficePlan()), d), path);
+  return path;
+}
+
+// The placements printed by `mapalign results`, by robot: (status, version, matrix).
+struct Seen {
+  std::string status, version, line;
+  Transform matrix;
+};
+std::map<std::string, Seen> ParseResults(const std::string& out) {
+  std::map<std::string, Seen> seen;
+  std::istringstream lines(out);
+  std::string line;
+  auto field = [](const std::string& l, const std::string& key) {
+    const size_t at = l.find("\"" + key + "\":\"");
+    if (at == std::string::npos) return std::string();
+    const size_t begin = at + key.size() + 4;
+    return l.substr(begin, l.find('"', begin) - begin);
+  };
+  while (std::getline(lines, line)) {
+    Seen s;
+    s.line = line;
+    s.status = field(line, "status");
+    s.version = field(line, "version");
+    const size_t m = line.find("\"matrix\":[[");
+    if (m != std::string::npos) {
+      double v[6];
+      if (std::sscanf(line.c_str() + m, "\"matrix\":[[%lf,%lf,%lf],[%lf,%lf,%lf]", &v[0], &v[1],
+                      &v[2], &v[3], &v[4], &v[5]) == 6) {
+        std::copy(v, v + 6, s.matrix.m.begin());
+      }
+    }
+    seen[field(line, "robot")] = s;
+  }
+  return seen;
+}
+
+// RMS over the plan's room corners of where the estimate (robot px -> frame px) puts them
+// against where they are (plan -> robot and plan -> frame are known), in frame pixels.
+double CornerError(const Transform& estimate, const Transform& plan_to_robot,
+                   const Transform& plan_to_frame) {
+  double sum = 0;
+  int n = 0;
+  for (const Rect& r : OfficePlan().rooms) {
+    const Point corner{double(r.x0), double(r.y0)};
+    const Point a = estimate.Apply(plan_to_robot.Apply(corner)), b = plan_to_frame.Apply(corner);
+    sum += (a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y), ++n;
+  }
+  return std::sqrt(sum / n);
+}
+
+std::string VersionOf(const Finished& publish) {
+  const size_t at = publish.out.find("\"version\":\"");
+  return at == std::string::npos ? "" : publish.out.substr(at + 11, 16);
+}
+
+TEST(Fleet, RobotsOnRosAndOwnTopicsEndWithOnePlacementEachForTheirLastVersion) {
+  Cluster c(51, "fleet_reference");
+  const std::string dir = c.dir();
+  const std::string reference = dir + "/plan.png";
+  WritePng(Draw(OfficePlan()), reference);
+  c.StartPipeline(2);
+  c.Start("mapalign-fleet", {"--reference", reference, "--min-interval", "0"}, "fleet");
+  // Three robots, two versions each (the second explores more), published out of order in
+  // time; robot3 the ROS 2 way.
+  const Rect part{0, 0, 480, 480}, all{0, 0, 0, 0};
+  std::map<std::string, std::string> last_version;
+  const std::vector<std::tuple<std::string, int, Rect, bool>> order = {
+      {"robot2", 2, part, false}, {"robot1", 1, part, false}, {"robot3", 3, part, true},
+      {"robot1", 1, all, false},  {"robot3", 3, all, true},   {"robot2", 2, all, false}};
+  int step = 0;
+  for (const auto& [robot, k, keep, ros] : order) {
+    const std::string map =
+        WriteView(dir, robot + "_" + std::to_string(step++), RobotView(k, keep));
+    std::vector<std::string> args{"publish", "--robot",  robot,
+                                  map,       "--domain", std::to_string(c.domain())};
+    if (ros) args.push_back("--ros");
+    const Finished p = c.RunCli(args, 30);
+    ASSERT_EQ(p.exit_code, 0) << p.err;
+    last_version[robot] = VersionOf(p);
+  }
+  // Wait until each robot's last version is placed.
+  std::map<std::string, Seen> seen;
+  for (int attempt = 0; attempt < 30; ++attempt) {
+    const Finished r = c.RunCli({"results", "--domain", std::to_string(c.domain()), "--wait", "1"});
+    seen = ParseResults(r.out);
+    bool done = seen.size() == 3;
+    for (const auto& [robot, version] : last_version) {
+      done = done && seen[robot].version == version && seen[robot].status == "ok";
+    }
+    if (done) break;
+  }
+  ASSERT_EQ(seen.size(), 3u) << c.Log("fleet");
+  for (const auto& [robot, version] : last_version) {
+    const Seen& s = seen[robot];
+    EXPECT_EQ(s.version, version) << robot << ": " << s.line << "\n" << c.Log("fleet");
+    ASSERT_EQ(s.status, "ok") << s.line << "\n" << c.Log("fleet");
+    const int k = robot.back() - '0';
+    EXPECT_LT(CornerError(s.matrix, FromSimilarity(RobotView(k, all).similarity), Transform{}), 4.0)
+        << s.line;
+  }
+  EXPECT_NE(c.Log("fleet").find("robot robot3 discovered on rt/robot3/map"), std::string::npos)
+      << c.Log("fleet");
+}
+
+TEST(Fleet, PairwiseWithoutReferencePlacesRobotsInOneConsistentFrame) {
+  Cluster c(52, "fleet_pairwise");
+  c.StartPipeline(2);
+  c.Start("mapalign-fleet", {"--pairwise", "true", "--min-interval", "0"}, "fleet");
+  const Rect all{0, 0, 0, 0};
+  for (int k = 1; k <= 3; ++k) {
+    const std::string robot = "robot" + std::to_string(k);
+    const std::string map = WriteView(c.dir(), robot, RobotView(k, all));
+    std::vector<std::string> args{"publish", "--robot",  robot,
+                                  map,       "--domain", std::to_string(c.domain())};
+    if (k == 2) args.push_back("--ros");
+    ASSERT_EQ(c.RunCli(args, 30).exit_code, 0);
+  }
+  std::map<std::string, Seen> seen;
+  for (int attempt = 0; attempt < 30; ++attempt) {
+    seen = ParseResults(
+        c.RunCli({"results", "--domain", std::to_string(c.domain()), "--wait", "1"}).out);
+    int ok = 0;
+    for (const auto& [robot, s] : seen) ok += s.status == "ok";
+    if (ok == 3) break;
+  }
+  ASSERT_EQ(seen.size(), 3u) << c.Log("fleet");
+  // The common frame is robot1's map: robot k's placement composes to plan->robot1 after
+  // robotk->plan.
+  const Transform plan_to_1 = FromSimilarity(RobotView(1, all).similarity);
+  for (int k = 1; k <= 3; ++k) {
+    const Seen& s = seen["robot" + std::to_string(k)];
+    ASSERT_EQ(s.status, "ok") << s.line << "\n" << c.Log("fleet");
+    EXPECT_LT(CornerError(s.matrix, FromSimilarity(RobotView(k, all).similarity), plan_to_1), 6.0)
+        << s.line;
+  }
+}
+
+}  // namespace
+}  // namespace mapalign::testing

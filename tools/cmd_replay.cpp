@@ -1,0 +1,170 @@
+// `mapalign replay DIR --robots N --period S`: N robots taking turns publishing the maps of a
+// directory, for demos and load tests. With --grow each map is revealed in steps, the way a
+// robot exploring from one spot would see it (a breadth-first walk through free space).
+#include <algorithm>
+#include <cstdio>
+#include <deque>
+#include <filesystem>
+#include <memory>
+#include <thread>
+
+#include "mapalign/wire/convert.h"
+#include "mapalign/wire/node.h"
+#include "robot_publisher.h"
+#include "subcommand.h"
+
+namespace mapalign::cli {
+namespace {
+
+struct ReplayFlags {
+  std::string dir, config, skip = "layout";
+  int robots = 3, domain = 0, steps = 5, rounds = 1;
+  double period_s = 2, hold_s = 2;
+  bool grow = false, ros = false;
+};
+
+// Steps of the walk from the free pixel nearest the free pixels' centroid to every known pixel
+// (walls are reached but not walked through); -1 for unknown or unreachable pixels.
+std::vector<int> ExplorationOrder(const MapImage& map) {
+  const int w = map.width, h = map.height;
+  std::vector<int> steps(map.pixels.size(), -1);
+  double sx = 0, sy = 0;
+  long n = 0;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      if (map.at(x, y) >= 200) sx += x, sy += y, ++n;
+    }
+  }
+  if (n == 0) return steps;
+  long best = -1;
+  double best_d = 1e300;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const double d = (x - sx / n) * (x - sx / n) + (y - sy / n) * (y - sy / n);
+      if (map.at(x, y) >= 200 && d < best_d) best_d = d, best = long(y) * w + x;
+    }
+  }
+  std::deque<long> queue{best};
+  steps[best] = 0;
+  while (!queue.empty()) {
+    const long p = queue.front();
+    queue.pop_front();
+    if (map.pixels[p] < 200) continue;  // a wall: seen, not walked through
+    const int x = p % w, y = p / w;
+    for (auto [dx, dy] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+      const int qx = x + dx, qy = y + dy;
+      if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
+      const long q = long(qy) * w + qx;
+      const uint8_t v = map.pixels[q];
+      if (steps[q] >= 0 || (v >= 100 && v < 200)) continue;  // seen, or unknown
+      steps[q] = steps[p] + 1;
+      queue.push_back(q);
+    }
+  }
+  return steps;
+}
+
+// The part of `map` seen after `fraction` of the walk; the rest unknown.
+MapImage Revealed(const MapImage& map, const std::vector<int>& order, double fraction) {
+  const int last = *std::max_element(order.begin(), order.end());
+  const int limit = static_cast<int>(last * fraction);
+  MapImage out = map;
+  for (size_t p = 0; p < out.pixels.size(); ++p) {
+    if (order[p] < 0 || order[p] > limit) out.pixels[p] = kUnknownGray;
+  }
+  return out;
+}
+
+int RunReplay(const ReplayFlags& f) {
+  wire::InstallStopHandler();
+  const proto::AlignOptions options = LoadConfig(f.config, -1);
+  std::vector<std::string> files;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(f.dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    const std::string ext = entry.path().extension().string();
+    if (!entry.is_regular_file() || (!f.skip.empty() && name.find(f.skip) != std::string::npos)) {
+      continue;
+    }
+    if (ext == ".png" || ext == ".pgm" || ext == ".yaml" || ext == ".yml" || ext == ".svg") {
+      files.push_back(entry.path().string());
+    }
+  }
+  if (ec) throw Error(Error::Kind::kInput, f.dir + ": cannot list the directory");
+  std::sort(files.begin(), files.end());
+  if (files.empty()) throw Error(Error::Kind::kInput, f.dir + ": no map files");
+  const int robots = std::min<int>(f.robots, static_cast<int>(files.size()));
+
+  // Robot k (robot1..robotN) gets files k-1, k-1+N, ...; each file is one or `steps` versions.
+  struct Version {
+    std::string robot, file;
+    MapImage image;
+    std::optional<MapFrame> frame;
+  };
+  std::vector<std::vector<Version>> per_robot(robots);
+  for (size_t i = 0; i < files.size(); ++i) {
+    const int k = static_cast<int>(i % robots);
+    LoadedMap map = LoadMapFile(files[i], options);
+    const std::string robot = "robot" + std::to_string(k + 1);
+    if (!f.grow) {
+      per_robot[k].push_back({robot, files[i], std::move(map.image), map.frame});
+      continue;
+    }
+    const std::vector<int> order = ExplorationOrder(map.image);
+    for (int s = 1; s <= f.steps; ++s) {
+      per_robot[k].push_back(
+          {robot, files[i], Revealed(map.image, order, double(s) / f.steps), map.frame});
+    }
+  }
+
+  wire::Participant participant(f.domain);
+  RobotPublisher publisher(participant, f.ros);
+  for (const auto& versions : per_robot) publisher.WaitForReader(versions[0].robot, 3000);
+  std::vector<size_t> next(robots, 0);
+  size_t longest = 0;
+  for (const auto& v : per_robot) longest = std::max(longest, v.size());
+  const size_t turns = f.rounds > 0 ? longest * robots * f.rounds : SIZE_MAX;
+  for (size_t turn = 0; turn < turns && !wire::StopRequested(); ++turn) {
+    const int k = static_cast<int>(turn % robots);
+    const Version& v = per_robot[k][next[k] % per_robot[k].size()];
+    ++next[k];
+    const size_t bytes = publisher.Publish(v.robot, v.image, v.frame, RosNow());
+    std::printf(
+        "{\"turn\":%zu,\"robot\":\"%s\",\"map\":\"%s\",\"version\":\"%016llx\",\"bytes\":%zu,"
+        "\"t_ms\":%.1f}\n",
+        turn, v.robot.c_str(), v.file.c_str(),
+        static_cast<unsigned long long>(wire::ContentVersion(v.image)), bytes, wire::NowMs());
+    std::fflush(stdout);
+    // Robots take turns: one publishes every period / robots seconds.
+    std::this_thread::sleep_for(
+        std::chrono::microseconds(static_cast<int64_t>(f.period_s * 1e6 / robots)));
+  }
+  publisher.WaitForAcks(5000);
+  std::this_thread::sleep_for(std::chrono::milliseconds(static_cast<int64_t>(f.hold_s * 1000)));
+  return kExitOk;
+}
+
+Runner SetupReplay(CLI::App* cmd) {
+  auto f = std::make_shared<ReplayFlags>();
+  cmd->add_option("DIR", f->dir, "directory of maps (PNG/PGM, ROS map YAML, SVG)")->required();
+  cmd->add_option("--robots", f->robots, "robots taking turns (3)")->check(CLI::Range(1, 1000));
+  cmd->add_option("--period", f->period_s, "seconds between two maps of one robot (2)");
+  cmd->add_flag("--grow", f->grow, "reveal each map in --steps versions, as exploring would");
+  cmd->add_option("--steps", f->steps, "versions per map with --grow (5)")
+      ->check(CLI::Range(1, 1000));
+  cmd->add_flag("--ros", f->ros, "publish as ROS 2 OccupancyGrids on rt/robotK/map");
+  cmd->add_option("--rounds", f->rounds,
+                  "passes over every robot's versions; 0 = until Ctrl-C (1)");
+  cmd->add_option("--skip", f->skip, "leave out files whose name contains this (layout)");
+  cmd->add_option("--domain", f->domain, "DDS domain id")->check(CLI::Range(0, 232));
+  cmd->add_option("--config", f->config, "text-format options (limits for reading maps)");
+  cmd->add_option("--hold", f->hold_s, "seconds to stay after the last map (2)");
+  return [f] { return RunReplay(*f); };
+}
+
+}  // namespace
+
+MAPALIGN_REGISTER_SUBCOMMAND(replay, "robots taking turns publishing the maps of a directory",
+                             SetupReplay);
+
+}  // namespace mapalign::cli
