@@ -16,6 +16,7 @@ PACKAGES=(
   libprotobuf-dev protobuf-compiler
   libgtest-dev libcli11-dev libyaml-cpp-dev libpugixml-dev
   python3-numpy python3-opencv
+  libfastrtps-dev libfastcdr-dev
 )
 
 if [[ "${SKIP_APT:-0}" != 1 ]]; then

@@ -19,7 +19,8 @@ function(mapalign_add_test name)
 endfunction()
 
 add_subdirectory(support)
-foreach(dir core configs formats interpreter hypothesizer scorer coordinator fleet cli pipeline)
+foreach(dir core configs formats interpreter hypothesizer scorer coordinator fleet cli pipeline
+            interop)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

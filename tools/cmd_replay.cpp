@@ -17,7 +17,7 @@ namespace mapalign::cli {
 namespace {
 
 struct ReplayFlags {
-  std::string dir, config, skip = "layout";
+  std::string dir, config, skip = "layout", prefix = "robot";
   int robots = 3, domain = 0, steps = 5, rounds = 1;
   double period_s = 2, hold_s = 2;
   bool grow = false, ros = false;
@@ -93,46 +93,57 @@ int RunReplay(const ReplayFlags& f) {
   if (ec) throw Error(Error::Kind::kInput, f.dir + ": cannot list the directory");
   std::sort(files.begin(), files.end());
   if (files.empty()) throw Error(Error::Kind::kInput, f.dir + ": no map files");
-  const int robots = std::min<int>(f.robots, static_cast<int>(files.size()));
+  const int robots = f.robots;
+  const int file_count = static_cast<int>(files.size());
 
-  // Robot k (robot1..robotN) gets files k-1, k-1+N, ...; each file is one or `steps` versions.
+  // Each file is one version, or `steps` growing ones; robots with the same file share them.
   struct Version {
-    std::string robot, file;
+    std::string file;
     MapImage image;
     std::optional<MapFrame> frame;
+    int step = 1;  // of `steps` (1 of 1 without --grow)
   };
-  std::vector<std::vector<Version>> per_robot(robots);
+  std::vector<std::vector<Version>> per_file(files.size());
   for (size_t i = 0; i < files.size(); ++i) {
-    const int k = static_cast<int>(i % robots);
     LoadedMap map = LoadMapFile(files[i], options);
-    const std::string robot = "robot" + std::to_string(k + 1);
     if (!f.grow) {
-      per_robot[k].push_back({robot, files[i], std::move(map.image), map.frame});
+      per_file[i].push_back({files[i], std::move(map.image), map.frame, 1});
       continue;
     }
     const std::vector<int> order = ExplorationOrder(map.image);
     for (int s = 1; s <= f.steps; ++s) {
-      per_robot[k].push_back(
-          {robot, files[i], Revealed(map.image, order, double(s) / f.steps), map.frame});
+      per_file[i].push_back(
+          {files[i], Revealed(map.image, order, double(s) / f.steps), map.frame, s});
     }
   }
+  // Robot k (PREFIX1..PREFIXN) gets files k, k+N, ... (or, with more robots than files,
+  // file k mod the file count); its versions are those of its files in turn.
+  std::vector<std::vector<const Version*>> per_robot(robots);
+  for (int k = 0; k < robots; ++k) {
+    for (int i = k < file_count ? k : k % file_count; i < file_count; i += robots) {
+      for (const Version& v : per_file[i]) per_robot[k].push_back(&v);
+      if (robots > file_count) break;
+    }
+  }
+  auto robot_name = [&](int k) { return f.prefix + std::to_string(k + 1); };
 
   wire::Participant participant(f.domain);
   RobotPublisher publisher(participant, f.ros);
-  for (const auto& versions : per_robot) publisher.WaitForReader(versions[0].robot, 3000);
+  for (int k = 0; k < robots; ++k) publisher.WaitForReader(robot_name(k), 3000);
   std::vector<size_t> next(robots, 0);
   size_t longest = 0;
   for (const auto& v : per_robot) longest = std::max(longest, v.size());
   const size_t turns = f.rounds > 0 ? longest * robots * f.rounds : SIZE_MAX;
   for (size_t turn = 0; turn < turns && !wire::StopRequested(); ++turn) {
     const int k = static_cast<int>(turn % robots);
-    const Version& v = per_robot[k][next[k] % per_robot[k].size()];
+    const Version& v = *per_robot[k][next[k] % per_robot[k].size()];
     ++next[k];
-    const size_t bytes = publisher.Publish(v.robot, v.image, v.frame, RosNow());
+    const std::string robot = robot_name(k);
+    const size_t bytes = publisher.Publish(robot, v.image, v.frame, RosNow());
     std::printf(
-        "{\"turn\":%zu,\"robot\":\"%s\",\"map\":\"%s\",\"version\":\"%016llx\",\"bytes\":%zu,"
-        "\"t_ms\":%.1f}\n",
-        turn, v.robot.c_str(), v.file.c_str(),
+        "{\"turn\":%zu,\"robot\":\"%s\",\"map\":\"%s\",\"step\":%d,\"steps\":%d,"
+        "\"version\":\"%016llx\",\"bytes\":%zu,\"t_ms\":%.1f}\n",
+        turn, robot.c_str(), v.file.c_str(), v.step, f.grow ? f.steps : 1,
         static_cast<unsigned long long>(wire::ContentVersion(v.image)), bytes, wire::NowMs());
     std::fflush(stdout);
     // Robots take turns: one publishes every period / robots seconds.
@@ -156,6 +167,7 @@ Runner SetupReplay(CLI::App* cmd) {
   cmd->add_option("--rounds", f->rounds,
                   "passes over every robot's versions; 0 = until Ctrl-C (1)");
   cmd->add_option("--skip", f->skip, "leave out files whose name contains this (layout)");
+  cmd->add_option("--prefix", f->prefix, "robot ids are PREFIX1, PREFIX2, ... (robot)");
   cmd->add_option("--domain", f->domain, "DDS domain id")->check(CLI::Range(0, 232));
   cmd->add_option("--config", f->config, "text-format options (limits for reading maps)");
   cmd->add_option("--hold", f->hold_s, "seconds to stay after the last map (2)");

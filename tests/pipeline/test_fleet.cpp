@@ -3,11 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
 
 #include "cluster.h"
+#include "evaluation.h"
 #include "floor_plan.h"
 #include "mapalign/formats.h"
 
@@ -167,6 +169,68 @@ TEST(Fleet, PairwiseWithoutReferencePlacesRobotsInOneConsistentFrame) {
     ASSERT_EQ(s.status, "ok") << s.line << "\n" << c.Log("fleet");
     EXPECT_LT(CornerError(s.matrix, FromSimilarity(RobotView(k, all).similarity), plan_to_1), 6.0)
         << s.line;
+  }
+}
+
+// The real maps: three F5 sensor maps as robots (two on the project's topic, one the ROS 2
+// way), each revealed in two versions as exploring would, the robots' versions interleaved in
+// time, F5's floor plan as the reference: every robot ends with one placement, for its last
+// version, right by the strict criterion of evaluate.py.
+TEST(Fleet, HalmstadSensorMapsAsRobotsArePlacedRightInTheFloorPlan) {
+  const std::string data = MAPALIGN_HALMSTAD_DIR;
+  if (!std::filesystem::exists(data + "/gt.json")) GTEST_SKIP() << data << " has no gt.json";
+  const cli::GroundTruth gt = cli::LoadGroundTruth(data + "/gt.json");
+  Cluster c(53, "fleet_halmstad");
+  namespace fs = std::filesystem;
+  // Robots own1, own2 (F5_03, F5_04) and ros1 (F5_06).
+  const std::map<std::string, std::string> map_of{
+      {"own1", "F5_03"}, {"own2", "F5_04"}, {"ros1", "F5_06"}};
+  fs::create_directories(c.dir() + "/own");
+  fs::create_directories(c.dir() + "/ros");
+  for (const auto& [robot, name] : map_of) {
+    fs::copy_file(gt.MapPath(name), c.dir() + "/" + robot.substr(0, 3) + "/" + name + ".png");
+  }
+  c.StartPipeline(2);
+  c.Start("mapalign-fleet", {"--reference", gt.MapPath("F5_layout"), "--min-interval", "0"},
+          "fleet");
+  const std::vector<std::string> common{
+      "--grow", "--steps", "2", "--period", "1", "--domain", std::to_string(c.domain())};
+  auto replay = [&](const std::string& sub, const std::string& prefix, bool ros) {
+    std::vector<std::string> args{"replay", c.dir() + "/" + sub, "--robots",
+                                  "2",      "--prefix",          prefix};
+    args.insert(args.end(), common.begin(), common.end());
+    if (ros) args.push_back("--ros");
+    return c.StartCli(args, "replay_" + sub);
+  };
+  const pid_t own = replay("own", "own", false), ros = replay("ros", "ros", true);
+  const Finished own_done = c.Wait(own, 60), ros_done = c.Wait(ros, 60);
+  ASSERT_EQ(own_done.exit_code, 0) << own_done.err;
+  ASSERT_EQ(ros_done.exit_code, 0) << ros_done.err;
+  // The last version each robot published (replay prints one JSON line per map).
+  std::map<std::string, std::string> last_version;
+  for (const std::string& out : {own_done.out, ros_done.out}) {
+    for (const auto& [robot, s] : ParseResults(out)) last_version[robot] = s.version;
+  }
+  ASSERT_EQ(last_version.size(), 3u) << own_done.out << ros_done.out;
+  std::map<std::string, Seen> seen;
+  for (int attempt = 0; attempt < 40; ++attempt) {
+    seen = ParseResults(
+        c.RunCli({"results", "--domain", std::to_string(c.domain()), "--wait", "1"}).out);
+    bool done = seen.size() == 3;
+    for (const auto& [robot, version] : last_version) done = done && seen[robot].version == version;
+    if (done) break;
+  }
+  ASSERT_EQ(seen.size(), 3u) << c.Log("fleet");
+  for (const auto& [robot, version] : last_version) {
+    const Seen& s = seen[robot];
+    EXPECT_EQ(s.version, version) << robot << ": " << s.line << "\n" << c.Log("fleet");
+    ASSERT_EQ(s.status, "ok") << s.line << "\n" << c.Log("fleet");
+    const std::string name = map_of.at(robot);
+    const auto pair = std::find_if(gt.pairs.begin(), gt.pairs.end(), [&](const cli::GtPair& p) {
+      return p.src == name && p.dst == "F5_layout";
+    });
+    ASSERT_NE(pair, gt.pairs.end());
+    EXPECT_TRUE(cli::Judge(*pair, s.matrix).success) << robot << " (" << name << "): " << s.line;
   }
 }
 
