@@ -12,15 +12,6 @@
 #include <fastcdr/Cdr.h>
 #include <fastcdr/FastBuffer.h>
 #include <fastcdr/exceptions/Exception.h>
-
-#include <fastdds/dds/domain/DomainParticipant.hpp>
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
-#include <fastdds/dds/domain/DomainParticipantListener.hpp>
-#include <fastdds/dds/subscriber/DataReader.hpp>
-#include <fastdds/dds/subscriber/SampleInfo.hpp>
-#include <fastdds/dds/subscriber/Subscriber.hpp>
-#include <fastdds/dds/topic/TopicDataType.hpp>
-#include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 
@@ -29,7 +20,14 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/TopicDataType.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
 #include <functional>
 #include <memory>
 #include <string>
@@ -440,9 +438,8 @@ double Now() {
 int Run(const Flags& f) {
   auto* factory = dds::DomainParticipantFactory::get_instance();
   Listener listener;
-  dds::DomainParticipant* participant =
-      factory->create_participant(f.domain, ParticipantQos(f.domain), &listener,
-                                  dds::StatusMask::subscription_matched());
+  dds::DomainParticipant* participant = factory->create_participant(
+      f.domain, ParticipantQos(f.domain), &listener, dds::StatusMask::subscription_matched());
   if (participant == nullptr) {
     std::fprintf(stderr, "fastdds_ros_reader: cannot create the participant\n");
     return 2;
@@ -454,8 +451,8 @@ int Run(const Flags& f) {
   dds::DataReader* grid_reader = nullptr;
   if (subscriber != nullptr && tf_type.register_type(participant) == ReturnCode_t::RETCODE_OK &&
       grid_type.register_type(participant) == ReturnCode_t::RETCODE_OK) {
-    dds::Topic* tf_topic = participant->create_topic("rt/tf_static", tf_type.get_type_name(),
-                                                     dds::TOPIC_QOS_DEFAULT);
+    dds::Topic* tf_topic =
+        participant->create_topic("rt/tf_static", tf_type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
     dds::Topic* grid_topic =
         participant->create_topic(f.grid_topic, grid_type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
     if (tf_topic && grid_topic) {

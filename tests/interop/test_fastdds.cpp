@@ -107,9 +107,8 @@ TEST(FastDds, RosReaderGetsTheFleetsTfStaticAndMergedMap) {
   const std::string reference = WriteRosMap(dir, "plan", plan, kPlanResolution);
 
   c.StartPipeline(1);
-  c.Start("mapalign-fleet", {"--reference", reference, "--min-interval", "0", "--merge-period",
-                             "0.5"},
-          "fleet");
+  c.Start("mapalign-fleet",
+          {"--reference", reference, "--min-interval", "0", "--merge-period", "0.5"}, "fleet");
   // Robot k's pixels are scale_k times the plan's, so resolution 0.05 / scale_k makes both
   // metric frames the same size: the true transforms are rigid.
   std::map<std::string, MetricTransform> truth;
@@ -124,8 +123,8 @@ TEST(FastDds, RosReaderGetsTheFleetsTfStaticAndMergedMap) {
     ASSERT_TRUE(Invert(FromSimilarity(view.similarity), &robot_to_plan));
     truth[robot + "/map"] = ToMetric(robot_to_plan, frame, image.height, plan_frame, plan.height);
     // One robot on the project's topic, one the ROS 2 way: both end up on tf_static.
-    std::vector<std::string> args{"publish", "--robot", robot, yaml, "--domain",
-                                  std::to_string(c.domain())};
+    std::vector<std::string> args{"publish", "--robot",  robot,
+                                  yaml,      "--domain", std::to_string(c.domain())};
     if (k == 2) args.push_back("--ros");
     const Finished p = c.RunCli(args, 30);
     ASSERT_EQ(p.exit_code, 0) << p.err;
@@ -137,17 +136,20 @@ TEST(FastDds, RosReaderGetsTheFleetsTfStaticAndMergedMap) {
       dds_create_reader(cyclone.get(), DDS_BUILTIN_TOPIC_DCPSSUBSCRIPTION, nullptr, nullptr);
   ASSERT_GT(subscriptions, 0);
   const auto started = std::chrono::steady_clock::now();
-  const pid_t reader = c.Start("fastdds_ros_reader",
-                               {"--grid-topic", "rt/map_merged", "--timeout", "60",
-                                "--min-transforms", "2"},
-                               "fastdds");
-  const bool cyclone_sees_fastdds = CycloneSeesSubscription(
-      subscriptions, "rt/tf_static", "tf2_msgs::msg::dds_::TFMessage_", 20);
+  const pid_t reader = c.Start(
+      "fastdds_ros_reader",
+      {"--grid-topic", "rt/map_merged", "--timeout", "60", "--min-transforms", "2"}, "fastdds");
+  const bool cyclone_sees_fastdds =
+      CycloneSeesSubscription(subscriptions, "rt/tf_static", "tf2_msgs::msg::dds_::TFMessage_", 20);
   const Finished r = c.Wait(reader, 75);
   const double took_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   dds_delete(subscriptions);
   std::printf("fastdds_ros_reader took %.1f s:\n%s", took_s, r.out.c_str());
+  for (const auto& [child, t] : truth) {
+    std::printf("truth %s: x %.4f y %.4f yaw %.4f deg\n", child.c_str(), t.x, t.y,
+                t.yaw * 180 / M_PI);
+  }
 
   EXPECT_TRUE(cyclone_sees_fastdds) << "Cyclone never saw the Fast DDS reader's subscription";
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err << "\nfleet:\n" << c.Log("fleet");
