@@ -127,6 +127,8 @@ def main():
                    "--reference", reference]
     for kv in a.fleet_arg:
         launch_args += ["--fleet-arg", kv]
+    if a.bytes:  # the merged map (a few MB every merge period) is not re-alignment traffic
+        launch_args += ["--fleet-arg", "merge-period=100000"]
     launch = subprocess.Popen(launch_args, env=env, stderr=log, stdout=log)
     time.sleep(2)
     results = subprocess.Popen([mapalign, "results", "--follow", "--domain", str(a.domain)],
@@ -229,8 +231,9 @@ def run_load(a, mapalign, env, maps_dir, gt, launch, observer, work):
     for robot, times in placements_by_robot.items():
         times = [start * 1000] + sorted(times) + [(start + a.duration) * 1000]
         gaps.append(max(b - c for c, b in zip(times, times[1:])) / 1000.0)
-    print("robots %d publishing every %.1f s, %d growing versions per map, %.0f s, %d scorers"
-          % (a.robots, a.period, a.steps, a.duration, a.scorers))
+    print("robots %d publishing every %.1f s, %d growing versions per map, %.0f s, %d scorers; "
+          "load average at the end %.2f" % (a.robots, a.period, a.steps, a.duration, a.scorers,
+                                            os.getloadavg()[0]))
     print("versions published %d, placements %d (robots placed: %d of %d)"
           % (len(published), len(latencies), len(placements_by_robot), a.robots))
     print("latency publish -> placement: median %.2f s, p95 %.2f s, max %.2f s"

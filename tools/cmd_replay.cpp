@@ -96,32 +96,31 @@ int RunReplay(const ReplayFlags& f) {
   const int robots = f.robots;
   const int file_count = static_cast<int>(files.size());
 
-  // Each file is one version, or `steps` growing ones; robots with the same file share them.
-  struct Version {
-    std::string file;
+  // Each file is one version, or `steps` growing ones, revealed when published (so that many
+  // steps cost no memory); robots with the same file share it.
+  struct File {
+    std::string path;
     MapImage image;
     std::optional<MapFrame> frame;
-    int step = 1;  // of `steps` (1 of 1 without --grow)
+    std::vector<int> order;  // --grow: ExplorationOrder
   };
-  std::vector<std::vector<Version>> per_file(files.size());
+  std::vector<File> loaded(files.size());
   for (size_t i = 0; i < files.size(); ++i) {
     LoadedMap map = LoadMapFile(files[i], options);
-    if (!f.grow) {
-      per_file[i].push_back({files[i], std::move(map.image), map.frame, 1});
-      continue;
-    }
-    const std::vector<int> order = ExplorationOrder(map.image);
-    for (int s = 1; s <= f.steps; ++s) {
-      per_file[i].push_back(
-          {files[i], Revealed(map.image, order, double(s) / f.steps), map.frame, s});
-    }
+    loaded[i] = {files[i], std::move(map.image), map.frame, {}};
+    if (f.grow) loaded[i].order = ExplorationOrder(loaded[i].image);
   }
+  const int steps = f.grow ? f.steps : 1;
+  struct Version {
+    const File* file;
+    int step;  // 1..steps
+  };
   // Robot k (PREFIX1..PREFIXN) gets files k, k+N, ... (or, with more robots than files,
   // file k mod the file count); its versions are those of its files in turn.
-  std::vector<std::vector<const Version*>> per_robot(robots);
+  std::vector<std::vector<Version>> per_robot(robots);
   for (int k = 0; k < robots; ++k) {
     for (int i = k < file_count ? k : k % file_count; i < file_count; i += robots) {
-      for (const Version& v : per_file[i]) per_robot[k].push_back(&v);
+      for (int step = 1; step <= steps; ++step) per_robot[k].push_back({&loaded[i], step});
       if (robots > file_count) break;
     }
   }
@@ -136,15 +135,17 @@ int RunReplay(const ReplayFlags& f) {
   const size_t turns = f.rounds > 0 ? longest * robots * f.rounds : SIZE_MAX;
   for (size_t turn = 0; turn < turns && !wire::StopRequested(); ++turn) {
     const int k = static_cast<int>(turn % robots);
-    const Version& v = *per_robot[k][next[k] % per_robot[k].size()];
+    const Version& v = per_robot[k][next[k] % per_robot[k].size()];
     ++next[k];
     const std::string robot = robot_name(k);
-    const size_t bytes = publisher.Publish(robot, v.image, v.frame, RosNow());
+    const MapImage image =
+        f.grow ? Revealed(v.file->image, v.file->order, double(v.step) / steps) : v.file->image;
+    const size_t bytes = publisher.Publish(robot, image, v.file->frame, RosNow());
     std::printf(
         "{\"turn\":%zu,\"robot\":\"%s\",\"map\":\"%s\",\"step\":%d,\"steps\":%d,"
         "\"version\":\"%016llx\",\"bytes\":%zu,\"t_ms\":%.1f}\n",
-        turn, robot.c_str(), v.file.c_str(), v.step, f.grow ? f.steps : 1,
-        static_cast<unsigned long long>(wire::ContentVersion(v.image)), bytes, wire::NowMs());
+        turn, robot.c_str(), v.file->path.c_str(), v.step, steps,
+        static_cast<unsigned long long>(wire::ContentVersion(image)), bytes, wire::NowMs());
     std::fflush(stdout);
     // Robots take turns: one publishes every period / robots seconds.
     std::this_thread::sleep_for(

@@ -239,7 +239,9 @@ class FleetNode {
             try {
               std::optional<MapFrame> frame = grid.frame;
               frame->frame_id = robot.robot + "/map";
-              OnMap(robot.robot, GridToImage(grid, topic), frame, stamp, now);
+              MapImage image = GridToImage(grid, topic);
+          const uint64_t version = ContentVersion(image);
+          OnMap(robot.robot, version, std::move(image), frame, stamp, now);
             } catch (const Error& e) {
               Drop(topic, e.what());
             }
@@ -259,15 +261,14 @@ class FleetNode {
       RobotMapIn in;
       std::string why;
       if (!FromWire(s, limits_, &in, &why)) return Drop(kRobotMapsTopic, why);
-      OnMap(in.robot, std::move(in.image), in.frame, in.stamp, now);
+      OnMap(in.robot, in.version, std::move(in.image), in.frame, in.stamp, now);
     });
   }
 
-  void OnMap(const std::string& robot, MapImage image, std::optional<MapFrame> frame, RosTime stamp,
-             double now) {
+  void OnMap(const std::string& robot, uint64_t version, MapImage image,
+             std::optional<MapFrame> frame, RosTime stamp, double now) {
     if (robot.empty() || robot[0] == '@') return Drop(kRobotMapsTopic, "reserved robot id");
     HeldMap& held = robots_[robot];
-    const uint64_t version = ContentVersion(image);
     if (version == held.version) return;  // the same map again
     const double changed =
         held.aligned.pixels.empty() ? 1.0 : fleet::ChangedFraction(held.aligned, image);
@@ -442,8 +443,10 @@ class FleetNode {
     if (frame_name == fleet::kReference) placed.push_back({&frame_map->image, Transform{}});
     try {
       Point shift;
+      // In a floor plan's frame the building is the plan; a common frame of robots may grow.
       const MapImage merged =
-          fleet::MergePlaced(placed, frame_map->image.width, frame_map->image.height, &shift);
+          fleet::MergePlaced(placed, frame_map->image.width, frame_map->image.height, &shift,
+                             frame_name == fleet::kReference ? 0.0 : 1.0);
       MapFrame frame;
       int frame_height = frame_map->image.height;
       if (const std::optional<MapFrame> f = FrameOf(frame_name, &frame_height)) {

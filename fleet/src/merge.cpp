@@ -20,7 +20,7 @@ constexpr uint8_t kFreeFrom = 200;         // at or above: free space
 }  // namespace
 
 MapImage MergePlaced(const std::vector<PlacedMap>& maps, int frame_width, int frame_height,
-                     Point* origin_shift) {
+                     Point* origin_shift, double max_margin) {
   if (frame_width <= 0 || frame_height <= 0) Fail("the frame map is empty");
   // Pixel centers sit at integers, so a raster covers [-0.5, w - 0.5] x [-0.5, h - 0.5]; the
   // merged raster holds every output pixel whose square meets any map's (or the frame's).
@@ -46,6 +46,12 @@ MapImage MergePlaced(const std::vector<PlacedMap>& maps, int frame_width, int fr
       x1 = std::max(x1, p.x), y1 = std::max(y1, p.y);
     }
   }
+  // At most `max_margin` frame sizes beyond the frame on each side: a placement far outside
+  // the building (a wrong one) must not make every merged map huge.
+  x0 = std::max(x0, -0.5 - max_margin * frame_width);
+  y0 = std::max(y0, -0.5 - max_margin * frame_height);
+  x1 = std::min(x1, frame_width - 0.5 + max_margin * frame_width);
+  y1 = std::min(y1, frame_height - 0.5 + max_margin * frame_height);
   // Pixel q is in when its square (q - 0.5, q + 0.5) meets [x0, x1].
   const double qx0 = std::floor(x0 - 0.5) + 1, qy0 = std::floor(y0 - 0.5) + 1;
   const double qx1 = std::ceil(x1 + 0.5), qy1 = std::ceil(y1 + 0.5);  // exclusive
@@ -62,10 +68,22 @@ MapImage MergePlaced(const std::vector<PlacedMap>& maps, int frame_width, int fr
     const MapImage& image = *maps[i].image;
     if (image.width == 0 || image.height == 0) continue;
     const auto& a = from_frame[i].m;
-    for (int y = 0; y < out.height; ++y) {
+    // Only the output pixels under this map's warped rectangle (plus one for rounding).
+    double bx0 = 1e300, by0 = 1e300, bx1 = -1e300, by1 = -1e300;
+    const double w = image.width - 0.5, h = image.height - 0.5;
+    for (const Point c : {Point{-0.5, -0.5}, Point{w, -0.5}, Point{-0.5, h}, Point{w, h}}) {
+      const Point p = maps[i].to_frame.Apply(c);
+      bx0 = std::min(bx0, p.x), by0 = std::min(by0, p.y);
+      bx1 = std::max(bx1, p.x), by1 = std::max(by1, p.y);
+    }
+    const int ys = std::max(0, static_cast<int>(std::floor(by0 - qy0)) - 1);
+    const int ye = std::min(out.height, static_cast<int>(std::ceil(by1 - qy0)) + 2);
+    const int xs = std::max(0, static_cast<int>(std::floor(bx0 - qx0)) - 1);
+    const int xe = std::min(out.width, static_cast<int>(std::ceil(bx1 - qx0)) + 2);
+    for (int y = ys; y < ye; ++y) {
       const double fy = y + qy0;
       uint8_t* row = seen.data() + size_t(y) * out.width;
-      for (int x = 0; x < out.width; ++x) {
+      for (int x = xs; x < xe; ++x) {
         // Inverse mapping, nearest neighbour: the source pixel under this output pixel.
         const double fx = x + qx0;
         const double sx = std::floor(a[0] * fx + a[1] * fy + a[2] + 0.5);

@@ -170,8 +170,10 @@ struct PlacedMap {
   const MapImage* image = nullptr;
   Transform to_frame;  // its px -> frame px
 };
+// `max_margin`: the merged raster reaches at most this many frame widths (heights) beyond the
+// frame's raster on each side (0: the frame's raster itself, e.g. a floor plan's).
 MapImage MergePlaced(const std::vector<PlacedMap>& maps, int frame_width, int frame_height,
-                     Point* origin_shift);
+                     Point* origin_shift, double max_margin = 1e9);
 // The metric frame of the merged raster, given the frame map's own (same resolution and yaw,
 // origin moved to the merged raster's lower-left corner).
 MapFrame MergedFrame(const MapFrame& frame, int frame_height, const Point& origin_shift,
