@@ -8,7 +8,7 @@
 #include <set>
 
 #include "mapalign/hypothesizer.h"
-#include "mapalign/wire/convert.h"
+#include "mapalign/wire/dds_node.h"
 #include "mapalign/wire/node.h"
 
 namespace mapalign::wire {
@@ -31,19 +31,11 @@ int Run(const Args& args) {
   Limits limits;
   limits.max_pixels = node_options.interpreter().max_pixels();
 
-  Participant participant(domain);
-  Topic requests_topic(participant, &mapalign_wire_AlignmentRequest_desc, kRequestsTopic);
-  Topic arrangements_topic(participant, &mapalign_wire_ArrangementSample_desc, kArrangementsTopic);
-  Topic hypotheses_topic(participant, &mapalign_wire_HypothesisBatch_desc, kHypothesesTopic);
-  Topic results_topic(participant, &mapalign_wire_AlignmentResultSample_desc, kResultsTopic);
-  Reader requests(requests_topic);
-  Reader arrangements(arrangements_topic);
-  Reader results(results_topic);
-  Writer hypotheses(hypotheses_topic);
-  WaitSet waitset(participant);
-  waitset.Attach(requests);
-  waitset.Attach(arrangements);
-  waitset.Attach(results);
+  Node node(domain);
+  Reader& requests = node.Subscribe(kRequestsTopic);
+  Reader& arrangements = node.Subscribe(kArrangementsTopic);
+  Reader& results = node.Subscribe(kResultsTopic);
+  Writer& hypotheses = node.Publish(kHypothesesTopic);
 
   ArrangementCache cache(kArrangementCache);
   std::map<std::string, Job> jobs;
@@ -62,49 +54,39 @@ int Run(const Args& args) {
   };
 
   while (!StopRequested()) {
-    waitset.Wait(200);
-    requests.TakeEach<mapalign_wire_AlignmentRequest>(
-        [&](const auto& s, const dds_sample_info_t& info) {
-          if (!info.valid_data) return;
-          Job job;
-          std::string why;
-          if (!FromWire(s, limits, &job.request, &why)) return Drop(kRequestsTopic, why);
-          if (!OptionsFromText(job.request.config, &job.options, &why)) {
-            return Drop(kRequestsTopic, "request '" + job.request.job_id + "': " + why);
-          }
-          const Request& r = job.request;
-          if (done.count(r.job_id) || jobs.count(r.job_id)) return;
-          const uint64_t config = InterpreterConfigVersion(job.options.interpreter());
-          job.src = {r.src_map_id, r.src_version, config};
-          job.dst = {r.dst_map_id, r.dst_version, config};
-          job.deadline_ms = NowMs() + r.timeout_ms;
-          jobs.emplace(r.job_id, std::move(job));
+    node.Wait(200);
+    TakeValid<mapalign_wire_AlignmentRequest, Request>(requests, limits, [&](Request&& r) {
+      Job job;
+      job.request = std::move(r);
+      std::string why;
+      if (!OptionsFromText(job.request.config, &job.options, &why)) {
+        return Drop(kRequestsTopic, "request '" + job.request.job_id + "': " + why);
+      }
+      const Request& q = job.request;
+      if (done.count(q.job_id) || jobs.count(q.job_id)) return;
+      const uint64_t config = InterpreterConfigVersion(job.options.interpreter());
+      job.src = {q.src_map_id, q.src_version, config};
+      job.dst = {q.dst_map_id, q.dst_version, config};
+      job.deadline_ms = NowMs() + q.timeout_ms;
+      const std::string id = q.job_id;
+      jobs.emplace(id, std::move(job));
+    });
+    TakeValid<mapalign_wire_ArrangementSample, ArrangementIn>(
+        arrangements, limits, [&](ArrangementIn&& in) {
+          cache.Add(std::make_shared<const ArrangementIn>(std::move(in)));
         });
-    arrangements.TakeEach<mapalign_wire_ArrangementSample>(
-        [&](const auto& s, const dds_sample_info_t& info) {
-          if (!info.valid_data) return;
-          auto in = std::make_shared<ArrangementIn>();
-          std::string why;
-          if (!FromWire(s, limits, in.get(), &why)) return Drop(kArrangementsTopic, why);
-          cache.Add(std::move(in));
-        });
-    results.TakeEach<mapalign_wire_AlignmentResultSample>(
-        [&](const auto& s, const dds_sample_info_t& info) {
-          if (!info.valid_data) return;
-          Result r;
-          std::string why;
-          if (!FromWire(s, limits, &r, &why)) return Drop(kResultsTopic, why);
-          // The job is over: late joiners need its hypotheses no more.
-          remember_done(r.job_id);
-          jobs.erase(r.job_id);
-          auto it = published.find(r.job_id);
-          if (it == published.end()) return;
-          for (const Batch& b : it->second) {
-            BatchOut key(b);
-            hypotheses.Unregister(key.sample());
-          }
-          published.erase(it);
-        });
+    TakeValid<mapalign_wire_AlignmentResultSample, Result>(results, limits, [&](Result&& r) {
+      // The job is over: late joiners need its hypotheses no more.
+      remember_done(r.job_id);
+      jobs.erase(r.job_id);
+      auto it = published.find(r.job_id);
+      if (it == published.end()) return;
+      for (const Batch& b : it->second) {
+        BatchOut key(b);
+        hypotheses.Unregister(key.sample());
+      }
+      published.erase(it);
+    });
 
     for (auto it = jobs.begin(); it != jobs.end() && !StopRequested();) {
       Job& job = it->second;

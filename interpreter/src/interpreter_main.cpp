@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "mapalign/interpreter.h"
-#include "mapalign/wire/convert.h"
+#include "mapalign/wire/dds_node.h"
 #include "mapalign/wire/node.h"
 
 namespace mapalign::wire {
@@ -35,16 +35,10 @@ int Run(const Args& args) {
   const int threads = args.GetInt("threads", 2);
   if (threads < 1 || threads > 64) throw Error(Error::Kind::kUsage, "--threads must be 1..64");
 
-  Participant participant(domain);
-  Topic maps_topic(participant, &mapalign_wire_MapSample_desc, kMapsTopic);
-  Topic requests_topic(participant, &mapalign_wire_AlignmentRequest_desc, kRequestsTopic);
-  Topic arrangements_topic(participant, &mapalign_wire_ArrangementSample_desc, kArrangementsTopic);
-  Reader maps(maps_topic);
-  Reader requests(requests_topic);
-  Writer arrangements(arrangements_topic);
-  WaitSet waitset(participant);
-  waitset.Attach(maps);
-  waitset.Attach(requests);
+  Node node(domain);
+  Reader& maps = node.Subscribe(kMapsTopic);
+  Reader& requests = node.Subscribe(kRequestsTopic);
+  Writer& arrangements = node.Publish(kArrangementsTopic);
 
   std::map<std::pair<std::string, uint64_t>, std::shared_ptr<const MapImage>> map_cache;
   std::vector<std::future<void>> running;
@@ -55,7 +49,7 @@ int Run(const Args& args) {
   Log("ready on domain " + std::to_string(domain));
 
   while (!StopRequested()) {
-    waitset.Wait(running.empty() ? 200 : 5);  // workers are checked often
+    node.Wait(running.empty() ? 200 : 5);  // workers are checked often
     maps.TakeEach<mapalign_wire_MapSample>([&](const auto& s, const dds_sample_info_t& info) {
       if (!info.valid_data) return;
       MapImage map;
@@ -72,27 +66,23 @@ int Run(const Args& args) {
         map_order.pop_front();
       }
     });
-    requests.TakeEach<mapalign_wire_AlignmentRequest>(
-        [&](const auto& s, const dds_sample_info_t& info) {
-          if (!info.valid_data) return;
-          Request r;
-          proto::AlignOptions options;
-          std::string why;
-          if (!FromWire(s, limits, &r, &why)) return Drop(kRequestsTopic, why);
-          if (!OptionsFromText(r.config, &options, &why)) {
-            return Drop(kRequestsTopic, "request '" + r.job_id + "': " + why);
-          }
-          const uint64_t config = InterpreterConfigVersion(options.interpreter());
-          for (const auto& [id, version] : {std::make_pair(r.src_map_id, r.src_version),
-                                            std::make_pair(r.dst_map_id, r.dst_version)}) {
-            const ArrangementKey key{id, version, config};
-            if (published.count(key)) continue;
-            bool queued = false;
-            for (const Pending& p : pending) queued = queued || p.key == key;
-            if (!queued)
-              pending.push_back({key, options.interpreter(), NowMs() + r.timeout_ms, r.job_id});
-          }
-        });
+    TakeValid<mapalign_wire_AlignmentRequest, Request>(requests, limits, [&](Request&& r) {
+      proto::AlignOptions options;
+      std::string why;
+      if (!OptionsFromText(r.config, &options, &why)) {
+        return Drop(kRequestsTopic, "request '" + r.job_id + "': " + why);
+      }
+      const uint64_t config = InterpreterConfigVersion(options.interpreter());
+      for (const auto& [id, version] : {std::make_pair(r.src_map_id, r.src_version),
+                                        std::make_pair(r.dst_map_id, r.dst_version)}) {
+        const ArrangementKey key{id, version, config};
+        if (published.count(key)) continue;
+        bool queued = false;
+        for (const Pending& p : pending) queued = queued || p.key == key;
+        if (!queued)
+          pending.push_back({key, options.interpreter(), NowMs() + r.timeout_ms, r.job_id});
+      }
+    });
 
     // Interpret what can be, up to `threads` at once (the reader buffers what arrives meanwhile;
     // DDS writers are thread-safe).

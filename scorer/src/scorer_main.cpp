@@ -14,7 +14,7 @@
 #include <tuple>
 
 #include "mapalign/scorer.h"
-#include "mapalign/wire/convert.h"
+#include "mapalign/wire/dds_node.h"
 #include "mapalign/wire/node.h"
 
 namespace mapalign::wire {
@@ -84,18 +84,11 @@ int Run(const Args& args) {
   const int delay_ms = args.GetInt("delay-ms", 0);
   SetProcessName("mapalign-scorer " + me.scorer_id);
 
-  Participant participant(domain);
-  Topic arrangements_topic(participant, &mapalign_wire_ArrangementSample_desc, kArrangementsTopic);
-  Topic work_topic(participant, &mapalign_wire_HypothesisBatch_desc, kWorkTopic);
-  Topic scores_topic(participant, &mapalign_wire_ScoreBatch_desc, kScoresTopic);
-  Topic scorers_topic(participant, &mapalign_wire_ScorerStatus_desc, kScorersTopic);
-  Reader arrangements(arrangements_topic);
-  Reader work(work_topic);
-  Writer scores(scores_topic);
-  Writer status(scorers_topic);
-  WaitSet waitset(participant);
-  waitset.Attach(arrangements);
-  waitset.Attach(work);
+  Node node(domain);
+  Reader& arrangements = node.Subscribe(kArrangementsTopic);
+  Reader& work = node.Subscribe(kWorkTopic);
+  Writer& scores = node.Publish(kScoresTopic);
+  Writer& status = node.Publish(kScorersTopic);
 
   ArrangementCache cache(kArrangementCache);
   std::deque<std::pair<ArrangementKey, ArrangementKey>> context_order;
@@ -110,20 +103,16 @@ int Run(const Args& args) {
 
   double announced_ms = NowMs();
   while (!StopRequested()) {
-    if (queue.empty()) waitset.Wait(200);
+    if (queue.empty()) node.Wait(200);
     // Now and then again: a coordinator that once took this scorer for lost (a lease missed
     // under load) sees it come back; the sample replaces the last one (KEEP_LAST 1).
     if (NowMs() - announced_ms > 2000) {
       status.Write(announce.sample());
       announced_ms = NowMs();
     }
-    arrangements.TakeEach<mapalign_wire_ArrangementSample>(
-        [&](const auto& s, const dds_sample_info_t& info) {
-          if (!info.valid_data) return;
-          auto in = std::make_shared<ArrangementIn>();
-          std::string why;
-          if (!FromWire(s, limits, in.get(), &why)) return Drop(kArrangementsTopic, why);
-          cache.Add(std::move(in));
+    TakeValid<mapalign_wire_ArrangementSample, ArrangementIn>(
+        arrangements, limits, [&](ArrangementIn&& in) {
+          cache.Add(std::make_shared<const ArrangementIn>(std::move(in)));
         });
     work.TakeEach<mapalign_wire_HypothesisBatch>([&](const auto& s, const dds_sample_info_t& info) {
       if (!info.valid_data) {
@@ -253,7 +242,7 @@ int Run(const Args& args) {
       break;
     }
     // Nothing scorable (arrangements not here yet): wait for data instead of spinning.
-    if (!worked) waitset.Wait(20);
+    if (!worked) node.Wait(20);
   }
   Log("stopping");
   return 0;

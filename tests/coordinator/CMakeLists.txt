@@ -3,3 +3,5 @@ mapalign_add_test(coordinator_test SOURCES test_selection.cpp test_scoring_plan.
 # The embedded pipeline on synthetic maps warped by known similarities (runs the interpreter).
 mapalign_add_test(align_synthetic_test SOURCES test_align_synthetic.cpp
                   LIBS mapalign_coordinator mapalign_interpreter)
+# The coordinator's decisions (JobTable) with a fake clock and in-process scorers.
+mapalign_add_test(job_table_test SOURCES test_job_table.cpp LIBS mapalign_coordinator)

@@ -1,6 +1,5 @@
 #include "mapalign/wire/convert.h"
 
-#include <google/protobuf/text_format.h>
 #include <zlib.h>
 
 #include <algorithm>
@@ -115,68 +114,6 @@ uint64_t DroppedCount(const std::string& topic) {
   std::lock_guard<std::mutex> lock(drop_mutex);
   auto it = DropCounts().find(topic);
   return it == DropCounts().end() ? 0 : it->second;
-}
-
-uint64_t ContentVersion(const MapImage& map) {
-  uint64_t h = 1469598103934665603ull;
-  auto mix = [&h](uint8_t b) {
-    h ^= b;
-    h *= 1099511628211ull;
-  };
-  for (int v : {map.width, map.height})
-    for (int i = 0; i < 4; ++i) mix(static_cast<uint8_t>(v >> (8 * i)));
-  for (uint8_t p : map.pixels) mix(p);
-  // Raster maps hash as they always did; a drawing's segments are part of its content.
-  for (const Segment& s : map.drawn_walls) {
-    for (double v : {s.a.x, s.a.y, s.b.x, s.b.y}) {
-      uint64_t bits;
-      std::memcpy(&bits, &v, sizeof bits);
-      for (int i = 0; i < 8; ++i) mix(static_cast<uint8_t>(bits >> (8 * i)));
-    }
-  }
-  return h;
-}
-
-uint64_t InterpreterConfigVersion(const proto::InterpreterOptions& options) {
-  std::string text;
-  google::protobuf::TextFormat::PrintToString(options, &text);
-  uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : text) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return h;
-}
-
-std::string ArrangementKey::ToString() const {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "@%016llx/%016llx", static_cast<unsigned long long>(version),
-                static_cast<unsigned long long>(interpreter_config));
-  return "'" + map_id + "'" + buf;
-}
-
-std::string OptionsToText(const proto::AlignOptions& options) {
-  // proto3 prints no zero scalars; parsing into an EMPTY message restores them as zeros, so
-  // the receiver gets exactly these options (doubles print round-trip exact).
-  std::string text;
-  google::protobuf::TextFormat::PrintToString(options, &text);
-  return text;
-}
-
-bool OptionsFromText(const std::string& text, proto::AlignOptions* out, std::string* why) {
-  proto::AlignOptions parsed;
-  if (!google::protobuf::TextFormat::ParseFromString(text, &parsed)) {
-    *why = "config is not a valid text-format AlignOptions";
-    return false;
-  }
-  try {
-    ValidateOptions(parsed, "request config");
-  } catch (const Error& e) {
-    *why = e.what();
-    return false;
-  }
-  *out = parsed;
-  return true;
 }
 
 // ---- maps

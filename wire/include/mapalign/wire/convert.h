@@ -1,4 +1,5 @@
-// The one conversion layer between the DDS wire types and the plain types of core.h.
+// The one conversion layer between the DDS wire types and the plain types of core.h and
+// messages.h.
 // Outgoing: *Out classes own the storage a sample points into (no copies of big buffers).
 // Incoming: From* functions validate everything (finite numbers, index ranges, sizes within
 // Limits) and return false with a reason; callers drop the sample with Drop().
@@ -17,6 +18,7 @@
 #include "mapalign/options.h"
 #include "mapalign/scorer.h"
 #include "mapalign/wire/dds.h"
+#include "mapalign/wire/messages.h"
 
 namespace mapalign::wire {
 
@@ -35,32 +37,6 @@ struct Limits {
 // Logs a dropped sample (topic, why) and counts it.
 void Drop(const std::string& topic, const std::string& why);
 uint64_t DroppedCount(const std::string& topic);
-
-// A map version: FNV-1a 64 of the size and pixels (same content -> same version).
-uint64_t ContentVersion(const MapImage& map);
-// The interpreter-options part of an arrangement's key: FNV-1a 64 of their text format.
-uint64_t InterpreterConfigVersion(const proto::InterpreterOptions& options);
-
-// What names one arrangement: the map version and the interpreter options it was made with.
-struct ArrangementKey {
-  std::string map_id;
-  uint64_t version = 0;
-  uint64_t interpreter_config = 0;
-  bool operator<(const ArrangementKey& o) const {
-    if (map_id != o.map_id) return map_id < o.map_id;
-    if (version != o.version) return version < o.version;
-    return interpreter_config < o.interpreter_config;
-  }
-  bool operator==(const ArrangementKey& o) const {
-    return map_id == o.map_id && version == o.version && interpreter_config == o.interpreter_config;
-  }
-  std::string ToString() const;
-};
-
-// Text-format options: the complete message (every field printed) and its parsing into an
-// empty message, then ValidateOptions. False with the reason on bad text.
-std::string OptionsToText(const proto::AlignOptions& options);
-bool OptionsFromText(const std::string& text, proto::AlignOptions* out, std::string* why);
 
 // Time in ROS 2's split form.
 struct RosTime {
@@ -106,53 +82,10 @@ class ArrangementOut {
   std::vector<mapalign_wire_FaceWire> faces_;
   mapalign_wire_ArrangementSample s_{};
 };
-// An arrangement as received: either the arrangement or why interpretation failed.
-struct ArrangementIn {
-  ArrangementKey key;
-  std::string error;  // non-empty: interpretation failed
-  Arrangement arrangement;
-  double interpret_ms = 0;
-};
 bool FromWire(const mapalign_wire_ArrangementSample& s, const Limits& limits, ArrangementIn* out,
               std::string* why);
 
-// The arrangements a node has received, the oldest forgotten beyond `capacity` keys (a newer
-// version of a key replaces it in place). Entries are shared so that work in progress keeps
-// its arrangements alive after eviction.
-class ArrangementCache {
- public:
-  explicit ArrangementCache(size_t capacity) : capacity_(capacity) {}
-  void Add(std::shared_ptr<const ArrangementIn> in) {
-    const ArrangementKey key = in->key;
-    if (entries_.count(key) == 0) order_.push_back(key);
-    entries_[key] = std::move(in);
-    if (order_.size() > capacity_) {
-      entries_.erase(order_.front());
-      order_.pop_front();
-    }
-  }
-  std::shared_ptr<const ArrangementIn> Find(const ArrangementKey& key) const {
-    const auto it = entries_.find(key);
-    return it == entries_.end() ? nullptr : it->second;
-  }
-
- private:
-  size_t capacity_;
-  std::map<ArrangementKey, std::shared_ptr<const ArrangementIn>> entries_;
-  std::deque<ArrangementKey> order_;
-};
-
 // ---- requests
-struct Request {
-  std::string job_id;
-  std::string src_map_id;
-  uint64_t src_version = 0;
-  std::string dst_map_id;
-  uint64_t dst_version = 0;
-  std::string config;  // text format; parse with OptionsFromText
-  uint32_t timeout_ms = 0;
-  std::string client;
-};
 class RequestOut {
  public:
   explicit RequestOut(const Request& r);
@@ -168,28 +101,6 @@ bool FromWire(const mapalign_wire_AlignmentRequest& s, const Limits& limits, Req
               std::string* why);
 
 // ---- hypothesis batches (round 0 = generated set; 1, 2 = scoring work; 3 = refinement work)
-inline constexpr uint32_t kRefineRound = 3;
-struct Batch {
-  std::string job_id;
-  uint32_t round = 0;
-  uint32_t batch_index = 0;
-  uint32_t batch_count = 1;
-  std::string scorer_id;
-  uint32_t attempt = 0;
-  std::string src_map_id;
-  uint64_t src_version = 0;
-  std::string dst_map_id;
-  uint64_t dst_version = 0;
-  uint64_t interpreter_config = 0;
-  uint64_t generated = 0;
-  double hypothesize_ms = 0;
-  std::string error;
-  std::vector<Hypothesis> hypotheses;  // src/dst faces sent only in round 0
-  // Round 3 only: each candidate's match score (the start of its refinement, in the order of
-  // `hypotheses`) and the job's options in text format (OptionsToText).
-  std::vector<double> start_scores;
-  std::string options;
-};
 class BatchOut {
  public:
   explicit BatchOut(const Batch& b);
@@ -209,15 +120,6 @@ bool FromWire(const mapalign_wire_HypothesisBatch& s, const Limits& limits, Batc
               std::string* why);
 
 // ---- scores (round 3: refined candidates)
-struct Scores {
-  std::string job_id;
-  uint32_t round = 0;
-  uint32_t batch_index = 0;
-  std::string scorer_id;
-  uint32_t attempt = 0;
-  std::vector<MatchScore> scores;         // rounds 1, 2
-  std::vector<RefinedCandidate> refined;  // round 3
-};
 class ScoresOut {
  public:
   explicit ScoresOut(const Scores& s);
@@ -235,14 +137,6 @@ bool FromWire(const mapalign_wire_ScoreBatch& s, const Limits& limits, Scores* o
               std::string* why);
 
 // ---- results
-struct Result {
-  std::string job_id;
-  std::string status;  // "ok", "no_alignment", "error", "timeout"
-  std::string error;
-  Error::Kind error_kind = Error::Kind::kInternal;
-  AlignmentResult result;
-  uint32_t scorers_used = 0;
-};
 class ResultOut {
  public:
   explicit ResultOut(const Result& r);
@@ -258,13 +152,6 @@ bool FromWire(const mapalign_wire_AlignmentResultSample& s, const Limits& limits
               std::string* why);
 
 // ---- scorers
-struct ScorerInfo {
-  std::string scorer_id;
-  std::string host;
-  int32_t pid = 0;
-  uint32_t capacity = 1;
-  uint32_t threads = 0;
-};
 class ScorerOut {
  public:
   explicit ScorerOut(const ScorerInfo& info);

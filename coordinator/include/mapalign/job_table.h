@@ -1,0 +1,143 @@
+// Everything the coordinator decides, without DDS: the alignment jobs and their rounds, the
+// live scorers and what each holds, and the results. mapalign-coordinator only moves samples
+// in (On*) and out (TakeOutbox); time is passed in, so tests drive it with a fake clock.
+//
+// DDS has no competing consumers, so the table assigns: each round of a job (the rounds of
+// ScoringPlan, exactly as Align runs them, then round 3: the RefinementCandidates, one per
+// batch) is cut into batches, and each batch goes to one live scorer, never more than that
+// scorer's capacity at once. A lost scorer's unfinished batches go to others; every batch
+// counts once (the first score batch with exactly its ids wins), so the scores and refined
+// candidates SelectRefined sees are the same set whatever the number of scorers, their order
+// or their failures, and the result is bit-identical to `mapalign align`.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <map>
+#include <memory>
+#include <set>
+#include <string>
+#include <tuple>
+#include <utility>
+#include <vector>
+
+#include "mapalign/coordinator.h"
+#include "mapalign/wire/messages.h"
+
+namespace mapalign::coordinator {
+
+// Where the table's log lines and rejected inputs go (either may be empty: ignored). The node
+// passes wire::Log and wire::Drop, so its stderr is what it always was.
+struct JobTableHooks {
+  std::function<void(const std::string& line)> log;
+  std::function<void(const std::string& topic, const std::string& why)> drop;
+};
+
+// What the node is to publish, in this order, since the last TakeOutbox.
+struct Outbox {
+  std::vector<wire::Result> results;           // write on mapalign/results
+  std::vector<std::string> results_withdrawn;  // job ids whose results to unregister
+  std::vector<wire::Batch> work_withdrawn;     // keys (no hypotheses) to unregister from work
+  std::vector<wire::Batch> work;               // write on mapalign/work; scorer_id = assignee
+};
+
+class JobTable {
+ public:
+  // Bounds: the arrangements kept, results late joiners can still read, finished job ids
+  // remembered (so a repeated request is ignored), round-0 batches kept that came before
+  // their request and for how long.
+  static constexpr size_t kArrangementCache = 64;
+  static constexpr size_t kResultsKept = 1024;
+  static constexpr size_t kJobsRemembered = 4096;
+  static constexpr size_t kEarlyKept = 256;
+  static constexpr double kEarlyMs = 60000;
+  // A hypothesis scores in microseconds: below this many per batch, messages would dominate.
+  static constexpr size_t kMinScoringBatch = 128;
+
+  explicit JobTable(JobTableHooks hooks = {});
+
+  // A scorer's announcement (first or periodic); a lost one that announces again is back.
+  void OnScorer(const wire::ScorerInfo& info);
+  // Liveliness lost or the scorer left: its unfinished batches go back to the pool.
+  void OnScorerLost(const std::string& scorer_id);
+  // A new job (repeats of a job in flight or finished are ignored). A config that does not
+  // parse gets an error result at once.
+  void OnRequest(const wire::Request& request, double now_ms);
+  void OnArrangement(std::shared_ptr<const wire::ArrangementIn> arrangement);
+  // A round-0 batch from the hypothesizer (kept a while when its request is not here yet).
+  void OnHypotheses(wire::Batch batch, double now_ms);
+  // A scorer's answer to a work batch; a second answer to the same batch is ignored.
+  void OnScores(const wire::Scores& scores);
+  // Advances every job (next round, result, timeout at its deadline), then gives the waiting
+  // batches, oldest job first, to the live scorers with free capacity.
+  void Tick(double now_ms);
+
+  Outbox TakeOutbox() { return std::exchange(out_, Outbox{}); }
+  size_t jobs_in_flight() const { return jobs_.size(); }
+
+ private:
+  struct WorkBatch {
+    std::vector<Hypothesis> hypotheses;
+    std::vector<double> start_scores;  // round 3: each candidate's match score
+    std::string scorer;                // assignee; empty = waiting for a scorer
+    uint32_t attempt = 0;
+    bool done = false;
+  };
+
+  struct Job {
+    uint64_t seq = 0;
+    wire::Request request;
+    proto::AlignOptions options;
+    wire::ArrangementKey src_key, dst_key;
+    std::shared_ptr<const wire::ArrangementIn> src, dst;
+    double start_ms = 0, deadline_ms = 0;
+    // Round 0: the generated set, from the hypothesizer.
+    std::map<uint32_t, wire::Batch> generated_batches;
+    std::vector<Hypothesis> hypotheses;
+    uint64_t generated = 0;
+    double hypothesize_ms = 0;
+    std::unique_ptr<ScoringPlan> plan;
+    // Rounds 1 and 2: scoring; round 3 (kRefineRound): refinement.
+    uint32_t round = 0;
+    std::vector<WorkBatch> batches;
+    size_t batches_done = 0;
+    std::vector<MatchScore> scores;         // rounds 1 and 2
+    std::vector<RefinedCandidate> refined;  // round 3
+    double score_start_ms = 0, select_start_ms = 0;
+    std::set<std::string> scorers_used;
+    std::vector<wire::Batch> work_keys;  // to withdraw from mapalign/work when the job is over
+  };
+
+  struct Scorer {
+    wire::ScorerInfo info;
+    bool alive = true;
+    std::set<std::tuple<std::string, uint32_t, uint32_t>> outstanding;  // job, round, index
+  };
+
+  void Log(const std::string& line) const;
+  void Drop(const std::string& topic, const std::string& why) const;
+  void Adopt(Job& job, wire::Batch b);
+  void StartRound(Job& job, uint32_t round, const std::vector<uint32_t>& indices);
+  bool StartRefinement(Job& job, double now_ms);
+  bool AdvanceJob(Job& job, double now_ms);
+  bool Complete(Job& job, double now_ms);
+  bool Fail(Job& job, const std::string& status, Error::Kind kind, const std::string& error);
+  void Publish(const wire::Result& r);
+  void Finish(uint64_t seq);
+  void Dispatch();
+
+  JobTableHooks hooks_;
+  Outbox out_;
+  wire::ArrangementCache cache_{kArrangementCache};
+  std::map<uint64_t, Job> jobs_;  // by arrival: older jobs are served first
+  std::map<std::string, uint64_t> by_id_;
+  uint64_t next_seq_ = 0;
+  std::map<std::string, Scorer> scorers_by_id_;
+  std::set<std::string> done_;
+  std::deque<std::string> done_order_;
+  std::deque<std::string> result_keys_;
+  std::deque<std::pair<double, wire::Batch>> early_;  // round-0 batches of jobs not requested
+};
+
+}  // namespace mapalign::coordinator

@@ -1,0 +1,63 @@
+// The DDS entities of one pipeline node: its participant, one topic per name (type and QoS
+// from the name: DescriptorOf, QosOf), the readers it takes from, all attached to its one
+// wait set, and the writers it publishes with. Every node main sets itself up through this,
+// so QoS and entity lifetimes are decided in one place.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "mapalign/wire/convert.h"
+#include "mapalign/wire/dds.h"
+
+namespace mapalign::wire {
+
+// The type of a pipeline topic (kMapsTopic ... kPlacementsTopic); throws Error(kInternal) for
+// any other name (ROS 2 topics take their descriptor explicitly).
+const dds_topic_descriptor_t* DescriptorOf(const std::string& topic);
+
+class Node {
+ public:
+  explicit Node(int domain);
+  Node(const Node&) = delete;
+  Node& operator=(const Node&) = delete;
+
+  // A reader on `topic`, attached to the wait set. The reference lives as long as the node.
+  Reader& Subscribe(const std::string& topic);
+  // A writer on `topic`. The reference lives as long as the node.
+  Writer& Publish(const std::string& topic);
+  // Returns after data arrives on a reader or `timeout_ms` passes.
+  void Wait(int64_t timeout_ms) { waitset_.Wait(timeout_ms); }
+  int domain() const { return domain_; }
+  const Participant& participant() const { return participant_; }
+
+ private:
+  const Topic& TopicNamed(const std::string& name);
+
+  int domain_;
+  // Declared parent first: members are destroyed children first.
+  Participant participant_;
+  WaitSet waitset_;
+  std::map<std::string, std::unique_ptr<Topic>> topics_;
+  std::vector<std::unique_ptr<Reader>> readers_;
+  std::vector<std::unique_ptr<Writer>> writers_;
+};
+
+// Takes every sample on `reader`; each valid one that converts (FromWire with `limits`) goes to
+// on(Plain&&), a bad one is dropped with its reason (Drop). Invalid samples (instance state
+// changes) are skipped: a node that needs them takes with Reader::TakeEach.
+template <class Wire, class Plain, class F>
+int TakeValid(Reader& reader, const Limits& limits, F&& on) {
+  return reader.TakeEach<Wire>([&](const Wire& s, const dds_sample_info_t& info) {
+    if (!info.valid_data) return;
+    Plain plain;
+    std::string why;
+    if (!FromWire(s, limits, &plain, &why)) return Drop(reader.topic(), why);
+    on(std::move(plain));
+  });
+}
+
+}  // namespace mapalign::wire

@@ -1,0 +1,146 @@
+// The plain C++ form of the pipeline's messages (no DDS in here): what convert.h turns the
+// wire samples into and back, and what DDS-free stage logic (coordinator::JobTable) takes and
+// returns, so that logic is testable without processes.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "mapalign/core.h"
+#include "mapalign/options.h"
+#include "mapalign/scorer.h"
+
+namespace mapalign::wire {
+
+// A map version: FNV-1a 64 of the size and pixels (same content -> same version).
+uint64_t ContentVersion(const MapImage& map);
+// The interpreter-options part of an arrangement's key: FNV-1a 64 of their text format.
+uint64_t InterpreterConfigVersion(const proto::InterpreterOptions& options);
+
+// What names one arrangement: the map version and the interpreter options it was made with.
+struct ArrangementKey {
+  std::string map_id;
+  uint64_t version = 0;
+  uint64_t interpreter_config = 0;
+  bool operator<(const ArrangementKey& o) const {
+    if (map_id != o.map_id) return map_id < o.map_id;
+    if (version != o.version) return version < o.version;
+    return interpreter_config < o.interpreter_config;
+  }
+  bool operator==(const ArrangementKey& o) const {
+    return map_id == o.map_id && version == o.version && interpreter_config == o.interpreter_config;
+  }
+  std::string ToString() const;
+};
+
+// Text-format options: the complete message (every field printed) and its parsing into an
+// empty message, then ValidateOptions. False with the reason on bad text.
+std::string OptionsToText(const proto::AlignOptions& options);
+bool OptionsFromText(const std::string& text, proto::AlignOptions* out, std::string* why);
+
+// ---- arrangements
+// An arrangement as received: either the arrangement or why interpretation failed.
+struct ArrangementIn {
+  ArrangementKey key;
+  std::string error;  // non-empty: interpretation failed
+  Arrangement arrangement;
+  double interpret_ms = 0;
+};
+
+// The arrangements a node has received, the oldest forgotten beyond `capacity` keys (a newer
+// version of a key replaces it in place). Entries are shared so that work in progress keeps
+// its arrangements alive after eviction.
+class ArrangementCache {
+ public:
+  explicit ArrangementCache(size_t capacity) : capacity_(capacity) {}
+  void Add(std::shared_ptr<const ArrangementIn> in) {
+    const ArrangementKey key = in->key;
+    if (entries_.count(key) == 0) order_.push_back(key);
+    entries_[key] = std::move(in);
+    if (order_.size() > capacity_) {
+      entries_.erase(order_.front());
+      order_.pop_front();
+    }
+  }
+  std::shared_ptr<const ArrangementIn> Find(const ArrangementKey& key) const {
+    const auto it = entries_.find(key);
+    return it == entries_.end() ? nullptr : it->second;
+  }
+
+ private:
+  size_t capacity_;
+  std::map<ArrangementKey, std::shared_ptr<const ArrangementIn>> entries_;
+  std::deque<ArrangementKey> order_;
+};
+
+// ---- requests
+struct Request {
+  std::string job_id;
+  std::string src_map_id;
+  uint64_t src_version = 0;
+  std::string dst_map_id;
+  uint64_t dst_version = 0;
+  std::string config;  // text format; parse with OptionsFromText
+  uint32_t timeout_ms = 0;
+  std::string client;
+};
+
+// ---- hypothesis batches (round 0 = generated set; 1, 2 = scoring work; 3 = refinement work)
+inline constexpr uint32_t kRefineRound = 3;
+struct Batch {
+  std::string job_id;
+  uint32_t round = 0;
+  uint32_t batch_index = 0;
+  uint32_t batch_count = 1;
+  std::string scorer_id;
+  uint32_t attempt = 0;
+  std::string src_map_id;
+  uint64_t src_version = 0;
+  std::string dst_map_id;
+  uint64_t dst_version = 0;
+  uint64_t interpreter_config = 0;
+  uint64_t generated = 0;
+  double hypothesize_ms = 0;
+  std::string error;
+  std::vector<Hypothesis> hypotheses;  // src/dst faces sent only in round 0
+  // Round 3 only: each candidate's match score (the start of its refinement, in the order of
+  // `hypotheses`) and the job's options in text format (OptionsToText).
+  std::vector<double> start_scores;
+  std::string options;
+};
+
+// ---- scores (round 3: refined candidates)
+struct Scores {
+  std::string job_id;
+  uint32_t round = 0;
+  uint32_t batch_index = 0;
+  std::string scorer_id;
+  uint32_t attempt = 0;
+  std::vector<MatchScore> scores;         // rounds 1, 2
+  std::vector<RefinedCandidate> refined;  // round 3
+};
+
+// ---- results
+struct Result {
+  std::string job_id;
+  std::string status;  // "ok", "no_alignment", "error", "timeout"
+  std::string error;
+  Error::Kind error_kind = Error::Kind::kInternal;
+  AlignmentResult result;
+  uint32_t scorers_used = 0;
+};
+
+// ---- scorers
+struct ScorerInfo {
+  std::string scorer_id;
+  std::string host;
+  int32_t pid = 0;
+  uint32_t capacity = 1;
+  uint32_t threads = 0;
+};
+
+}  // namespace mapalign::wire
