@@ -186,8 +186,9 @@ TEST(FastDds, RosReaderGetsTheFleetsTfStaticAndMergedMap) {
   ASSERT_FALSE(grid.empty()) << r.out;
   EXPECT_EQ(Field(grid, "frame_id"), "map") << grid;
   const double width = Number(Field(grid, "width")), height = Number(Field(grid, "height"));
-  EXPECT_GT(width, plan.width) << grid;
-  EXPECT_GT(height, plan.height) << grid;
+  // In a floor plan's frame the merged map is the plan's raster (placements are clipped to it).
+  EXPECT_EQ(width, plan.width) << grid;
+  EXPECT_EQ(height, plan.height) << grid;
   EXPECT_EQ(Number(Field(grid, "cells")), width * height) << grid;
   EXPECT_NEAR(Number(Field(grid, "resolution")), kPlanResolution, 1e-6) << grid;
   EXPECT_GT(Number(Field(grid, "occupied")), 0) << grid;

@@ -291,5 +291,21 @@ TEST(WireConvert, BadOccupancyGridsAreRefusedWithAReason) {
   EXPECT_NE(refused(*out.sample()).find("outside -1..100"), std::string::npos);
 }
 
+TEST(WireConvert, ArrangementCacheKeepsWhatIsUsed) {
+  ArrangementCache cache(2);
+  auto entry = [](const std::string& id) {
+    auto in = std::make_shared<ArrangementIn>();
+    in->key = {id, 1, 2};
+    return in;
+  };
+  cache.Add(entry("reference"));
+  cache.Add(entry("robot@1"));
+  ASSERT_NE(cache.Find({"reference", 1, 2}), nullptr);  // used: now the most recent
+  cache.Add(entry("robot@2"));                           // evicts robot@1, not the reference
+  EXPECT_NE(cache.Find({"reference", 1, 2}), nullptr);
+  EXPECT_EQ(cache.Find({"robot@1", 1, 2}), nullptr);
+  EXPECT_NE(cache.Find({"robot@2", 1, 2}), nullptr);
+}
+
 }  // namespace
 }  // namespace mapalign::wire

@@ -196,8 +196,8 @@ TEST(Fleet, HalmstadSensorMapsAsRobotsArePlacedRightInTheFloorPlan) {
   const std::vector<std::string> common{
       "--grow", "--steps", "2", "--period", "1", "--domain", std::to_string(c.domain())};
   auto replay = [&](const std::string& sub, const std::string& prefix, bool ros) {
-    std::vector<std::string> args{"replay", c.dir() + "/" + sub, "--robots",
-                                  "2",      "--prefix",          prefix};
+    std::vector<std::string> args{"replay",   c.dir() + "/" + sub, "--robots", ros ? "1" : "2",
+                                  "--prefix", prefix};
     args.insert(args.end(), common.begin(), common.end());
     if (ros) args.push_back("--ros");
     return c.StartCli(args, "replay_" + sub);

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <deque>
+#include <list>
 #include <map>
 #include <memory>
 #include <string>
@@ -59,22 +60,40 @@ class ArrangementCache {
   explicit ArrangementCache(size_t capacity) : capacity_(capacity) {}
   void Add(std::shared_ptr<const ArrangementIn> in) {
     const ArrangementKey key = in->key;
-    if (entries_.count(key) == 0) order_.push_back(key);
-    entries_[key] = std::move(in);
-    if (order_.size() > capacity_) {
-      entries_.erase(order_.front());
-      order_.pop_front();
+    auto it = entries_.find(key);
+    if (it != entries_.end()) {
+      it->second.in = std::move(in);
+      Touch(it->second);
+      return;
+    }
+    order_.push_front(key);
+    entries_[key] = {std::move(in), order_.begin()};
+    if (entries_.size() > capacity_) {
+      entries_.erase(order_.back());
+      order_.pop_back();
     }
   }
-  std::shared_ptr<const ArrangementIn> Find(const ArrangementKey& key) const {
+  // Finding an entry makes it the most recently used: what every job needs (a fleet's
+  // reference map) stays while one-off robot versions pass through (the least recently used
+  // go). A first-in-first-out cache evicted the reference after 64 robot versions, and every
+  // job from then on waited for an arrangement that was never sent again.
+  std::shared_ptr<const ArrangementIn> Find(const ArrangementKey& key) {
     const auto it = entries_.find(key);
-    return it == entries_.end() ? nullptr : it->second;
+    if (it == entries_.end()) return nullptr;
+    Touch(it->second);
+    return it->second.in;
   }
 
  private:
+  struct Entry {
+    std::shared_ptr<const ArrangementIn> in;
+    std::list<ArrangementKey>::iterator at;
+  };
+  void Touch(Entry& e) { order_.splice(order_.begin(), order_, e.at); }
+
   size_t capacity_;
-  std::map<ArrangementKey, std::shared_ptr<const ArrangementIn>> entries_;
-  std::deque<ArrangementKey> order_;
+  std::map<ArrangementKey, Entry> entries_;
+  std::list<ArrangementKey> order_;  // most recently used first
 };
 
 // ---- requests
