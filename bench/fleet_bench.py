@@ -138,7 +138,8 @@ def main():
     try:
         if a.bytes:
             return measure_bytes(a, mapalign, env, maps_dir, observer)
-        return run_load(a, mapalign, env, maps_dir, gt, launch, observer, work)
+        result = run_load(a, mapalign, env, maps_dir, gt, launch, observer, work)
+        return result
     finally:
         results.send_signal(signal.SIGINT)
         launch.send_signal(signal.SIGINT)
@@ -173,17 +174,24 @@ def measure_bytes(a, mapalign, env, maps_dir, observer):
     if not wait_for_version(observer, first["robot"], first["version"], 60):
         sys.exit("first version never placed")
     time.sleep(2)  # quiet again
-    before = lo_bytes()
+    # What the idle processes send anyway (discovery, heartbeats), to tell apart.
+    idle_start, t0 = lo_bytes(), time.monotonic()
+    time.sleep(3)
+    idle_rate = (lo_bytes() - idle_start) / (time.monotonic() - t0)
     while len(publisher.lines) < 2:
-        time.sleep(0.05)
+        time.sleep(0.01)
+    before, t1 = lo_bytes(), time.monotonic()
     second = publisher.lines[1][1]
     if not wait_for_version(observer, second["robot"], second["version"], 60):
         sys.exit("second version never placed")
-    after = lo_bytes()
+    after, t2 = lo_bytes(), time.monotonic()
     proc.wait()
-    print("bytes on loopback for one re-alignment (reference cached): %.0f KB "
-          "(the robot's map itself: %.0f KB deflated; target <= 300 KB)"
-          % ((after - before) / 1024.0, second["bytes"] / 1024.0))
+    raw = after - before
+    print("bytes on loopback for one re-alignment (reference cached): %.0f KB in %.2f s, of which "
+          "%.0f KB idle traffic (%.1f KB/s) -> %.0f KB for the re-alignment; the robot's map "
+          "itself: %.0f KB deflated; target <= 300 KB"
+          % (raw / 1024.0, t2 - t1, idle_rate * (t2 - t1) / 1024.0, idle_rate / 1024.0,
+             (raw - idle_rate * (t2 - t1)) / 1024.0, second["bytes"] / 1024.0))
     return 0
 
 
@@ -211,7 +219,7 @@ def run_load(a, mapalign, env, maps_dir, gt, launch, observer, work):
         published.setdefault((line["robot"], line["version"]),
                              (line["t_ms"], os.path.splitext(os.path.basename(line["map"]))[0],
                               line["step"], line["steps"]))
-    latencies, placements_by_robot, wrong, judged, seen = [], {}, [], 0, set()
+    latencies, placements_by_robot, wrong, judged, seen, bands = [], {}, [], 0, set(), {}
     pairs = gt["pairs"]
     for t, p in observer.lines:
         key = (p.get("robot"), p.get("version"))
@@ -225,8 +233,11 @@ def run_load(a, mapalign, env, maps_dir, gt, launch, observer, work):
         # from half revealed on.
         if 2 * step >= steps:
             judged += 1
-            if not success(pairs[name + "->F5_layout"], p["matrix"]):
+            right = success(pairs[name + "->F5_layout"], p["matrix"])
+            if not right:
                 wrong.append((p["robot"], name, step))
+            band = min(4, int(5 * step / steps))  # 50-60 %, ..., 80-100 % revealed
+            bands.setdefault(band, [0, 0])[0 if right else 1] += 1
     gaps = []
     for robot, times in placements_by_robot.items():
         times = [start * 1000] + sorted(times) + [(start + a.duration) * 1000]
@@ -239,17 +250,34 @@ def run_load(a, mapalign, env, maps_dir, gt, launch, observer, work):
     print("latency publish -> placement: median %.2f s, p95 %.2f s, max %.2f s"
           % (percentile(latencies, 50) / 1000, percentile(latencies, 95) / 1000,
              percentile(latencies, 100) / 1000))
-    print("longest time a robot went without a new placement: %.1f s" % (max(gaps) if gaps else -1))
+    print("longest time a robot went without a new ok placement: %.1f s (a map too small to "
+          "align is not placed)" % (max(gaps) if gaps else -1))
+    # Starvation: how long a robot waited between two alignments started for it (the
+    # coordinator logs every job it receives, with the robot in the job id).
+    starts = {}
+    with open(os.path.join(work, "launch.log")) as f:
+        for line in f:
+            if "from mapalign-fleet" not in line:
+                continue
+            hms = line.split()[0].split(":")
+            t = int(hms[0]) * 3600 + int(hms[1]) * 60 + float(hms[2])
+            robot = line.split(":fleet/")[1].split(":", 1)[1].split("@")[0]
+            starts.setdefault(robot, []).append(t)
+    waits = [max(b - a for a, b in zip(ts, ts[1:])) for ts in starts.values() if len(ts) > 1]
+    print("alignments started: %d for %d robots; longest wait between two of one robot: %.1f s"
+          % (sum(len(v) for v in starts.values()), len(starts), max(waits) if waits else -1))
     print("placements wrong by evaluate.py's criterion (maps at least half revealed): %d of %d %s"
           % (len(wrong), judged, wrong[:5]))
+    print("  right/wrong by how much of the map was revealed: " + ", ".join(
+        "%d-%d %%: %d/%d" % (max(50, 20 * b), 20 * b + 20, bands[b][0], bands[b][1])
+        for b in sorted(bands)))
     print("loopback bytes per placement: %.0f KB (all traffic / placements)"
           % (bytes_total / 1024.0 / max(1, len(latencies))))
-    first, last = min(memory, default=0), max(memory, default=0)
-    ref = memory.get(1, memory.get(first, {}))
-    print("resident memory, MB (minute 1 -> minute %d):" % last)
-    for name in sorted(memory.get(last, {})):
-        print("  %-28s %7.1f -> %7.1f" % (name, ref.get(name) or float("nan"),
-                                          memory[last][name] or float("nan")))
+    minutes = sorted(memory)
+    print("resident memory, MB, at the end of minutes %s:" % " ".join(str(m) for m in minutes))
+    for name in sorted(memory.get(minutes[-1], {}) if minutes else {}):
+        print("  %-28s %s" % (name, " ".join("%7.1f" % (memory[m].get(name) or float("nan"))
+                                            for m in minutes)))
     print("work dir (launch log): %s" % work)
     return 0
 

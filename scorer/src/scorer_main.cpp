@@ -20,7 +20,10 @@
 namespace mapalign::wire {
 namespace {
 
-constexpr size_t kArrangementCache = 32;
+// Scorers touch an arrangement only when a batch needs it, so a fleet's reference can wait
+// behind many robot versions that needed no scoring (maps with no faces) before its first use:
+// the cache holds enough of them (an office arrangement is ~0.1-0.3 MB).
+constexpr size_t kArrangementCache = 256;
 // Pairs whose scoring/refinement contexts are kept: jobs submitted together interleave their
 // batches, and rebuilding a context per batch cost the scorers measurable CPU.
 constexpr size_t kContextCache = 64;
