@@ -23,20 +23,6 @@ namespace {
 
 constexpr double kPlanResolution = 0.05;  // m per plan pixel
 
-// Robot k sees the whole office plan warped by its own similarity (plan px -> robot px), as in
-// tests/pipeline/test_fleet.cpp.
-Distortion RobotView(int k) {
-  Distortion d;
-  d.width = 1100;
-  d.height = 1100;
-  const Similarity turn{0.9 + 0.1 * k, 20.0 + 35.0 * k, 0, 0};
-  const Point middle = FromSimilarity(turn).Apply({320, 240});
-  d.similarity = {turn.scale, turn.rotation_deg, 550 - middle.x, 550 - middle.y};
-  d.noise_fraction = 0.001;
-  d.seed = static_cast<unsigned>(11 + k);
-  return d;
-}
-
 // Writes `image` as dir/name.png and a map_server YAML beside it; returns the YAML's path.
 // A metric frame is what makes the fleet publish a transform on tf_static at all.
 std::string WriteRosMap(const std::string& dir, const std::string& name, const MapImage& image,
@@ -114,7 +100,7 @@ TEST(FastDds, RosReaderGetsTheFleetsTfStaticAndMergedMap) {
   std::map<std::string, MetricTransform> truth;
   for (int k = 1; k <= 2; ++k) {
     const std::string robot = "robot" + std::to_string(k);
-    const Distortion view = RobotView(k);
+    const Distortion view = FleetRobotView(k);
     const MapImage image = Distort(plan, view);
     MapFrame frame;
     frame.resolution = kPlanResolution / view.similarity.scale;

@@ -16,22 +16,6 @@
 namespace mapalign::testing {
 namespace {
 
-// Robot k sees the office plan warped by its own similarity (plan px -> robot px), cropped to
-// the part `keep` it has explored.
-Distortion RobotView(int k, const Rect& keep) {
-  Distortion d;
-  d.width = 1100;
-  d.height = 1100;
-  // Turned and scaled about the plan's middle, which lands in the middle of the robot's map.
-  const Similarity turn{0.9 + 0.1 * k, 20.0 + 35.0 * k, 0, 0};
-  const Point middle = FromSimilarity(turn).Apply({320, 240});
-  d.similarity = {turn.scale, turn.rotation_deg, 550 - middle.x, 550 - middle.y};
-  d.noise_fraction = 0.001;
-  d.seed = static_cast<unsigned>(11 + k);
-  d.keep = keep;
-  return d;
-}
-
 std::string WriteView(const std::string& dir, const std::string& name, const Distortion& d) {
   const std::string path = dir + "/" + name + ".png";
   WritePng(Distort(Draw(OfficePlan()), d), path);
@@ -107,7 +91,7 @@ TEST(Fleet, RobotsOnRosAndOwnTopicsEndWithOnePlacementEachForTheirLastVersion) {
   int step = 0;
   for (const auto& [robot, k, keep, ros] : order) {
     const std::string map =
-        WriteView(dir, robot + "_" + std::to_string(step++), RobotView(k, keep));
+        WriteView(dir, robot + "_" + std::to_string(step++), FleetRobotView(k, keep));
     std::vector<std::string> args{"publish", "--robot",  robot,
                                   map,       "--domain", std::to_string(c.domain())};
     if (ros) args.push_back("--ros");
@@ -132,7 +116,8 @@ TEST(Fleet, RobotsOnRosAndOwnTopicsEndWithOnePlacementEachForTheirLastVersion) {
     EXPECT_EQ(s.version, version) << robot << ": " << s.line << "\n" << c.Log("fleet");
     ASSERT_EQ(s.status, "ok") << s.line << "\n" << c.Log("fleet");
     const int k = robot.back() - '0';
-    EXPECT_LT(CornerError(s.matrix, FromSimilarity(RobotView(k, all).similarity), Transform{}), 4.0)
+    EXPECT_LT(CornerError(s.matrix, FromSimilarity(FleetRobotView(k, all).similarity), Transform{}),
+              4.0)
         << s.line;
   }
   EXPECT_NE(c.Log("fleet").find("robot robot3 discovered on rt/robot3/map"), std::string::npos)
@@ -146,7 +131,7 @@ TEST(Fleet, PairwiseWithoutReferencePlacesRobotsInOneConsistentFrame) {
   const Rect all{0, 0, 0, 0};
   for (int k = 1; k <= 3; ++k) {
     const std::string robot = "robot" + std::to_string(k);
-    const std::string map = WriteView(c.dir(), robot, RobotView(k, all));
+    const std::string map = WriteView(c.dir(), robot, FleetRobotView(k, all));
     std::vector<std::string> args{"publish", "--robot",  robot,
                                   map,       "--domain", std::to_string(c.domain())};
     if (k == 2) args.push_back("--ros");
@@ -163,11 +148,12 @@ TEST(Fleet, PairwiseWithoutReferencePlacesRobotsInOneConsistentFrame) {
   ASSERT_EQ(seen.size(), 3u) << c.Log("fleet");
   // The common frame is robot1's map: robot k's placement composes to plan->robot1 after
   // robotk->plan.
-  const Transform plan_to_1 = FromSimilarity(RobotView(1, all).similarity);
+  const Transform plan_to_1 = FromSimilarity(FleetRobotView(1, all).similarity);
   for (int k = 1; k <= 3; ++k) {
     const Seen& s = seen["robot" + std::to_string(k)];
     ASSERT_EQ(s.status, "ok") << s.line << "\n" << c.Log("fleet");
-    EXPECT_LT(CornerError(s.matrix, FromSimilarity(RobotView(k, all).similarity), plan_to_1), 6.0)
+    EXPECT_LT(CornerError(s.matrix, FromSimilarity(FleetRobotView(k, all).similarity), plan_to_1),
+              6.0)
         << s.line;
   }
 }
@@ -196,8 +182,8 @@ TEST(Fleet, HalmstadSensorMapsAsRobotsArePlacedRightInTheFloorPlan) {
   const std::vector<std::string> common{
       "--grow", "--steps", "2", "--period", "1", "--domain", std::to_string(c.domain())};
   auto replay = [&](const std::string& sub, const std::string& prefix, bool ros) {
-    std::vector<std::string> args{"replay",   c.dir() + "/" + sub, "--robots", ros ? "1" : "2",
-                                  "--prefix", prefix};
+    std::vector<std::string> args{"replay",        c.dir() + "/" + sub, "--robots",
+                                  ros ? "1" : "2", "--prefix",          prefix};
     args.insert(args.end(), common.begin(), common.end());
     if (ros) args.push_back("--ros");
     return c.StartCli(args, "replay_" + sub);

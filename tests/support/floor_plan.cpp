@@ -27,13 +27,16 @@ MapImage Draw(const FloorPlan& plan) {
   cv::Mat img(plan.height, plan.width, CV_8UC1, cv::Scalar(127));
   const int t = plan.wall_thickness;
   for (const Rect& r : plan.rooms) {
-    cv::rectangle(img, cv::Point(r.x0 - t, r.y0 - t), cv::Point(r.x1 + t - 1, r.y1 + t - 1), cv::Scalar(0), cv::FILLED);
+    cv::rectangle(img, cv::Point(r.x0 - t, r.y0 - t), cv::Point(r.x1 + t - 1, r.y1 + t - 1),
+                  cv::Scalar(0), cv::FILLED);
   }
   for (const Rect& r : plan.rooms) {
-    cv::rectangle(img, cv::Point(r.x0, r.y0), cv::Point(r.x1 - 1, r.y1 - 1), cv::Scalar(255), cv::FILLED);
+    cv::rectangle(img, cv::Point(r.x0, r.y0), cv::Point(r.x1 - 1, r.y1 - 1), cv::Scalar(255),
+                  cv::FILLED);
   }
   for (const Rect& d : plan.doors) {
-    cv::rectangle(img, cv::Point(d.x0, d.y0), cv::Point(d.x1 - 1, d.y1 - 1), cv::Scalar(255), cv::FILLED);
+    cv::rectangle(img, cv::Point(d.x0, d.y0), cv::Point(d.x1 - 1, d.y1 - 1), cv::Scalar(255),
+                  cv::FILLED);
   }
   return FromMat(img);
 }
@@ -62,9 +65,23 @@ FloorPlan OfficePlan() {
   plan.rooms.push_back({246, 266, 330, 380});
   plan.rooms.push_back({336, 266, 600, 440});
   // Doors into the corridor.
-  plan.doors = {{90, 202, 120, 212},  {250, 202, 280, 212}, {400, 202, 430, 212}, {520, 202, 550, 212},
-                {120, 258, 150, 268}, {270, 258, 300, 268}, {450, 258, 480, 268}};
+  plan.doors = {{90, 202, 120, 212},  {250, 202, 280, 212}, {400, 202, 430, 212},
+                {520, 202, 550, 212}, {120, 258, 150, 268}, {270, 258, 300, 268},
+                {450, 258, 480, 268}};
   return plan;
+}
+
+Distortion FleetRobotView(int k, const Rect& keep) {
+  Distortion d;
+  d.width = 1100;
+  d.height = 1100;
+  const Similarity turn{0.9 + 0.1 * k, 20.0 + 35.0 * k, 0, 0};
+  const Point middle = FromSimilarity(turn).Apply({320, 240});
+  d.similarity = {turn.scale, turn.rotation_deg, 550 - middle.x, 550 - middle.y};
+  d.noise_fraction = 0.001;
+  d.seed = static_cast<unsigned>(11 + k);
+  d.keep = keep;
+  return d;
 }
 
 MapImage Distort(const MapImage& map, const Distortion& d) {
@@ -81,7 +98,8 @@ MapImage Distort(const MapImage& map, const Distortion& d) {
   const int w = d.width > 0 ? d.width : map.width;
   const int h = d.height > 0 ? d.height : map.height;
   cv::Mat out;
-  cv::warpAffine(src, out, m, cv::Size(w, h), cv::INTER_NEAREST, cv::BORDER_CONSTANT, cv::Scalar(127));
+  cv::warpAffine(src, out, m, cv::Size(w, h), cv::INTER_NEAREST, cv::BORDER_CONSTANT,
+                 cv::Scalar(127));
   if (d.noise_fraction > 0) {
     std::mt19937 rng(d.seed);
     std::uniform_real_distribution<double> u(0, 1);

@@ -29,13 +29,18 @@ FloorPlan TwoRoomPlan();
 FloorPlan OfficePlan();
 
 struct Distortion {
-  Similarity similarity;     // source -> output pixels
-  int width = 0;             // output size (0 = same as input)
+  Similarity similarity;  // source -> output pixels
+  int width = 0;          // output size (0 = same as input)
   int height = 0;
   double noise_fraction = 0;  // fraction of pixels flipped to random free/occupied values
   Rect keep{0, 0, 0, 0};      // source part kept (empty = all); the rest becomes unknown
   unsigned seed = 1;
 };
+
+// Robot k of a synthetic fleet: the office plan turned and scaled about its middle by k's own
+// similarity (plan px -> robot px), landing in the middle of a 1100 x 1100 map, with a little
+// noise, cropped to the part `keep` of the plan it has explored (empty: all of it).
+Distortion FleetRobotView(int k, const Rect& keep = {0, 0, 0, 0});
 
 // Warps a map by a similarity (nearest neighbour, unknown fill), adds noise, crops.
 MapImage Distort(const MapImage& map, const Distortion& distortion);
