@@ -137,7 +137,7 @@ class FleetNode {
       TakeResults(now);
       for (const fleet::Job& job : tracker_.ExpireJobs(now)) {
         Log("job " + job.job_id + " timed out: " + job.src + " will be aligned again");
-        jobs_.erase(job_prefix_ + job.job_id);
+        Forget(job_prefix_ + job.job_id);
       }
       for (const fleet::Job& job : tracker_.JobsToStart(now)) Start(job);
       PublishPlacements(now);
@@ -326,6 +326,16 @@ class FleetNode {
     jobs_[r.job_id] = job.job_id;
   }
 
+  // A finished (or abandoned) job's request is unregistered: a long-running fleet would
+  // otherwise keep every request it ever sent, in its writer and in every reader's instances.
+  void Forget(std::string job_id) {
+    Request key;
+    key.job_id = job_id;
+    RequestOut out(key);
+    requests_.Unregister(out.sample());
+    jobs_.erase(job_id);
+  }
+
   void TakeResults(double now) {
     results_.TakeEach<mapalign_wire_AlignmentResultSample>([&](const auto& s, const auto& info) {
       if (!info.valid_data || s.job_id == nullptr) return;
@@ -342,7 +352,7 @@ class FleetNode {
       r.reason = result.status == "ok" || result.status == "no_alignment"
                      ? result.result.reason
                      : result.status + ": " + result.error;
-      jobs_.erase(it);
+      Forget(it->first);
       tracker_.OnResult(r, now);
     });
   }
