@@ -18,11 +18,33 @@ int main(int argc, char** argv) {
     cli::Runner runner = sub.setup(cmd);
     cmd->callback([&chosen, runner] { chosen = runner; });
   }
+  // An unknown command is named as such (CLI11 would only say a subcommand is required).
+  if (argc >= 2 && argv[1][0] != '-') {
+    std::string known;
+    bool found = false;
+    for (const cli::Subcommand& sub : cli::Registered()) {
+      found = found || sub.name == argv[1];
+      known += (known.empty() ? "" : ", ") + sub.name;
+    }
+    if (!found) {
+      std::fprintf(stderr, "mapalign: unknown command '%s' (commands: %s; mapalign --help)\n",
+                   argv[1], known.c_str());
+      return cli::kExitUsage;
+    }
+  }
   try {
     app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e) == 0 ? cli::kExitOk : cli::kExitUsage;
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e) == 0 ? cli::kExitOk : cli::kExitUsage;
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e) == 0 ? cli::kExitOk : cli::kExitUsage;
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? cli::kExitOk : cli::kExitUsage;
+    // Every error line starts with "mapalign: " (usage errors too).
+    std::fprintf(stderr, "mapalign: %s (mapalign %s--help)\n", e.what(),
+                 argc >= 2 && argv[1][0] != '-' ? (std::string(argv[1]) + " ").c_str() : "");
+    return cli::kExitUsage;
   }
   try {
     return chosen ? chosen() : cli::kExitUsage;

@@ -205,6 +205,16 @@ TEST(Usage, MissingArgumentsAndUnknownFlagsExitTwo) {
   EXPECT_EQ(RunMapalign({"--help"}).exit_code, 0);
 }
 
+TEST(Usage, ErrorsAreOneLineStartingWithMapalignAndNameTheProblem) {
+  const CommandResult unknown = RunMapalign({"frobnicate"});
+  EXPECT_EQ(unknown.err.rfind("mapalign: unknown command 'frobnicate'", 0), 0u) << unknown.err;
+  const CommandResult missing = RunMapalign({"align", kLayout});
+  EXPECT_EQ(missing.err.rfind("mapalign: DST is required", 0), 0u) << missing.err;
+  EXPECT_EQ(missing.err.find('\n'), missing.err.size() - 1) << missing.err;
+  const CommandResult flag = RunMapalign({"align", kLayout, kLayout, "--no-such-flag"});
+  EXPECT_EQ(flag.err.rfind("mapalign: ", 0), 0u) << flag.err;
+}
+
 TEST(Usage, UnwritableOutputIsAnInputError) {
   const CommandResult r =
       RunMapalign({"align", kLayout, kLayout, "--json", "/nonexistent_dir/result.json"});
