@@ -31,7 +31,14 @@ double Now() {
 
 }  // namespace
 
-Cluster::Cluster(int domain, const std::string& name) : domain_(domain) {
+namespace {
+int DomainOffset() {
+  const char* offset = std::getenv("MAPALIGN_TEST_DOMAIN_OFFSET");
+  return offset && *offset ? std::atoi(offset) : 0;
+}
+}  // namespace
+
+Cluster::Cluster(int domain, const std::string& name) : domain_(domain + DomainOffset()) {
   const char* tmp = std::getenv("TMPDIR");
   dir_ = std::string(tmp && *tmp ? tmp : "/tmp") + "/mapalign_pipeline_" + name + "_" +
          std::to_string(getpid());

@@ -16,7 +16,9 @@ struct Finished {
 };
 
 // The processes of one test, all on `domain` with the loopback configuration; every process
-// still running is stopped (SIGTERM, then SIGKILL) when the cluster goes.
+// still running is stopped (SIGTERM, then SIGKILL) when the cluster goes. The environment
+// variable MAPALIGN_TEST_DOMAIN_OFFSET (default 0) is added to `domain`, so that two checkouts
+// can run their suites side by side on one machine without hearing each other.
 class Cluster {
  public:
   Cluster(int domain, const std::string& name);

@@ -393,8 +393,8 @@ TEST(Pipeline, LaunchRunsThePipelineAndStopsItAllOnSigterm) {
   Cluster c(48, "launch");
   const auto pair = WritePair(c.dir(), 0);
   const std::string want = Align(c, pair);
-  const pid_t launch =
-      c.Start("mapalign", {"launch", "--domain", "48", "--scorers", "2"}, "launch");
+  const pid_t launch = c.Start(
+      "mapalign", {"launch", "--domain", std::to_string(c.domain()), "--scorers", "2"}, "launch");
   const Finished got = c.RunCli(Submit(c, pair));
   ASSERT_EQ(got.exit_code, 0) << got.err << c.Log("launch");
   EXPECT_EQ(WithoutTimes(got.out), want);
