@@ -15,6 +15,7 @@ PACKAGES=(
   libopencv-dev libpng-dev libeigen3-dev
   libprotobuf-dev protobuf-compiler
   libgtest-dev libcli11-dev libyaml-cpp-dev libpugixml-dev
+  libsqlite3-dev
   python3-numpy python3-opencv
   libfastrtps-dev libfastcdr-dev
 )

@@ -7,8 +7,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <climits>
+#include <cstdlib>
 #include <cstring>
 #include <memory>
 #include <thread>
@@ -22,6 +24,7 @@ namespace {
 
 struct LaunchFlags {
   std::string config;
+  std::string journal;  // the coordinator's; "none": in memory
   int domain = 0;
   int scorers = 2;
   int capacity = 2;
@@ -38,7 +41,13 @@ struct Child {
   pid_t pid = -1;
   double started_ms = 0;
   int restarts = 0;
+  double backoff_ms = 0;     // the wait before the next restart (doubles while it keeps dying)
+  double restart_at_ms = 0;  // > 0: dead, to be restarted then
 };
+
+// A node that ran this long before dying is restarted at once; one that dies sooner waits
+// kFirstBackoffMs, then twice as long each time it dies young again, up to kMaxBackoffMs.
+constexpr double kStableMs = 10000, kFirstBackoffMs = 250, kMaxBackoffMs = 10000;
 
 std::string BinDir() {
   char buf[PATH_MAX] = {0};
@@ -66,9 +75,15 @@ pid_t Spawn(const Child& c) {
   return pid;
 }
 
-int RunLaunch(const LaunchFlags& f) {
+int RunLaunch(LaunchFlags f) {
   using wire::Log;
   wire::SetProcessName("mapalign launch");
+  if (f.journal.empty()) {
+    // A restarted coordinator resumes its jobs from here (README "Recovery").
+    const char* tmp = std::getenv("TMPDIR");
+    f.journal = std::string(tmp && *tmp ? tmp : "/tmp") + "/mapalign-journal-" +
+                std::to_string(getuid()) + "-domain" + std::to_string(f.domain) + ".sqlite";
+  }
   if (!f.config.empty()) (void)LoadConfig(f.config, -1);  // fail now, not in four children
   const std::string bin = BinDir();
   std::vector<Child> children;
@@ -96,7 +111,9 @@ int RunLaunch(const LaunchFlags& f) {
     }
     add("fleet", "mapalign-fleet", args);
   }
-  add("coordinator", "mapalign-coordinator", {});
+  add("coordinator", "mapalign-coordinator",
+      f.journal.empty() ? std::vector<std::string>{}
+                        : std::vector<std::string>{"--journal", f.journal});
   add("interpreter", "mapalign-interpreter", {});
   add("hypothesizer", "mapalign-hypothesizer", {});
   for (int i = 0; i < f.scorers; ++i) {
@@ -128,19 +145,31 @@ int RunLaunch(const LaunchFlags& f) {
                                     : "exited with " + std::to_string(WEXITSTATUS(status));
         c.pid = -1;
         if (wire::StopRequested()) break;
-        // A node that fails at once (bad config, no DDS) would only fail again.
-        if (WIFEXITED(status) && WEXITSTATUS(status) == 2) {
-          Log(c.name + " " + how + " (usage/config error): not restarting");
+        // A node that exits 2 (usage) or 3 (its configuration, its DDS configuration, its
+        // journal: RunNode's codes) would only fail again: restarting it forever hid the error.
+        if (WIFEXITED(status) && (WEXITSTATUS(status) == 2 || WEXITSTATUS(status) == 3)) {
+          Log(c.name + " " + how + " (usage or configuration error, see its log): not restarting");
           continue;
         }
-        ++c.restarts;
-        Log(c.name + " " + how + ": restarting (restart " + std::to_string(c.restarts) + ")");
-        if (wire::NowMs() - c.started_ms < 1000) {
-          std::this_thread::sleep_for(std::chrono::seconds(1));
-        }
-        c.pid = Spawn(c);
-        c.started_ms = wire::NowMs();
+        const double now = wire::NowMs();
+        c.backoff_ms = now - c.started_ms >= kStableMs
+                           ? 0
+                           : std::clamp(2 * c.backoff_ms, kFirstBackoffMs, kMaxBackoffMs);
+        c.restart_at_ms = now + c.backoff_ms;
+        Log(c.name + " (pid " + std::to_string(pid) + ") " + how + ": restarting in " +
+            std::to_string(static_cast<int>(c.backoff_ms)) + " ms");
       }
+    }
+    for (Child& c : children) {
+      if (c.restart_at_ms <= 0 || wire::NowMs() < c.restart_at_ms || wire::StopRequested()) {
+        continue;
+      }
+      c.restart_at_ms = 0;
+      c.pid = Spawn(c);
+      c.started_ms = wire::NowMs();
+      ++c.restarts;
+      Log("restarted " + c.name + " (pid " + std::to_string(c.pid) + ", restart " +
+          std::to_string(c.restarts) + ")");
     }
   }
 
@@ -182,6 +211,9 @@ Runner SetupLaunch(CLI::App* cmd) {
   cmd->add_option("--scorers", f->scorers, "how many scorers to run")->check(CLI::Range(0, 64));
   cmd->add_option("--domain", f->domain, "DDS domain id")->check(CLI::Range(0, 232));
   cmd->add_option("--config", f->config, "text-format options given to every node");
+  cmd->add_option("--journal", f->journal,
+                  "the coordinator's SQLite journal (default: $TMPDIR/mapalign-journal-<uid>-"
+                  "domain<N>.sqlite; \"none\": in memory)");
   cmd->add_option("--reference", f->reference,
                   "also run the fleet: keep every robot's latest map aligned to this map");
   cmd->add_flag("--pairwise", f->pairwise,

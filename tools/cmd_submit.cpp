@@ -10,6 +10,7 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <random>
 #include <sstream>
 #include <thread>
 #include <vector>
@@ -31,12 +32,15 @@ struct SubmitFlags {
   double timeout_s = 120;
 };
 
-std::string JobId() {
+// This client's identity: host, pid and 64 random bits (a pid is reused, a clock repeats).
+// Its job ids are this plus "#k": unique per client, so no other client's job is answered.
+std::string ClientId() {
   char host[128] = {0};
   gethostname(host, sizeof host - 1);
-  const auto now = std::chrono::system_clock::now().time_since_epoch();
-  return std::string(host) + ":" + std::to_string(getpid()) + ":" +
-         std::to_string(std::chrono::duration_cast<std::chrono::microseconds>(now).count());
+  std::random_device device;
+  char random[24];
+  std::snprintf(random, sizeof random, "%08x%08x", device(), device());
+  return std::string(host) + ":" + std::to_string(getpid()) + ":" + random;
 }
 
 // --pairs FILE: a pair per line, "SRC DST" (whitespace-separated; blank and # lines skipped).
@@ -118,23 +122,26 @@ int RunSubmit(const SubmitFlags& f) {
     maps.Write(out.sample());
   }
   const std::string config = OptionsToText(options);
-  const std::string job_base = JobId();
+  const std::string client = "mapalign submit " + ClientId();
+  const std::string job_base = ClientId();
   std::map<std::string, size_t> index_of_job;
   std::vector<std::string> job_ids;
+  std::vector<Request> requests_sent;
   for (size_t i = 0; i < pairs.size(); ++i) {
     Request r;
-    r.job_id = batch ? job_base + "#" + std::to_string(i + 1) : job_base;
+    r.job_id = job_base + "#" + std::to_string(i + 1);
     r.src_map_id = pairs[i].first;
     r.src_version = images.at(pairs[i].first).second;
     r.dst_map_id = pairs[i].second;
     r.dst_version = images.at(pairs[i].second).second;
     r.config = config;
     r.timeout_ms = static_cast<uint32_t>(f.timeout_s * 1000);
-    r.client = "mapalign submit";
+    r.client = client;
     RequestOut req(r);
     requests.Write(req.sample());
     index_of_job[r.job_id] = i;
     job_ids.push_back(r.job_id);
+    requests_sent.push_back(r);
   }
 
   // The coordinator fails the job at its timeout; a little grace lets that answer arrive.
@@ -153,6 +160,13 @@ int RunSubmit(const SubmitFlags& f) {
           auto result = std::make_unique<Result>();
           std::string why;
           if (!FromWire(s, limits, result.get(), &why)) return Drop(kResultsTopic, why);
+          // Only the answer to this client's request (results echo the request's identity).
+          const Request& asked = requests_sent[it->second];
+          if (result->client != client || result->src_map_id != asked.src_map_id ||
+              result->src_version != asked.src_version || result->dst_map_id != asked.dst_map_id ||
+              result->dst_version != asked.dst_version) {
+            return;
+          }
           got[it->second] = std::move(result);
           done_ms[it->second] = elapsed_ms();
           ++received;

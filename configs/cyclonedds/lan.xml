@@ -1,15 +1,16 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- mapalign over a LAN (scorers on other machines). Every process on every host uses this
-     file: export CYCLONEDDS_URI=file:///path/to/lan.xml
-     MAPALIGN_IFACE picks the network interface (default: Cyclone chooses one); discovery uses
-     multicast plus the unicast peer MAPALIGN_PEER (default: localhost), so that networks
-     without multicast work by naming the other host on each side. -->
+     file: export CYCLONEDDS_URI=file:///path/to/lan.xml (README "Scorers on other machines").
+     One environment variable per setting, each optional, read by every mapalign process:
+       MAPALIGN_IFACE=eth0          the network interface (default: Cyclone picks one)
+       MAPALIGN_PEERS=hostA,hostB   unicast discovery peers, for networks without multicast
+     The two are added by the processes themselves (wire/src/dds.cpp), as a configuration
+     fragment after this file: an XML file cannot turn one variable into a list of peers.
+     Discovery uses multicast and, always, this host's loopback (so that processes on the same
+     host find each other when multicast is blocked). -->
 <CycloneDDS xmlns="https://cdds.io/config">
   <Domain Id="any">
     <General>
-      <Interfaces>
-        <NetworkInterface name="${MAPALIGN_IFACE:-}" autodetermine="${MAPALIGN_IFACE_AUTO:-true}"/>
-      </Interfaces>
       <AllowMulticast>spdp</AllowMulticast>
       <MaxMessageSize>65500B</MaxMessageSize>
       <FragmentSize>64000B</FragmentSize>
@@ -17,7 +18,7 @@
     <Discovery>
       <ParticipantIndex>auto</ParticipantIndex>
       <MaxAutoParticipantIndex>60</MaxAutoParticipantIndex>
-      <Peers><Peer address="${MAPALIGN_PEER:-127.0.0.1}"/></Peers>
+      <Peers><Peer address="127.0.0.1"/></Peers>
     </Discovery>
     <Internal>
       <SocketReceiveBufferSize max="8MB"/>

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <map>
 #include <memory>
@@ -198,17 +199,28 @@ std::vector<RefinedCandidate> RefineAll(const Arrangement& src, const Arrangemen
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
   threads = std::min<unsigned>(threads, static_cast<unsigned>(candidates.size()));
   std::atomic<size_t> next{0};
-  auto work = [&] {
-    for (size_t k; (k = next++) < candidates.size();) {
-      const MatchScore& c = candidates[k];
-      out[k] = refinement.Refine(scoring, c.hypothesis_id, r.by_id.at(c.hypothesis_id)->transform,
-                                 c.score);
+  // An exception escaping a std::thread terminates the process: each worker keeps its own,
+  // the first is rethrown once all have joined.
+  std::vector<std::exception_ptr> errors(threads);
+  auto work = [&](unsigned t) {
+    try {
+      for (size_t k; (k = next++) < candidates.size();) {
+        const MatchScore& c = candidates[k];
+        out[k] = refinement.Refine(scoring, c.hypothesis_id, r.by_id.at(c.hypothesis_id)->transform,
+                                   c.score);
+      }
+    } catch (...) {
+      errors[t] = std::current_exception();
+      next = candidates.size();  // the others stop too
     }
   };
   std::vector<std::thread> pool;
-  for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
+  for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work, t);
+  work(0);
   for (std::thread& t : pool) t.join();
+  for (const std::exception_ptr& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
   return out;
 }
 

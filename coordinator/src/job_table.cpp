@@ -14,7 +14,26 @@ using wire::Result;
 using wire::ScorerInfo;
 using wire::Scores;
 
-JobTable::JobTable(JobTableHooks hooks) : hooks_(std::move(hooks)) {}
+JobTable::JobTable(JobTableHooks hooks, Journal* journal, uint64_t incarnation)
+    : hooks_(std::move(hooks)), journal_(journal), incarnation_(incarnation) {
+  if (journal_ == nullptr) {
+    own_journal_ = std::make_unique<MemoryJournal>(kJobsRemembered);
+    journal_ = own_journal_.get();
+  }
+}
+
+void JobTable::Recover(double now_ms) {
+  const std::vector<Result> results = journal_->LatestResults(kResultsKept);
+  for (const Result& r : results) Show(r);
+  const std::vector<JournaledJob> jobs = journal_->InFlight();
+  for (const JournaledJob& j : jobs) {
+    if (by_id_.count(j.request.job_id)) continue;
+    AddJob(j.request, j.start_ms, j.deadline_ms);
+  }
+  Log("recovered from the journal: " + std::to_string(jobs.size()) + " jobs in flight, " +
+      std::to_string(results.size()) + " results republished");
+  (void)now_ms;  // a resumed job past its deadline fails at the next Tick
+}
 
 void JobTable::Log(const std::string& line) const {
   if (hooks_.log) hooks_.log(line);
@@ -57,16 +76,57 @@ void JobTable::OnScorerLost(const std::string& id) {
   Log("scorer " + id + " lost: reassigning " + std::to_string(reassigned) + " batches");
 }
 
+Result JobTable::ResultFor(const Request& request) const {
+  Result r;
+  r.job_id = request.job_id;
+  r.client = request.client;
+  r.src_map_id = request.src_map_id;
+  r.src_version = request.src_version;
+  r.dst_map_id = request.dst_map_id;
+  r.dst_version = request.dst_version;
+  return r;
+}
+
 void JobTable::OnRequest(const Request& request, double now_ms) {
   const Request& r = request;
-  if (done_.count(r.job_id) || by_id_.count(r.job_id)) return;
+  if (const std::optional<std::string> owner = journal_->ClientOf(r.job_id)) {
+    // A repeat (a restarted coordinator reads the requests again: TRANSIENT_LOCAL) is ignored;
+    // another client's job with the same id is refused on that client's own result key, so
+    // the first client's result stays what it is.
+    if (*owner == r.client) return;
+    Result rejected = ResultFor(r);
+    rejected.status = "error";
+    rejected.error_kind = Error::Kind::kUsage;
+    rejected.error = ("job id '" + r.job_id + "' is already used by another client ('" + *owner +
+                      "'): job ids must be unique")
+                         .substr(0, 1000);
+    Drop(wire::kRequestsTopic,
+         "request '" + r.job_id + "' from '" + r.client + "': its id is another client's job");
+    Show(rejected);
+    return;
+  }
+  if (by_id_.count(r.job_id)) return;
+  proto::AlignOptions options;
+  std::string why;
+  if (!wire::OptionsFromText(r.config, &options, &why)) {
+    Drop(wire::kRequestsTopic, "request '" + r.job_id + "': " + why);
+    Result result = ResultFor(r);
+    result.status = "error";
+    result.error_kind = Error::Kind::kConfig;
+    result.error = ("request config: " + why).substr(0, 1000);
+    return Publish(result);
+  }
+  journal_->AddJob({r, now_ms, now_ms + r.timeout_ms});
+  AddJob(r, now_ms, now_ms + r.timeout_ms);
+}
+
+void JobTable::AddJob(const Request& r, double start_ms, double deadline_ms) {
   Job job;
   job.request = r;
   std::string why;
   if (!wire::OptionsFromText(r.config, &job.options, &why)) {
-    Drop(wire::kRequestsTopic, "request '" + r.job_id + "': " + why);
-    Result result;
-    result.job_id = r.job_id;
+    // Journaled with options that parsed then (another version): its result says why.
+    Result result = ResultFor(r);
     result.status = "error";
     result.error_kind = Error::Kind::kConfig;
     result.error = ("request config: " + why).substr(0, 1000);
@@ -75,8 +135,8 @@ void JobTable::OnRequest(const Request& request, double now_ms) {
   const uint64_t config = wire::InterpreterConfigVersion(job.options.interpreter());
   job.src_key = {r.src_map_id, r.src_version, config};
   job.dst_key = {r.dst_map_id, r.dst_version, config};
-  job.start_ms = now_ms;
-  job.deadline_ms = job.start_ms + r.timeout_ms;
+  job.start_ms = start_ms;
+  job.deadline_ms = deadline_ms;
   job.seq = next_seq_++;
   Log("job '" + r.job_id + "' from " + (r.client.empty() ? "?" : r.client) + ": " +
       job.src_key.ToString() + " -> " + job.dst_key.ToString());
@@ -101,9 +161,9 @@ void JobTable::OnHypotheses(Batch b, double now_ms) {
     return Drop(wire::kHypothesesTopic,
                 "batch of job '" + b.job_id + "': round " + std::to_string(b.round) + " is not 0");
   }
-  if (done_.count(b.job_id)) return;  // over
   auto j = by_id_.find(b.job_id);
   if (j == by_id_.end()) {
+    if (journal_->Finished(b.job_id)) return;  // over
     // The hypothesizer can be quicker than the request's way here: keep it for a while.
     early_.emplace_back(now_ms, std::move(b));
     while (!early_.empty() &&
@@ -126,7 +186,18 @@ void JobTable::Adopt(Job& job, Batch b) {
       job.generated_batches.begin()->second.batch_count != b.batch_count) {
     return Drop(wire::kHypothesesTopic, "batch of job '" + b.job_id + "': batch_count changed");
   }
+  if (b.batch_count > kMaxRound0Batches) {
+    job.failed = "hypothesizer sent " + std::to_string(b.batch_count) + " batches (limit " +
+                 std::to_string(kMaxRound0Batches) + ")";
+    return;
+  }
   job.generated_batches[b.batch_index] = std::move(b);
+  size_t total = 0;
+  for (const auto& [index, batch] : job.generated_batches) total += batch.hypotheses.size();
+  if (total > kMaxHypotheses) {
+    job.failed = "more than " + std::to_string(kMaxHypotheses) + " hypotheses generated";
+    job.generated_batches.clear();
+  }
 }
 
 void JobTable::OnScores(const Scores& sc) {
@@ -136,6 +207,30 @@ void JobTable::OnScores(const Scores& sc) {
   if (sc.round != job.round || sc.batch_index >= job.batches.size()) return;
   WorkBatch& b = job.batches[sc.batch_index];
   if (b.done) return;  // finished twice (reassigned): counts once
+  if (!sc.error.empty()) {
+    // Only the assignee's failure of this very assignment counts (a stale one is ignored).
+    if (sc.scorer_id != b.scorer || sc.attempt != b.attempt || sc.incarnation != incarnation_) {
+      return;
+    }
+    auto owner = scorers_by_id_.find(b.scorer);
+    if (owner != scorers_by_id_.end()) {
+      owner->second.outstanding.erase({sc.job_id, sc.round, sc.batch_index});
+    }
+    ++b.failures;
+    b.failed_on.insert(sc.scorer_id);
+    Log("job '" + sc.job_id + "' round " + std::to_string(sc.round) + " batch " +
+        std::to_string(sc.batch_index) + " failed on " + sc.scorer_id + " (failure " +
+        std::to_string(b.failures) + "): " + sc.error);
+    if (b.failures >= kMaxBatchFailures) {
+      job.failed = "round " + std::to_string(sc.round) + " batch " +
+                   std::to_string(sc.batch_index) + " failed on " + std::to_string(b.failures) +
+                   " scorers: " + sc.error;
+      return;
+    }
+    b.scorer.clear();
+    ++b.attempt;
+    return;
+  }
   const bool refine = sc.round == kRefineRound;
   const size_t n = refine ? sc.refined.size() : sc.scores.size();
   bool same = n == b.hypotheses.size();
@@ -210,7 +305,13 @@ bool JobTable::StartRefinement(Job& job, double now_ms) {
 void JobTable::Tick(double now_ms) {
   std::vector<uint64_t> finished;
   for (auto& [seq, job] : jobs_) {
-    if (AdvanceJob(job, now_ms)) finished.push_back(seq);
+    bool over = false;
+    try {
+      over = AdvanceJob(job, now_ms);
+    } catch (const std::exception& e) {  // what other nodes sent made a stage throw
+      over = Fail(job, "error", Error::Kind::kInternal, std::string("coordinator: ") + e.what());
+    }
+    if (over) finished.push_back(seq);
   }
   for (uint64_t seq : finished) Finish(seq);
   Dispatch();
@@ -218,6 +319,7 @@ void JobTable::Tick(double now_ms) {
 
 // True when the job is over (its result published).
 bool JobTable::AdvanceJob(Job& job, double now) {
+  if (!job.failed.empty()) return Fail(job, "error", Error::Kind::kInput, job.failed);
   if (!job.src) job.src = cache_.Find(job.src_key);
   if (!job.dst) job.dst = cache_.Find(job.dst_key);
   for (const auto* a : {&job.src, &job.dst}) {
@@ -234,10 +336,18 @@ bool JobTable::AdvanceJob(Job& job, double now) {
       }
       job.generated = b.generated;
       job.hypothesize_ms = b.hypothesize_ms;
+      const size_t src_faces = job.src->arrangement.faces.size();
+      const size_t dst_faces = job.dst->arrangement.faces.size();
       for (const Hypothesis& h : b.hypotheses) {
         if (!job.hypotheses.empty() && h.id <= job.hypotheses.back().id) {
           return Fail(job, "error", Error::Kind::kInternal,
                       "hypothesizer sent hypothesis ids out of order");
+        }
+        if (static_cast<size_t>(h.src_face) >= src_faces ||
+            static_cast<size_t>(h.dst_face) >= dst_faces) {
+          return Fail(job, "error", Error::Kind::kInternal,
+                      "hypothesizer sent hypothesis " + std::to_string(h.id) +
+                          " with a face index beyond the arrangements");
         }
         job.hypotheses.push_back(h);
       }
@@ -290,8 +400,7 @@ bool JobTable::AdvanceJob(Job& job, double now) {
 bool JobTable::Complete(Job& job, double now) {
   // Selection's time includes the refinement round, as in `align`.
   const double select_start = job.select_start_ms > 0 ? job.select_start_ms : now;
-  Result r;
-  r.job_id = job.request.job_id;
+  Result r = ResultFor(job.request);
   try {
     r.result = SelectRefined(job.src->arrangement, job.dst->arrangement, job.hypotheses, job.scores,
                              job.refined, job.options);
@@ -318,8 +427,7 @@ bool JobTable::Complete(Job& job, double now) {
 
 bool JobTable::Fail(Job& job, const std::string& status, Error::Kind kind,
                     const std::string& error) {
-  Result r;
-  r.job_id = job.request.job_id;
+  Result r = ResultFor(job.request);
   r.status = status;
   r.error_kind = kind;
   r.error = error.substr(0, 1000);
@@ -329,15 +437,20 @@ bool JobTable::Fail(Job& job, const std::string& status, Error::Kind kind,
   return true;
 }
 
+// A result is journaled before it goes out, and only once: a published result is final (a
+// restarted coordinator republishes it and never computes another for its job).
 void JobTable::Publish(const Result& r) {
-  out_.results.push_back(r);
-  done_.insert(r.job_id);
-  done_order_.push_back(r.job_id);
-  if (done_order_.size() > kJobsRemembered) {
-    done_.erase(done_order_.front());
-    done_order_.pop_front();
+  if (journal_->Finished(r.job_id)) {
+    Log("job '" + r.job_id + "' already has its result: the " + r.status + " is not published");
+    return;
   }
-  result_keys_.push_back(r.job_id);
+  journal_->AddResult(r);
+  Show(r);
+}
+
+void JobTable::Show(const Result& r) {
+  out_.results.push_back(r);
+  result_keys_.emplace_back(r.job_id, r.client);
   if (result_keys_.size() > kResultsKept) {
     out_.results_withdrawn.push_back(result_keys_.front());
     result_keys_.pop_front();
@@ -364,14 +477,20 @@ void JobTable::Dispatch() {
     for (uint32_t index = 0; index < job.batches.size(); ++index) {
       WorkBatch& b = job.batches[index];
       if (b.done || !b.scorer.empty()) continue;
+      // A scorer that failed on the batch gets it again only when no other can take it.
       Scorer* best = nullptr;
       long best_free = 0;
+      bool best_failed = true;
       for (auto& [id, s] : scorers_by_id_) {
         const long free =
             static_cast<long>(s.info.capacity) - static_cast<long>(s.outstanding.size());
-        if (s.alive && free > best_free) {
+        const bool failed = b.failed_on.count(id) > 0;
+        if (s.alive && free > 0 &&
+            (best == nullptr || (best_failed && !failed) ||
+             (failed == best_failed && free > best_free))) {
           best = &s;
           best_free = free;
+          best_failed = failed;
         }
       }
       if (best == nullptr) return;  // everyone is busy
@@ -384,6 +503,7 @@ void JobTable::Dispatch() {
       w.batch_count = static_cast<uint32_t>(job.batches.size());
       w.scorer_id = b.scorer;
       w.attempt = b.attempt;
+      w.incarnation = incarnation_;
       w.src_map_id = job.src_key.map_id;
       w.src_version = job.src_key.version;
       w.dst_map_id = job.dst_key.map_id;

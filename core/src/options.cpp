@@ -70,6 +70,8 @@ proto::AlignOptions DefaultOptions() {
   fo->set_svg_max_depth(64);
   fo->set_svg_max_segments(1000000);
   fo->set_svg_y_up(false);
+
+  o.mutable_coordinator()->set_journal("");  // in memory
   return o;
 }
 
@@ -166,8 +168,12 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
   Require(se.dbscan_min_samples() >= 1, where, "selection.dbscan_min_samples", "must be >= 1");
 
   const auto& re = o.refinement();
-  Require(re.candidates() >= 1, where, "refinement.candidates", "must be >= 1");
-  Require(re.gate_px() > 0, where, "refinement.gate_px", "must be > 0");
+  // Upper bounds too: a request's options are network input, and a scorer runs them.
+  Require(re.candidates() >= 1 && re.candidates() <= 1000, where, "refinement.candidates",
+          "must be in [1, 1000]");
+  Require(re.gate_px() > 0 && re.gate_px() <= 10000, where, "refinement.gate_px",
+          "must be in (0, 10000]");
+  Require(re.iterations() <= 1000, where, "refinement.iterations", "must be <= 1000");
   Require(re.trim_fraction() > 0 && re.trim_fraction() <= 1, where, "refinement.trim_fraction",
           "must be in (0, 1]");
   Require(re.distinct_px() >= 0, where, "refinement.distinct_px", "must be >= 0");

@@ -240,8 +240,8 @@ class FleetNode {
               std::optional<MapFrame> frame = grid.frame;
               frame->frame_id = robot.robot + "/map";
               MapImage image = GridToImage(grid, topic);
-          const uint64_t version = ContentVersion(image);
-          OnMap(robot.robot, version, std::move(image), frame, stamp, now);
+              const uint64_t version = ContentVersion(image);
+              OnMap(robot.robot, version, std::move(image), frame, stamp, now);
             } catch (const Error& e) {
               Drop(topic, e.what());
             }
@@ -320,7 +320,7 @@ class FleetNode {
     r.dst_version = job.dst_version;
     r.config = config_;
     r.timeout_ms = static_cast<uint32_t>(1000 * job_timeout_s_);
-    r.client = "mapalign-fleet";
+    r.client = "mapalign-fleet " + job_prefix_;  // unique per fleet process
     RequestOut out(r);
     requests_.Write(out.sample());
     jobs_[r.job_id] = job.job_id;

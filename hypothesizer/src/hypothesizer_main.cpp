@@ -17,6 +17,15 @@ namespace {
 constexpr size_t kArrangementCache = 64;
 constexpr size_t kHypothesesPerBatch = 20000;  // ~1.2 MB per sample
 constexpr size_t kJobsRemembered = 4096;       // finished job ids, so a repeat is ignored
+// Every face pair makes 4 hypotheses: arrangements of hostile (or absurd) size are refused
+// before the set is allocated (an office has tens of faces, a large floor hundreds).
+constexpr uint64_t kMaxFacePairs = 4000000;
+
+// What was published for a job, to unregister once its result is out.
+struct Published {
+  std::string client;
+  std::vector<Batch> keys;
+};
 
 struct Job {
   Request request;
@@ -41,7 +50,7 @@ int Run(const Args& args) {
   std::map<std::string, Job> jobs;
   std::set<std::string> done;
   std::deque<std::string> done_order;
-  std::map<std::string, std::vector<Batch>> published;  // keys to unregister once finished
+  std::map<std::string, Published> published;  // by job id
   Log("ready on domain " + std::to_string(domain));
 
   auto remember_done = [&](const std::string& job_id) {
@@ -76,12 +85,16 @@ int Run(const Args& args) {
           cache.Add(std::make_shared<const ArrangementIn>(std::move(in)));
         });
     TakeValid<mapalign_wire_AlignmentResultSample, Result>(results, limits, [&](Result&& r) {
+      // A result for another client reusing the job id (its rejection) ends nothing here.
+      const auto waiting = jobs.find(r.job_id);
+      if (waiting != jobs.end() && waiting->second.request.client != r.client) return;
+      auto it = published.find(r.job_id);
+      if (it != published.end() && it->second.client != r.client) return;
       // The job is over: late joiners need its hypotheses no more.
       remember_done(r.job_id);
       jobs.erase(r.job_id);
-      auto it = published.find(r.job_id);
       if (it == published.end()) return;
-      for (const Batch& b : it->second) {
+      for (const Batch& b : it->second.keys) {
         BatchOut key(b);
         hypotheses.Unregister(key.sample());
       }
@@ -117,7 +130,15 @@ int Run(const Args& args) {
       } else {
         const double start = NowMs();
         HypothesisSet set;
+        const uint64_t pairs =
+            uint64_t{src->arrangement.faces.size()} * dst->arrangement.faces.size();
         try {
+          if (pairs > kMaxFacePairs) {
+            throw Error(Error::Kind::kInput, std::to_string(src->arrangement.faces.size()) + " x " +
+                                                 std::to_string(dst->arrangement.faces.size()) +
+                                                 " faces exceed the limit of " +
+                                                 std::to_string(kMaxFacePairs) + " face pairs");
+          }
           set = Hypothesize(src->arrangement, dst->arrangement, job.options.hypothesizer());
         } catch (const std::exception& e) {
           head.error = std::string("hypothesizing failed: ") + e.what();
@@ -143,7 +164,9 @@ int Run(const Args& args) {
             std::to_string(static_cast<int>(head.hypothesize_ms)) + " ms, " +
             std::to_string(count) + " batches");
       }
-      auto& keys = published[head.job_id];
+      Published& sent = published[head.job_id];
+      sent.client = job.request.client;
+      auto& keys = sent.keys;
       for (const Batch& b : batches) {
         BatchOut out(b);
         hypotheses.Write(out.sample());

@@ -52,19 +52,21 @@ int Run(const Args& args) {
     node.Wait(running.empty() ? 200 : 5);  // workers are checked often
     maps.TakeEach<mapalign_wire_MapSample>([&](const auto& s, const dds_sample_info_t& info) {
       if (!info.valid_data) return;
-      MapImage map;
-      std::string why;
-      if (!FromWire(s, limits, &map, &why)) return Drop(kMapsTopic, why);
-      const auto id = std::make_pair(std::string(s.map_id), s.version);
-      if (map_cache.count(id)) return;
-      Log("map '" + id.first + "' received (" + std::to_string(map.width) + "x" +
-          std::to_string(map.height) + ")");
-      map_cache.emplace(id, std::make_shared<const MapImage>(std::move(map)));
-      map_order.push_back(id);
-      if (map_order.size() > kMapCache) {
-        map_cache.erase(map_order.front());
-        map_order.pop_front();
-      }
+      Guarded(kMapsTopic, [&] {
+        MapImage map;
+        std::string why;
+        if (!FromWire(s, limits, &map, &why)) return Drop(kMapsTopic, why);
+        const auto id = std::make_pair(std::string(s.map_id), s.version);
+        if (map_cache.count(id)) return;
+        Log("map '" + id.first + "' received (" + std::to_string(map.width) + "x" +
+            std::to_string(map.height) + ")");
+        map_cache.emplace(id, std::make_shared<const MapImage>(std::move(map)));
+        map_order.push_back(id);
+        if (map_order.size() > kMapCache) {
+          map_cache.erase(map_order.front());
+          map_order.pop_front();
+        }
+      });
     });
     TakeValid<mapalign_wire_AlignmentRequest, Request>(requests, limits, [&](Request&& r) {
       proto::AlignOptions options;

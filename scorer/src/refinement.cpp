@@ -13,6 +13,7 @@ namespace {
 // at 3x3 cells. Points are stored in ascending index order per cell.
 class PointGrid {
  public:
+  static constexpr double kMaxCells = 1 << 22;
   PointGrid(const std::vector<Point>& points, double cell) : points_(points), cell_(cell) {
     double x0 = 0, y0 = 0, x1 = 1, y1 = 1;
     for (const Point& p : points) {
@@ -20,6 +21,12 @@ class PointGrid {
       y1 = std::max(y1, p.y);
     }
     ox_ = x0, oy_ = y0;
+    // Cells larger than the radius asked for find the same nearest point (a query looks at
+    // the 3x3 cells around it): points spread far apart (a hostile arrangement, a tiny
+    // gate_px) get coarser cells instead of a grid allocation that throws.
+    const double cells = ((x1 - x0) / cell_ + 1) * ((y1 - y0) / cell_ + 1);
+    if (!(cells <= kMaxCells))
+      cell_ = std::max(cell_, std::sqrt((x1 - x0 + 1) * (y1 - y0 + 1) / kMaxCells) + 1);
     nx_ = static_cast<int>((x1 - x0) / cell_) + 1;
     ny_ = static_cast<int>((y1 - y0) / cell_) + 1;
     start_.assign(size_t(nx_) * ny_ + 1, 0);
@@ -33,10 +40,13 @@ class PointGrid {
   // Index of the nearest point within `radius` (<= cell size), or -1. Ties go to the lower
   // index so that the result does not depend on the grid's layout.
   int Nearest(Point p, double radius, double* distance2) const {
-    const int cx = static_cast<int>(std::floor((p.x - ox_) / cell_));
-    const int cy = static_cast<int>(std::floor((p.y - oy_) / cell_));
     int best = -1;
     double best_d2 = radius * radius;
+    *distance2 = best_d2;
+    // Far outside the grid (or not finite): no point within the radius, and no int overflow.
+    const double fx = std::floor((p.x - ox_) / cell_), fy = std::floor((p.y - oy_) / cell_);
+    if (!(fx >= -1 && fx <= nx_ && fy >= -1 && fy <= ny_)) return -1;
+    const int cx = static_cast<int>(fx), cy = static_cast<int>(fy);
     for (int y = std::max(0, cy - 1); y <= std::min(ny_ - 1, cy + 1); ++y) {
       for (int x = std::max(0, cx - 1); x <= std::min(nx_ - 1, cx + 1); ++x) {
         const size_t c = size_t(y) * nx_ + x;

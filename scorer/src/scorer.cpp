@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <string>
 #include <thread>
 
@@ -214,12 +215,24 @@ std::vector<MatchScore> ScoreAll(const ScoringContext& context,
     return out;
   }
   // Contiguous chunks; each result depends only on its hypothesis, so the split is invisible.
+  // An exception escaping a std::thread terminates the process: each worker keeps its own and
+  // the first is rethrown here, after every worker has joined.
+  std::vector<std::exception_ptr> errors(workers);
+  auto guarded = [&](size_t w) {
+    try {
+      run(n * w / workers, n * (w + 1) / workers);
+    } catch (...) {
+      errors[w] = std::current_exception();
+    }
+  };
   std::vector<std::thread> pool;
   pool.reserve(workers - 1);
-  for (size_t w = 1; w < workers; ++w)
-    pool.emplace_back(run, n * w / workers, n * (w + 1) / workers);
-  run(0, n / workers);
+  for (size_t w = 1; w < workers; ++w) pool.emplace_back(guarded, w);
+  guarded(0);
   for (auto& th : pool) th.join();
+  for (const std::exception_ptr& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
   return out;
 }
 

@@ -97,7 +97,9 @@ int Run(const Args& args) {
   std::deque<std::pair<ArrangementKey, ArrangementKey>> context_order;
   std::map<std::pair<ArrangementKey, ArrangementKey>, PairContext> contexts;
   std::deque<Batch> queue;
-  std::set<std::tuple<std::string, uint32_t, uint32_t, uint32_t>> seen;  // + attempt
+  // + attempt and the coordinator's incarnation: a restarted coordinator counts attempts from 0
+  // again, and its batches must not pass for ones seen before (they were skipped: jobs hung).
+  std::set<std::tuple<std::string, uint32_t, uint32_t, uint32_t, uint64_t>> seen;
 
   ScorerOut announce(me);
   status.Write(announce.sample());
@@ -134,15 +136,18 @@ int Run(const Args& args) {
         }
         return;
       }
-      Batch b;
-      std::string why;
-      if (!FromWire(s, limits, &b, &why)) return Drop(kWorkTopic, why);
-      if (b.round == 0)
-        return Drop(kWorkTopic, "batch " + std::to_string(b.batch_index) + " of job '" + b.job_id +
-                                    "': round 0 is not work");
-      if (b.scorer_id != me.scorer_id) return;
-      if (!seen.insert({b.job_id, b.round, b.batch_index, b.attempt}).second) return;
-      queue.push_back(std::move(b));
+      Guarded(kWorkTopic, [&] {
+        Batch b;
+        std::string why;
+        if (!FromWire(s, limits, &b, &why)) return Drop(kWorkTopic, why);
+        if (b.round == 0)
+          return Drop(kWorkTopic, "batch " + std::to_string(b.batch_index) + " of job '" +
+                                      b.job_id + "': round 0 is not work");
+        if (b.scorer_id != me.scorer_id) return;
+        if (!seen.insert({b.job_id, b.round, b.batch_index, b.attempt, b.incarnation}).second)
+          return;
+        queue.push_back(std::move(b));
+      });
     });
     if (queue.empty()) continue;
 
@@ -150,6 +155,22 @@ int Run(const Args& args) {
     // spreads it over the threads), or up to `refine_parallel` refinement batches of the same
     // pair at once (a candidate's ICP runs on one thread).
     bool worked = false;
+    // A batch this scorer cannot do (its stage code threw): the coordinator is told why, and
+    // gives it to another scorer or fails the job; the scorer goes on with the next one.
+    auto fail = [&](const Batch& batch, const std::string& why) {
+      Scores out;
+      out.job_id = batch.job_id;
+      out.round = batch.round;
+      out.batch_index = batch.batch_index;
+      out.scorer_id = me.scorer_id;
+      out.attempt = batch.attempt;
+      out.incarnation = batch.incarnation;
+      out.error = why.substr(0, 1000);
+      ScoresOut sample(out);
+      scores.Write(sample.sample());
+      Log("job '" + out.job_id + "' round " + std::to_string(out.round) + " batch " +
+          std::to_string(out.batch_index) + " failed: " + out.error);
+    };
     for (auto it = queue.begin(); it != queue.end(); ++it) {
       const ArrangementKey src{it->src_map_id, it->src_version, it->interpreter_config};
       const ArrangementKey dst{it->dst_map_id, it->dst_version, it->interpreter_config};
@@ -159,7 +180,14 @@ int Run(const Args& args) {
       auto ctx = contexts.find(pair);
       if (ctx == contexts.end()) {
         PairContext pc{a, b, nullptr, {}};
-        pc.context = std::make_unique<ScoringContext>(pc.src->arrangement, pc.dst->arrangement);
+        try {
+          pc.context = std::make_unique<ScoringContext>(pc.src->arrangement, pc.dst->arrangement);
+        } catch (const std::exception& e) {
+          worked = true;
+          fail(*it, std::string("scoring context: ") + e.what());
+          queue.erase(it);
+          break;
+        }
         ctx = contexts.emplace(pair, std::move(pc)).first;
         context_order.push_back(pair);
         if (context_order.size() > kContextCache) {
@@ -179,7 +207,14 @@ int Run(const Args& args) {
         out.batch_index = it->batch_index;
         out.scorer_id = me.scorer_id;
         out.attempt = it->attempt;
-        out.scores = ScoreAll(*pc.context, it->hypotheses, me.threads);
+        out.incarnation = it->incarnation;
+        try {
+          out.scores = ScoreAll(*pc.context, it->hypotheses, me.threads);
+        } catch (const std::exception& e) {
+          fail(*it, std::string("scoring: ") + e.what());
+          queue.erase(it);
+          break;
+        }
         ScoresOut sample(out);
         scores.Write(sample.sample());
         Log("job '" + out.job_id + "' round " + std::to_string(out.round) + " batch " +
@@ -191,10 +226,16 @@ int Run(const Args& args) {
 
       // Refinement: this batch and the next ones of the same pair and options.
       std::string why;
-      const RefinementContext* refiner = RefinerFor(pc, it->options, &why);
+      const RefinementContext* refiner = nullptr;
+      try {
+        refiner = RefinerFor(pc, it->options, &why);
+      } catch (const std::exception& e) {
+        why = std::string("refinement context: ") + e.what();
+      }
       if (refiner == nullptr) {
         Drop(kWorkTopic, "refinement batch " + std::to_string(it->batch_index) + " of job '" +
                              it->job_id + "': " + why);
+        fail(*it, why);
         queue.erase(it);
         break;
       }
@@ -218,10 +259,18 @@ int Run(const Args& args) {
         out.batch_index = batch.batch_index;
         out.scorer_id = me.scorer_id;
         out.attempt = batch.attempt;
-        for (size_t i = 0; i < batch.hypotheses.size(); ++i) {
-          out.refined.push_back(refiner->Refine(*pc.context, batch.hypotheses[i].id,
-                                                batch.hypotheses[i].transform,
-                                                batch.start_scores[i]));
+        out.incarnation = batch.incarnation;
+        // On a pool thread: an exception escaping it would end the process. It is carried
+        // back in the answer instead.
+        try {
+          for (size_t i = 0; i < batch.hypotheses.size(); ++i) {
+            out.refined.push_back(refiner->Refine(*pc.context, batch.hypotheses[i].id,
+                                                  batch.hypotheses[i].transform,
+                                                  batch.start_scores[i]));
+          }
+        } catch (const std::exception& e) {
+          out.refined.clear();
+          out.error = std::string("refinement: ") + e.what();
         }
       };
       std::vector<std::thread> pool;
@@ -233,6 +282,12 @@ int Run(const Args& args) {
       for (const Scores& out : outs) {
         ScoresOut sample(out);
         scores.Write(sample.sample());
+        if (!out.error.empty()) {
+          Log("job '" + out.job_id + "' refinement batch " + std::to_string(out.batch_index) +
+              " failed: " + out.error);
+          finished.insert({out.job_id, out.round, out.batch_index});
+          continue;
+        }
         Log("job '" + out.job_id + "' refinement batch " + std::to_string(out.batch_index) + ": " +
             std::to_string(out.refined.size()) + " refined in " + std::to_string(ms) + " ms (" +
             std::to_string(group.size()) + " at once)");

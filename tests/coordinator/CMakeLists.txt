@@ -5,3 +5,5 @@ mapalign_add_test(align_synthetic_test SOURCES test_align_synthetic.cpp
                   LIBS mapalign_coordinator mapalign_interpreter)
 # The coordinator's decisions (JobTable) with a fake clock and in-process scorers.
 mapalign_add_test(job_table_test SOURCES test_job_table.cpp LIBS mapalign_coordinator)
+# The coordinator's SQLite journal (a file in TMPDIR).
+mapalign_add_test(sqlite_journal_test SOURCES test_sqlite_journal.cpp LIBS mapalign_journal)

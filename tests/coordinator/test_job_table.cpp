@@ -161,17 +161,21 @@ void ExpectSameAsAlign(const Result& got) {
 // A JobTable with its log captured, a fake clock, and the scorers' side: what each scorer
 // holds (checked against its capacity after every tick) and the answers it owes.
 struct Harness {
+  explicit Harness(Journal* journal = nullptr, uint64_t incarnation = 0)
+      : table({[this](const std::string& line) { log.push_back(line); },
+               [this](const std::string& topic, const std::string& why) {
+                 drops.push_back(topic + ": " + why);
+               }},
+              journal, incarnation) {}
   std::vector<std::string> log;
   std::vector<std::string> drops;
-  JobTable table{{[this](const std::string& line) { log.push_back(line); },
-                  [this](const std::string& topic, const std::string& why) {
-                    drops.push_back(topic + ": " + why);
-                  }}};
+  JobTable table;
   double now = 1000;
   std::map<std::string, uint32_t> capacity;  // live scorers
   std::map<std::string, std::vector<Batch>> held;
   std::vector<Result> results;
   std::set<uint32_t> rounds;
+  std::set<uint64_t> incarnations;  // of the work written
   size_t written = 0, withdrawn = 0;
 
   void Join(const std::string& id, uint32_t cap) {
@@ -196,6 +200,7 @@ struct Harness {
     for (const Batch& key : out.work_withdrawn) EXPECT_TRUE(key.hypotheses.empty());
     for (Batch& w : out.work) {
       ++written;
+      incarnations.insert(w.incarnation);
       rounds.insert(w.round);
       ASSERT_EQ(capacity.count(w.scorer_id), 1u) << "assigned to a scorer not alive";
       held[w.scorer_id].push_back(std::move(w));
@@ -442,6 +447,227 @@ TEST(JobTable, ResultIsTheSameWhateverTheOrderOfInputs) {
     ASSERT_EQ(h.results.size(), 1u);
     ExpectSameAsAlign(h.results[0]);
   }
+}
+
+}  // namespace
+}  // namespace mapalign::coordinator
+
+namespace mapalign::coordinator {
+namespace {
+
+Scores Failure(const Batch& work, const std::string& why) {
+  Scores s;
+  s.job_id = work.job_id;
+  s.round = work.round;
+  s.batch_index = work.batch_index;
+  s.scorer_id = work.scorer_id;
+  s.attempt = work.attempt;
+  s.incarnation = work.incarnation;
+  s.error = why;
+  return s;
+}
+
+// A scorer whose stage code throws on a batch says why; the batch goes to another scorer.
+TEST(JobTable, BatchAScorerFailedOnGoesToAnotherScorer) {
+  Harness h(nullptr, 9);
+  h.Join("a", 1);
+  h.Join("b", 1);
+  Feed(h, "job");
+  h.Tick();
+  ASSERT_EQ(h.held["a"].size(), 1u);
+  const Batch bad = std::exchange(h.held["a"], {})[0];
+  EXPECT_EQ(bad.incarnation, 9u);
+  Scores stale = Failure(bad, "old news");
+  stale.attempt = 5;  // not this assignment: ignored
+  h.table.OnScores(stale);
+  h.table.OnScores(Failure(bad, "scoring: boom"));
+  EXPECT_TRUE(h.Logged("round 1 batch " + std::to_string(bad.batch_index) +
+                       " failed on a (failure 1): scoring: boom"));
+  EXPECT_FALSE(h.Logged("old news"));
+  for (const Batch& b : std::exchange(h.held["b"], {})) h.table.OnScores(Answer(b));
+  h.Tick();
+  bool retried_on_b = false;
+  for (const Batch& b : h.held["b"]) {
+    retried_on_b = retried_on_b || (b.batch_index == bad.batch_index && b.attempt == 1);
+  }
+  EXPECT_TRUE(retried_on_b) << "the batch went back to the scorer that failed on it";
+  ExpectSameAsAlign(h.RunToResult());
+}
+
+// ...and a batch that failed on two scorers fails its job with their reason (it was handed on
+// from scorer to scorer, and each one that took it died).
+TEST(JobTable, BatchFailedOnTwoScorersFailsItsJobWithTheReason) {
+  Harness h;
+  h.Join("a", 1);
+  h.Join("b", 1);
+  Feed(h, "job");
+  h.Tick();
+  const Batch bad = std::exchange(h.held["a"], {})[0];
+  h.table.OnScores(Failure(bad, "scoring context: boom"));
+  for (const Batch& b : std::exchange(h.held["b"], {})) h.table.OnScores(Answer(b));
+  h.Tick();
+  Batch again;
+  for (const Batch& b : h.held["b"]) {
+    if (b.batch_index == bad.batch_index) again = b;
+  }
+  ASSERT_EQ(again.attempt, 1u);
+  h.table.OnScores(Failure(again, "scoring context: boom"));
+  h.Tick();
+  ASSERT_EQ(h.results.size(), 1u);
+  const Result& r = h.results[0];
+  EXPECT_EQ(r.status, "error");
+  EXPECT_EQ(r.error_kind, Error::Kind::kInput);
+  EXPECT_EQ(r.error, "round 1 batch " + std::to_string(bad.batch_index) +
+                         " failed on 2 scorers: scoring context: boom");
+  EXPECT_EQ(h.table.jobs_in_flight(), 0u);
+}
+
+TEST(JobTable, HypothesisNamingAFaceBeyondTheArrangementsFailsItsJob) {
+  const World& w = World::Get();
+  Harness h;
+  h.Join("a", 1);
+  h.table.OnArrangement(In(w.src_key, w.src));
+  h.table.OnArrangement(In(w.dst_key, w.dst));
+  h.table.OnRequest(MakeRequest("job"), h.now);
+  std::vector<Batch> round0 = Round0("job", 1);
+  round0[0].hypotheses[3].dst_face = 1 << 30;
+  h.table.OnHypotheses(std::move(round0[0]), h.now);
+  h.Tick();
+  ASSERT_EQ(h.results.size(), 1u);
+  EXPECT_EQ(h.results[0].status, "error");
+  EXPECT_NE(h.results[0].error.find("face index beyond the arrangements"), std::string::npos)
+      << h.results[0].error;
+}
+
+// Results echo the request's identity; another client's request with a job id in use is
+// refused on its own key, and the first client's job goes on as if nothing happened.
+TEST(JobTable, SameJobIdFromAnotherClientIsRejectedAndTheFirstJobIsUntouched) {
+  Harness h;
+  h.Join("a", 2);
+  Feed(h, "job");
+  Request other = MakeRequest("job");
+  other.client = "intruder";
+  other.src_map_id = "elsewhere";
+  h.table.OnRequest(other, h.now);
+  h.Tick();
+  ASSERT_EQ(h.results.size(), 1u);
+  const Result rejected = h.results[0];
+  EXPECT_EQ(rejected.job_id, "job");
+  EXPECT_EQ(rejected.client, "intruder");
+  EXPECT_EQ(rejected.src_map_id, "elsewhere");
+  EXPECT_EQ(rejected.status, "error");
+  EXPECT_EQ(rejected.error_kind, Error::Kind::kUsage);
+  EXPECT_EQ(rejected.error,
+            "job id 'job' is already used by another client ('test'): job ids must be unique");
+  h.results.clear();
+  const Result& r = h.RunToResult();
+  ExpectSameAsAlign(r);
+  const World& w = World::Get();
+  EXPECT_EQ(r.client, "test");
+  EXPECT_EQ(r.src_map_id, w.src_key.map_id);
+  EXPECT_EQ(r.src_version, w.src_key.version);
+  EXPECT_EQ(r.dst_map_id, w.dst_key.map_id);
+  EXPECT_EQ(r.dst_version, w.dst_key.version);
+  // After it finished too.
+  h.table.OnRequest(other, h.now);
+  h.Tick();
+  ASSERT_EQ(h.results.size(), 2u);
+  EXPECT_EQ(h.results[1].client, "intruder");
+}
+
+// A coordinator killed with one job answered and one in flight: the restarted table (same
+// journal, new incarnation) republishes the answered one unchanged, never computes it again
+// when its request and hypotheses arrive anew (TRANSIENT_LOCAL redelivers them), and
+// finishes the one in flight with the result `align` gives.
+TEST(JobTable, RestartedTableResumesJobsInFlightAndKeepsPublishedResults) {
+  MemoryJournal journal;
+  Result first;
+  {
+    Harness h(&journal, 1);
+    h.Join("a", 2);
+    Feed(h, "answered");
+    first = h.RunToResult();
+    ExpectSameAsAlign(first);
+    h.table.OnRequest(MakeRequest("in-flight"), h.now);
+    for (Batch& b : Round0("in-flight", 2)) h.table.OnHypotheses(std::move(b), h.now);
+    h.Tick();
+    h.AnswerAll();
+    h.Tick();
+    ASSERT_EQ(h.results.size(), 1u);
+  }
+  Harness h(&journal, 2);
+  h.now = 20000;  // before the job's deadline (61000)
+  h.table.Recover(h.now);
+  EXPECT_TRUE(h.Logged("recovered from the journal: 1 jobs in flight, 1 results republished"));
+  EXPECT_EQ(h.table.jobs_in_flight(), 1u);
+  h.Join("a", 2);
+  Feed(h, "answered");  // ignored: answered before
+  Feed(h, "in-flight", 2);
+  std::map<std::string, std::vector<Result>> by_job;
+  for (int i = 0; i < 300 && h.table.jobs_in_flight() > 0; ++i) {
+    h.Tick();
+    h.AnswerAll();
+  }
+  h.Tick();
+  for (const Result& r : h.results) by_job[r.job_id].push_back(r);
+  ASSERT_EQ(by_job["answered"].size(), 1u);  // the republication, unchanged
+  EXPECT_EQ(by_job["answered"][0].status, first.status);
+  EXPECT_EQ(by_job["answered"][0].result.transform.m, first.result.transform.m);
+  EXPECT_EQ(by_job["answered"][0].result.times.total_ms, first.result.times.total_ms);
+  ASSERT_EQ(by_job["in-flight"].size(), 1u);
+  ExpectSameAsAlign(by_job["in-flight"][0]);
+  EXPECT_EQ(h.incarnations, (std::set<uint64_t>{2}));
+  EXPECT_FALSE(h.Logged("already has its result"));
+}
+
+// Deadlines are journaled as absolute times: a restart does not give a job more time, so the
+// client hears its timeout before giving up itself.
+TEST(JobTable, ResumedJobKeepsItsDeadline) {
+  MemoryJournal journal;
+  {
+    Harness h(&journal);
+    h.table.OnRequest(MakeRequest("slow", 5000), h.now);  // 1000 + 5000
+  }
+  Harness h(&journal);
+  h.now = 4000;
+  h.table.Recover(h.now);
+  h.Tick();
+  EXPECT_TRUE(h.results.empty());
+  h.now = 6001;
+  h.Tick();
+  ASSERT_EQ(h.results.size(), 1u);
+  EXPECT_EQ(h.results[0].status, "timeout");
+  EXPECT_EQ(h.results[0].client, "test");
+  // A published result is final: the same job never gets another.
+  h.table.OnRequest(MakeRequest("slow", 5000), h.now);
+  h.Tick();
+  EXPECT_EQ(h.results.size(), 1u);
+  EXPECT_EQ(journal.LatestResults(10).size(), 1u);
+}
+
+TEST(JobTable, MemoryJournalKeepsTheLatestResults) {
+  MemoryJournal journal(2);
+  for (const char* id : {"a", "b", "c"}) {
+    JournaledJob j;
+    j.request.job_id = id;
+    j.request.client = "x";
+    journal.AddJob(j);
+  }
+  EXPECT_EQ(journal.InFlight().size(), 3u);
+  EXPECT_EQ(journal.InFlight()[0].request.job_id, "a");
+  for (const char* id : {"a", "b", "c"}) {
+    Result r;
+    r.job_id = id;
+    r.client = "x";
+    journal.AddResult(r);
+  }
+  EXPECT_TRUE(journal.InFlight().empty());
+  EXPECT_FALSE(journal.ClientOf("a").has_value());  // forgotten beyond 2
+  EXPECT_EQ(journal.ClientOf("c").value_or(""), "x");
+  const std::vector<Result> latest = journal.LatestResults(5);
+  ASSERT_EQ(latest.size(), 2u);
+  EXPECT_EQ(latest[0].job_id, "b");
+  EXPECT_EQ(latest[1].job_id, "c");
 }
 
 }  // namespace

@@ -129,6 +129,130 @@ TEST(WireConvert, RefusesBadSamplesWithAReason) {
   EXPECT_FALSE(OptionsFromText("selection { no_such_field: 1 }", &o, &why));
 }
 
+// Values that are finite but that the stage code cannot take (issue 8: a negative weight made
+// every scorer's ScoringContext throw; a wall point at 1e12 made the refinement grid's
+// allocation throw) are refused where the sample is read.
+TEST(WireConvert, RefusesFiniteValuesTheStagesCannotTake) {
+  auto refused = [](const Arrangement& a, const std::string& reason) {
+    ArrangementOut out({"m", 1, 1}, a, 1);
+    ArrangementIn in;
+    std::string why;
+    EXPECT_FALSE(FromWire(*out.sample(), Limits(), &in, &why)) << reason;
+    EXPECT_NE(why.find(reason), std::string::npos) << why;
+  };
+  Arrangement a = SomeArrangement();
+  a.faces[0].area_weight = -0.5;
+  refused(a, "face 0: area_weight -0.5");
+  a = SomeArrangement();
+  a.faces[1].area_weight = 7;
+  refused(a, "face 1: area_weight 7");
+  a = SomeArrangement();
+  a.faces[0].occupancy = -1;
+  refused(a, "face 0: occupancy");
+  a = SomeArrangement();
+  a.faces[0].area = 1e30;
+  refused(a, "face 0: area");
+  a = SomeArrangement();
+  a.wall_points[1] = {1e12, 3};
+  refused(a, "wall point not finite or beyond 4x the image size");
+  a = SomeArrangement();
+  a.faces[1].polygon[0] = {-1e9, 0};
+  refused(a, "face 1: vertex not finite or beyond");
+  a = SomeArrangement();
+  a.faces[0].center = {5, 1e8};
+  refused(a, "face 0: center");
+  a = SomeArrangement();
+  a.faces[0].ombb[2] = {1e7, 0};
+  refused(a, "face 0: ombb corner");
+  a = SomeArrangement();
+  a.walls[0].b = {3, -1e10};
+  refused(a, "wall not finite or beyond");
+  a = SomeArrangement();
+  a.orientations_deg[0] = 1e300;
+  refused(a, "orientation");
+  // At the edge of the reach: still taken.
+  a = SomeArrangement();
+  a.wall_points[1] = {-2560, 4 * 640};
+  {
+    ArrangementOut out({"m", 1, 1}, a, 1);
+    ArrangementIn in;
+    std::string why;
+    EXPECT_TRUE(FromWire(*out.sample(), Limits(), &in, &why)) << why;
+  }
+
+  Batch b;
+  b.job_id = "j";
+  b.round = 1;
+  b.src_map_id = b.dst_map_id = "m";
+  b.hypotheses.resize(1);
+  b.hypotheses[0].transform.m = {1, 0, 1e300, 0, 1, 0};
+  {
+    BatchOut out(b);
+    Batch in;
+    std::string why;
+    EXPECT_FALSE(FromWire(*out.sample(), Limits(), &in, &why));
+    EXPECT_NE(why.find("not finite or huge"), std::string::npos) << why;
+  }
+  b.hypotheses[0].transform.m = {1e5, 0, 0, 0, 1, 0};
+  {
+    BatchOut out(b);
+    Batch in;
+    std::string why;
+    EXPECT_FALSE(FromWire(*out.sample(), Limits(), &in, &why));
+  }
+}
+
+TEST(WireConvert, ScorerFailuresAndResultIdentityTravel) {
+  Scores sc;
+  sc.job_id = "j";
+  sc.round = 2;
+  sc.batch_index = 3;
+  sc.scorer_id = "s";
+  sc.attempt = 1;
+  sc.incarnation = 0xfedcba9876543210ull;
+  sc.error = "scoring context: boom";
+  {
+    ScoresOut out(sc);
+    Scores in;
+    std::string why;
+    ASSERT_TRUE(FromWire(*out.sample(), Limits(), &in, &why)) << why;
+    EXPECT_EQ(in.error, sc.error);
+    EXPECT_EQ(in.incarnation, sc.incarnation);
+    EXPECT_TRUE(in.scores.empty());
+  }
+  Batch b;
+  b.job_id = "j";
+  b.round = 1;
+  b.src_map_id = b.dst_map_id = "m";
+  b.incarnation = 77;
+  {
+    BatchOut out(b);
+    Batch in;
+    std::string why;
+    ASSERT_TRUE(FromWire(*out.sample(), Limits(), &in, &why)) << why;
+    EXPECT_EQ(in.incarnation, 77u);
+  }
+  Result r;
+  r.job_id = "j";
+  r.status = "ok";
+  r.client = "mapalign submit h:1:ab";
+  r.src_map_id = "a.png";
+  r.src_version = 0xffffffffffffffffull;
+  r.dst_map_id = "b.png";
+  r.dst_version = 5;
+  {
+    ResultOut out(r);
+    Result in;
+    std::string why;
+    ASSERT_TRUE(FromWire(*out.sample(), Limits(), &in, &why)) << why;
+    EXPECT_EQ(in.client, r.client);
+    EXPECT_EQ(in.src_map_id, r.src_map_id);
+    EXPECT_EQ(in.src_version, r.src_version);
+    EXPECT_EQ(in.dst_map_id, r.dst_map_id);
+    EXPECT_EQ(in.dst_version, r.dst_version);
+  }
+}
+
 TEST(WireConvert, RefinementBatchAndRefinedCandidatesRoundTripBitExact) {
   Batch b;
   b.job_id = "j";
@@ -301,7 +425,7 @@ TEST(WireConvert, ArrangementCacheKeepsWhatIsUsed) {
   cache.Add(entry("reference"));
   cache.Add(entry("robot@1"));
   ASSERT_NE(cache.Find({"reference", 1, 2}), nullptr);  // used: now the most recent
-  cache.Add(entry("robot@2"));                           // evicts robot@1, not the reference
+  cache.Add(entry("robot@2"));                          // evicts robot@1, not the reference
   EXPECT_NE(cache.Find({"reference", 1, 2}), nullptr);
   EXPECT_EQ(cache.Find({"robot@1", 1, 2}), nullptr);
   EXPECT_NE(cache.Find({"robot@2", 1, 2}), nullptr);

@@ -59,6 +59,12 @@ bool FiniteP(const mapalign_wire_Point2& p) { return Finite(p.x) && Finite(p.y);
 
 constexpr uint8_t kRawPixels = 0, kZlibPixels = 1;
 
+// How far outside its image an arrangement's coordinates may lie, in image sizes (drawn walls
+// reach past the raster; the interpreter clips lines to it).
+constexpr double kReach = 4.0;
+// Bounds of a hypothesis matrix's linear part and translation (see the batch check).
+constexpr double kMaxLinear = 1e4, kMaxTranslation = 1e9;
+
 // Occupancy maps are long runs of three gray levels: deflate shrinks a 1585 x 1585 map from
 // 2.5 MB to tens of KB, which is what makes a map cheap to send to every interpreter.
 std::vector<uint8_t> Deflate(const std::vector<uint8_t>& pixels) {
@@ -246,12 +252,21 @@ bool FromWire(const mapalign_wire_ArrangementSample& s, const Limits& limits, Ar
     where + ": too many lines/walls/points");
   c(Finite(s.interpret_ms), where + ": interpret_ms not finite");
   if (!c.ok) return false;
+  // Every coordinate lies near the image: the stages size grids by the extent of what they
+  // are given (a wall point at 1e12 made the refinement's point grid allocation throw).
+  const double reach = kReach * std::max(s.image_width, s.image_height);
+  auto near = [reach](const mapalign_wire_Point2& p) {
+    return FiniteP(p) && std::fabs(p.x) <= reach && std::fabs(p.y) <= reach;
+  };
+  const std::string beyond =
+      " not finite or beyond " + std::to_string(static_cast<int>(kReach)) + "x the image size";
   Arrangement a;
   a.image_width = s.image_width;
   a.image_height = s.image_height;
   for (uint32_t i = 0; i < s.orientations_deg._length; ++i) {
     const double v = s.orientations_deg._buffer[i];
-    if (!c(Finite(v), where + ": orientation not finite")) return false;
+    if (!c(Finite(v) && std::fabs(v) <= 360, where + ": orientation not finite or beyond 360"))
+      return false;
     a.orientations_deg.push_back(v);
   }
   auto segments = [&](const dds_sequence_mapalign_wire_Segment2& seq, std::vector<Segment>* v,
@@ -259,7 +274,7 @@ bool FromWire(const mapalign_wire_ArrangementSample& s, const Limits& limits, Ar
     v->reserve(seq._length);
     for (uint32_t i = 0; i < seq._length; ++i) {
       const auto& g = seq._buffer[i];
-      if (!c(FiniteP(g.a) && FiniteP(g.b), where + ": " + what + " not finite")) return false;
+      if (!c(near(g.a) && near(g.b), where + ": " + what + beyond)) return false;
       v->push_back({P(g.a), P(g.b)});
     }
     return true;
@@ -267,28 +282,41 @@ bool FromWire(const mapalign_wire_ArrangementSample& s, const Limits& limits, Ar
   if (!segments(s.lines, &a.lines, "line") || !segments(s.walls, &a.walls, "wall")) return false;
   a.wall_points.reserve(s.wall_points._length);
   for (uint32_t i = 0; i < s.wall_points._length; ++i) {
-    if (!c(FiniteP(s.wall_points._buffer[i]), where + ": wall point not finite")) return false;
+    if (!c(near(s.wall_points._buffer[i]), where + ": wall point" + beyond)) return false;
     a.wall_points.push_back(P(s.wall_points._buffer[i]));
   }
   const uint32_t nf = s.faces._length;
+  uint64_t vertices = 0;
+  for (uint32_t i = 0; i < nf; ++i) vertices += s.faces._buffer[i].polygon._length;
+  if (!c(vertices <= limits.max_points, where + ": " + std::to_string(vertices) +
+                                            " polygon vertices in all exceed " +
+                                            std::to_string(limits.max_points))) {
+    return false;
+  }
   a.faces.resize(nf);
   for (uint32_t i = 0; i < nf; ++i) {
     const auto& w = s.faces._buffer[i];
     const std::string fw = where + " face " + std::to_string(i);
     c(w.polygon._length >= 3 && w.polygon._length <= limits.max_polygon_vertices,
       fw + ": polygon has " + std::to_string(w.polygon._length) + " vertices");
-    c(Finite(w.area) && w.area >= 0 && Finite(w.occupancy) && Finite(w.area_weight) &&
-          FiniteP(w.center),
-      fw + ": area/occupancy/weight/center not finite");
+    c(Finite(w.area) && w.area >= 0 && w.area <= 4 * reach * reach,
+      fw + ": area " + std::to_string(w.area) + " negative, not finite or beyond the image");
+    // The interpreter makes weights area / kept area and occupancies fractions: [0, 1]. A
+    // negative weight passed a finiteness check and made every scorer's ScoringContext throw.
+    c(Finite(w.area_weight) && w.area_weight >= 0 && w.area_weight <= 1,
+      fw + ": area_weight " + std::to_string(w.area_weight) + " not in [0, 1]");
+    c(Finite(w.occupancy) && w.occupancy >= 0 && w.occupancy <= 1,
+      fw + ": occupancy " + std::to_string(w.occupancy) + " not in [0, 1]");
+    c(near(w.center), fw + ": center" + beyond);
     c(w.neighbors._length <= nf, fw + ": too many neighbors");
     if (!c.ok) return false;
     Face& f = a.faces[i];
     for (uint32_t k = 0; k < w.polygon._length; ++k) {
-      if (!c(FiniteP(w.polygon._buffer[k]), fw + ": vertex not finite")) return false;
+      if (!c(near(w.polygon._buffer[k]), fw + ": vertex" + beyond)) return false;
       f.polygon.push_back(P(w.polygon._buffer[k]));
     }
     for (int k = 0; k < 4; ++k) {
-      if (!c(FiniteP(w.ombb[k]), fw + ": ombb not finite")) return false;
+      if (!c(near(w.ombb[k]), fw + ": ombb corner" + beyond)) return false;
       f.ombb[k] = P(w.ombb[k]);
     }
     for (uint32_t k = 0; k < w.neighbors._length; ++k) {
@@ -372,6 +400,7 @@ BatchOut::BatchOut(const Batch& b) : b_(b) {
   Borrow(&s_.dst_faces, dst_faces_);
   Borrow(&s_.start_scores, start_scores_);
   s_.options = Str(b_.options);
+  s_.incarnation = b_.incarnation;
 }
 
 bool FromWire(const mapalign_wire_HypothesisBatch& s, const Limits& limits, Batch* out,
@@ -421,6 +450,7 @@ bool FromWire(const mapalign_wire_HypothesisBatch& s, const Limits& limits, Batc
   b.generated = s.generated;
   b.hypothesize_ms = s.hypothesize_ms;
   b.error = S(s.error);
+  b.incarnation = s.incarnation;
   if (refine) {
     b.options = S(s.options);
     b.start_scores.resize(s.ids._length);
@@ -435,7 +465,11 @@ bool FromWire(const mapalign_wire_HypothesisBatch& s, const Limits& limits, Batc
     h.id = s.ids._buffer[i];
     for (int k = 0; k < 6; ++k) {
       const double v = s.matrices._buffer[6 * static_cast<size_t>(i) + k];
-      if (!c(Finite(v), where + ": matrix of hypothesis " + std::to_string(h.id) + " not finite"))
+      // A hypothesis maps pixels to pixels with a scale near 1 (the hypothesizer rejects
+      // scales outside [min_scale, max_scale]): bounded numbers keep every product finite.
+      const double bound = k == 2 || k == 5 ? kMaxTranslation : kMaxLinear;
+      if (!c(Finite(v) && std::fabs(v) <= bound,
+             where + ": matrix of hypothesis " + std::to_string(h.id) + " not finite or huge"))
         return false;
       h.transform.m[k] = v;
     }
@@ -467,6 +501,8 @@ ScoresOut::ScoresOut(const Scores& sc) : sc_(sc) {
   s_.batch_index = sc_.batch_index;
   s_.scorer_id = Str(sc_.scorer_id);
   s_.attempt = sc_.attempt;
+  s_.incarnation = sc_.incarnation;
+  s_.error = Str(sc_.error);
   Borrow(&s_.ids, ids_);
   Borrow(&s_.scores, values_);
   Borrow(&s_.refined_matrices, matrices_);
@@ -481,6 +517,7 @@ bool FromWire(const mapalign_wire_ScoreBatch& s, const Limits& limits, Scores* o
                             S(s.job_id).substr(0, 64) + "'";
   c(s.round >= 1 && s.round <= kRefineRound, where + ": round not 1, 2 or 3");
   c(GoodString(s.scorer_id, limits.max_string, true), where + ": scorer_id empty or too long");
+  c(GoodString(s.error, limits.max_string, false), where + ": error too long");
   c(s.ids._length == s.scores._length && s.ids._length <= limits.max_batch,
     where + ": " + std::to_string(s.ids._length) + " ids, " + std::to_string(s.scores._length) +
         " scores");
@@ -497,6 +534,8 @@ bool FromWire(const mapalign_wire_ScoreBatch& s, const Limits& limits, Scores* o
   sc.batch_index = s.batch_index;
   sc.scorer_id = S(s.scorer_id);
   sc.attempt = s.attempt;
+  sc.incarnation = s.incarnation;
+  sc.error = S(s.error);
   if (refine) {
     sc.refined.resize(s.ids._length);
     for (uint32_t i = 0; i < s.ids._length; ++i) {
@@ -507,10 +546,11 @@ bool FromWire(const mapalign_wire_ScoreBatch& s, const Limits& limits, Scores* o
       bool finite = Finite(r.score) && Finite(r.quality);
       for (int k = 0; k < 6; ++k) {
         r.transform.m[k] = s.refined_matrices._buffer[6 * static_cast<size_t>(i) + k];
-        finite = finite && Finite(r.transform.m[k]);
+        finite = finite && Finite(r.transform.m[k]) &&
+                 std::fabs(r.transform.m[k]) <= (k == 2 || k == 5 ? kMaxTranslation : kMaxLinear);
       }
-      if (!c(finite,
-             where + ": refined candidate " + std::to_string(r.hypothesis_id) + " not finite"))
+      if (!c(finite, where + ": refined candidate " + std::to_string(r.hypothesis_id) +
+                         " not finite or huge"))
         return false;
     }
   } else {
@@ -546,6 +586,11 @@ ResultOut::ResultOut(const Result& r) : r_(r) {
                            t.score_ms,         t.select_ms,        t.total_ms};
   for (int k = 0; k < 6; ++k) s_.times_ms[k] = times[k];
   s_.scorers_used = r_.scorers_used;
+  s_.client = Str(r_.client);
+  s_.src_map_id = Str(r_.src_map_id);
+  s_.src_version = r_.src_version;
+  s_.dst_map_id = Str(r_.dst_map_id);
+  s_.dst_version = r_.dst_version;
 }
 
 bool FromWire(const mapalign_wire_AlignmentResultSample& s, const Limits& limits, Result* out,
@@ -558,6 +603,10 @@ bool FromWire(const mapalign_wire_AlignmentResultSample& s, const Limits& limits
     where + ": bad status");
   c(GoodString(s.error, limits.max_string, false) && GoodString(s.reason, limits.max_string, false),
     where + ": error/reason too long");
+  c(GoodString(s.client, limits.max_string, false) &&
+        GoodString(s.src_map_id, limits.max_string, false) &&
+        GoodString(s.dst_map_id, limits.max_string, false),
+    where + ": client or map ids too long");
   c(s.error_kind >= 0 && s.error_kind <= static_cast<int32_t>(Error::Kind::kInternal),
     where + ": bad error_kind");
   bool finite = Finite(s.score);
@@ -583,6 +632,11 @@ bool FromWire(const mapalign_wire_AlignmentResultSample& s, const Limits& limits
   a.times = {s.times_ms[0], s.times_ms[1], s.times_ms[2],
              s.times_ms[3], s.times_ms[4], s.times_ms[5]};
   r.scorers_used = s.scorers_used;
+  r.client = S(s.client);
+  r.src_map_id = S(s.src_map_id);
+  r.src_version = s.src_version;
+  r.dst_map_id = S(s.dst_map_id);
+  r.dst_version = s.dst_version;
   *out = std::move(r);
   return true;
 }
@@ -604,6 +658,7 @@ bool FromWire(const mapalign_wire_ScorerStatus& s, const Limits& limits, ScorerI
   c(GoodString(s.host, limits.max_string, false), where + ": host too long");
   c(s.capacity >= 1 && s.capacity <= limits.max_capacity,
     where + ": capacity " + std::to_string(s.capacity) + " out of range");
+  c(s.threads <= 1024, where + ": threads " + std::to_string(s.threads) + " out of range");
   if (!c.ok) return false;
   out->scorer_id = S(s.scorer_id);
   out->host = S(s.host);

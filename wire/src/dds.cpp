@@ -1,6 +1,9 @@
 #include "mapalign/wire/dds.h"
 
 #include <chrono>
+#include <cstdlib>
+#include <mutex>
+#include <sstream>
 #include <thread>
 
 #include "mapalign/core.h"
@@ -36,6 +39,64 @@ void Apply(const TopicQos& q, bool reader, dds_qos_t* qos) {
   if (q.liveliness_lease_ms > 0) {
     dds_qset_liveliness(qos, DDS_LIVELINESS_AUTOMATIC, DDS_MSECS(q.liveliness_lease_ms));
   }
+}
+
+// Escapes a value for an XML attribute.
+std::string Attribute(const std::string& v) {
+  std::string out;
+  for (char ch : v) {
+    switch (ch) {
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&apos;";
+        break;
+      default:
+        out += ch;
+    }
+  }
+  return out;
+}
+
+// MAPALIGN_IFACE (one interface name) and MAPALIGN_PEERS (addresses, comma-separated) become
+// a configuration fragment appended to CYCLONEDDS_URI before the first participant: Cyclone
+// appends list elements of later fragments (every peer counts) and an XML file cannot make a
+// list out of one variable, nor drop its automatic interface when one is named
+// (configs/cyclonedds/lan.xml names none).
+void ApplyNetworkEnvironment() {
+  const char* iface = std::getenv("MAPALIGN_IFACE");
+  const char* peers = std::getenv("MAPALIGN_PEERS");
+  const bool has_iface = iface && *iface, has_peers = peers && *peers;
+  if (!has_iface && !has_peers) return;
+  std::string fragment = "<CycloneDDS><Domain Id=\"any\">";
+  if (has_iface) {
+    fragment += "<General><Interfaces><NetworkInterface name=\"" + Attribute(iface) +
+                "\"/></Interfaces></General>";
+  }
+  if (has_peers) {
+    fragment += "<Discovery><Peers>";
+    std::stringstream list(peers);
+    for (std::string peer; std::getline(list, peer, ',');) {
+      const size_t b = peer.find_first_not_of(" \t"), e = peer.find_last_not_of(" \t");
+      if (b == std::string::npos) continue;
+      fragment += "<Peer address=\"" + Attribute(peer.substr(b, e - b + 1)) + "\"/>";
+    }
+    fragment += "</Peers></Discovery>";
+  }
+  fragment += "</Domain></CycloneDDS>";
+  const char* uri = std::getenv("CYCLONEDDS_URI");
+  const std::string combined = uri && *uri ? std::string(uri) + "," + fragment : fragment;
+  setenv("CYCLONEDDS_URI", combined.c_str(), 1);
 }
 
 }  // namespace
@@ -76,9 +137,13 @@ TopicQos QosOf(const std::string& topic) {
   return q;
 }
 
-Participant::Participant(int domain)
-    : entity_(Check(dds_create_participant(static_cast<dds_domainid_t>(domain), nullptr, nullptr),
-                    "creating the participant on domain " + std::to_string(domain))) {}
+Participant::Participant(int domain) {
+  static std::once_flag network_environment;
+  std::call_once(network_environment, ApplyNetworkEnvironment);
+  entity_ =
+      Entity(Check(dds_create_participant(static_cast<dds_domainid_t>(domain), nullptr, nullptr),
+                   "creating the participant on domain " + std::to_string(domain)));
+}
 
 Topic::Topic(const Participant& participant, const dds_topic_descriptor_t* descriptor,
              const std::string& name)

@@ -1,3 +1,4 @@
+#include <dds/ddsrt/log.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -21,6 +22,52 @@ void OnStop(int) { stop_flag = 1; }
 }  // namespace
 
 void SetProcessName(const std::string& name) { ProcessName() = name; }
+
+namespace {
+// Cyclone's own warnings and errors, through our log and rate-limited: a 3 s link outage made
+// a scorer write 494 lines. At most kDdsLinesPerWindow lines per window, then one line with
+// how many were left out.
+constexpr int kDdsLinesPerWindow = 10;
+constexpr double kDdsWindowMs = 10000;
+std::mutex dds_log_mutex;
+double dds_window_start = -1e300;
+int dds_lines_in_window = 0;
+uint64_t dds_suppressed = 0, dds_suppressed_total = 0;
+
+void DdsLogSink(void*, const dds_log_data_t* data) {
+  std::string text(data->message ? data->message : "", data->message ? data->size : 0);
+  while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();
+  const char* level = (data->priority & DDS_LC_FATAL)     ? "fatal"
+                      : (data->priority & DDS_LC_ERROR)   ? "error"
+                      : (data->priority & DDS_LC_WARNING) ? "warning"
+                                                          : "info";
+  std::string summary;
+  {
+    std::lock_guard<std::mutex> lock(dds_log_mutex);
+    const double now = NowMs();
+    if (now - dds_window_start > kDdsWindowMs) {
+      if (dds_suppressed > 0) {
+        summary = "Cyclone DDS: " + std::to_string(dds_suppressed) + " more lines left out (" +
+                  std::to_string(dds_suppressed_total) + " in all)";
+      }
+      dds_window_start = now;
+      dds_lines_in_window = 0;
+      dds_suppressed = 0;
+    }
+    if (dds_lines_in_window >= kDdsLinesPerWindow) {
+      ++dds_suppressed;
+      ++dds_suppressed_total;
+      text.clear();
+    } else {
+      ++dds_lines_in_window;
+    }
+  }
+  if (!summary.empty()) Log(summary);
+  if (!text.empty()) Log(std::string("Cyclone DDS ") + level + ": " + text);
+}
+}  // namespace
+
+void RouteDdsLog() { dds_set_log_sink(DdsLogSink, nullptr); }
 
 void Log(const std::string& message) {
   const auto now = std::chrono::system_clock::now();
@@ -51,6 +98,12 @@ bool StopRequested() { return stop_flag != 0; }
 double NowMs() {
   return std::chrono::duration<double, std::milli>(
              std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+double WallMs() {
+  return std::chrono::duration<double, std::milli>(
+             std::chrono::system_clock::now().time_since_epoch())
       .count();
 }
 
@@ -100,6 +153,7 @@ proto::AlignOptions NodeOptions(const Args& args) {
 int RunNode(const std::string& name, int argc, char** argv, int (*body)(const Args&),
             const std::vector<std::string>& known_keys) {
   SetProcessName(name);
+  RouteDdsLog();
   ReuseFreedMemory();  // nodes handle map after map
   try {
     std::vector<std::string> v(argv + 1, argv + argc);

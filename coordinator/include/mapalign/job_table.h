@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "mapalign/coordinator.h"
+#include "mapalign/journal.h"
 #include "mapalign/wire/messages.h"
 
 namespace mapalign::coordinator {
@@ -36,10 +37,11 @@ struct JobTableHooks {
 
 // What the node is to publish, in this order, since the last TakeOutbox.
 struct Outbox {
-  std::vector<wire::Result> results;           // write on mapalign/results
-  std::vector<std::string> results_withdrawn;  // job ids whose results to unregister
-  std::vector<wire::Batch> work_withdrawn;     // keys (no hypotheses) to unregister from work
-  std::vector<wire::Batch> work;               // write on mapalign/work; scorer_id = assignee
+  std::vector<wire::Result> results;  // write on mapalign/results
+  // (job id, client) of the results to unregister.
+  std::vector<std::pair<std::string, std::string>> results_withdrawn;
+  std::vector<wire::Batch> work_withdrawn;  // keys (no hypotheses) to unregister from work
+  std::vector<wire::Batch> work;            // write on mapalign/work; scorer_id = assignee
 };
 
 class JobTable {
@@ -54,20 +56,36 @@ class JobTable {
   static constexpr double kEarlyMs = 60000;
   // A hypothesis scores in microseconds: below this many per batch, messages would dominate.
   static constexpr size_t kMinScoringBatch = 128;
+  // A job's generated set beyond this is refused (what the hypothesizer sends is network
+  // input: a batch count of a million would otherwise be waited for and kept).
+  static constexpr size_t kMaxHypotheses = 20000000;
+  static constexpr uint32_t kMaxRound0Batches = 4096;
+  // A work batch whose scorers failed on it (their stage code threw) this many times fails
+  // its job with their reason instead of going on to the next scorer.
+  static constexpr uint32_t kMaxBatchFailures = 2;
 
-  explicit JobTable(JobTableHooks hooks = {});
+  // `journal` (not owned; null: an in-memory one) keeps the jobs and results; `incarnation`
+  // marks the work batches this table writes (unique per coordinator process).
+  explicit JobTable(JobTableHooks hooks = {}, Journal* journal = nullptr, uint64_t incarnation = 0);
+
+  // After a restart: resumes the journal's jobs in flight (their deadlines as journaled: one
+  // already past fails at the next Tick) and republishes the latest results.
+  void Recover(double now_ms);
 
   // A scorer's announcement (first or periodic); a lost one that announces again is back.
   void OnScorer(const wire::ScorerInfo& info);
   // Liveliness lost or the scorer left: its unfinished batches go back to the pool.
   void OnScorerLost(const std::string& scorer_id);
-  // A new job (repeats of a job in flight or finished are ignored). A config that does not
-  // parse gets an error result at once.
+  // A new job (repeats of a job in flight or finished are ignored; the same job id from
+  // another client is rejected with an error result keyed by that client). A config that does
+  // not parse gets an error result at once.
   void OnRequest(const wire::Request& request, double now_ms);
   void OnArrangement(std::shared_ptr<const wire::ArrangementIn> arrangement);
   // A round-0 batch from the hypothesizer (kept a while when its request is not here yet).
   void OnHypotheses(wire::Batch batch, double now_ms);
-  // A scorer's answer to a work batch; a second answer to the same batch is ignored.
+  // A scorer's answer to a work batch; a second answer to the same batch is ignored. An
+  // answer with an error (the scorer failed on the batch) sends it to another scorer, or
+  // fails the job after kMaxBatchFailures.
   void OnScores(const wire::Scores& scores);
   // Advances every job (next round, result, timeout at its deadline), then gives the waiting
   // batches, oldest job first, to the live scorers with free capacity.
@@ -83,6 +101,8 @@ class JobTable {
     std::string scorer;                // assignee; empty = waiting for a scorer
     uint32_t attempt = 0;
     bool done = false;
+    uint32_t failures = 0;
+    std::set<std::string> failed_on;  // scorers that failed on it: others are preferred
   };
 
   struct Job {
@@ -107,6 +127,7 @@ class JobTable {
     double score_start_ms = 0, select_start_ms = 0;
     std::set<std::string> scorers_used;
     std::vector<wire::Batch> work_keys;  // to withdraw from mapalign/work when the job is over
+    std::string failed;                  // non-empty: fail the job with this at the next Tick
   };
 
   struct Scorer {
@@ -123,20 +144,24 @@ class JobTable {
   bool AdvanceJob(Job& job, double now_ms);
   bool Complete(Job& job, double now_ms);
   bool Fail(Job& job, const std::string& status, Error::Kind kind, const std::string& error);
+  void AddJob(const wire::Request& r, double start_ms, double deadline_ms);
+  wire::Result ResultFor(const wire::Request& request) const;  // identity echoed
   void Publish(const wire::Result& r);
+  void Show(const wire::Result& r);  // to the outbox, withdrawing the oldest beyond kResultsKept
   void Finish(uint64_t seq);
   void Dispatch();
 
   JobTableHooks hooks_;
+  std::unique_ptr<Journal> own_journal_;
+  Journal* journal_;
+  uint64_t incarnation_;
   Outbox out_;
   wire::ArrangementCache cache_{kArrangementCache};
   std::map<uint64_t, Job> jobs_;  // by arrival: older jobs are served first
   std::map<std::string, uint64_t> by_id_;
   uint64_t next_seq_ = 0;
   std::map<std::string, Scorer> scorers_by_id_;
-  std::set<std::string> done_;
-  std::deque<std::string> done_order_;
-  std::deque<std::string> result_keys_;
+  std::deque<std::pair<std::string, std::string>> result_keys_;  // shown: job id, client
   std::deque<std::pair<double, wire::Batch>> early_;  // round-0 batches of jobs not requested
 };
 

@@ -46,17 +46,32 @@ class Node {
   std::vector<std::unique_ptr<Writer>> writers_;
 };
 
+// Runs f() on behalf of one sample read on `topic`: an exception (a stage that throws on what
+// it was given, a failed allocation) drops that sample with the reason instead of ending the
+// process. Every handler of network input runs under this.
+template <class F>
+void Guarded(const std::string& topic, F&& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    Drop(topic, std::string("handling it failed: ") + e.what());
+  }
+}
+
 // Takes every sample on `reader`; each valid one that converts (FromWire with `limits`) goes to
-// on(Plain&&), a bad one is dropped with its reason (Drop). Invalid samples (instance state
-// changes) are skipped: a node that needs them takes with Reader::TakeEach.
+// on(Plain&&), a bad one is dropped with its reason (Drop), and so is one whose handling
+// throws (Guarded). Invalid samples (instance state changes) are skipped: a node that needs
+// them takes with Reader::TakeEach.
 template <class Wire, class Plain, class F>
 int TakeValid(Reader& reader, const Limits& limits, F&& on) {
   return reader.TakeEach<Wire>([&](const Wire& s, const dds_sample_info_t& info) {
     if (!info.valid_data) return;
-    Plain plain;
-    std::string why;
-    if (!FromWire(s, limits, &plain, &why)) return Drop(reader.topic(), why);
-    on(std::move(plain));
+    Guarded(reader.topic(), [&] {
+      Plain plain;
+      std::string why;
+      if (!FromWire(s, limits, &plain, &why)) return Drop(reader.topic(), why);
+      on(std::move(plain));
+    });
   });
 }
 

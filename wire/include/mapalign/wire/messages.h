@@ -130,6 +130,7 @@ struct Batch {
   // `hypotheses`) and the job's options in text format (OptionsToText).
   std::vector<double> start_scores;
   std::string options;
+  uint64_t incarnation = 0;  // work batches: the coordinator process that wrote it
 };
 
 // ---- scores (round 3: refined candidates)
@@ -141,6 +142,8 @@ struct Scores {
   uint32_t attempt = 0;
   std::vector<MatchScore> scores;         // rounds 1, 2
   std::vector<RefinedCandidate> refined;  // round 3
+  uint64_t incarnation = 0;               // the work batch's
+  std::string error;  // non-empty: the scorer failed on the batch (no scores), and why
 };
 
 // ---- results
@@ -151,6 +154,12 @@ struct Result {
   Error::Kind error_kind = Error::Kind::kInternal;
   AlignmentResult result;
   uint32_t scorers_used = 0;
+  // The identity of the request answered (echoed: a client checks it is its own).
+  std::string client;
+  std::string src_map_id;
+  uint64_t src_version = 0;
+  std::string dst_map_id;
+  uint64_t dst_version = 0;
 };
 
 // ---- scorers

@@ -15,12 +15,18 @@ namespace mapalign::wire {
 void SetProcessName(const std::string& name);
 void Log(const std::string& message);
 
+// Cyclone DDS's own log lines go through Log, at most 10 per 10 s (then a count of the lines
+// left out). RunNode does this for every node.
+void RouteDdsLog();
+
 // SIGINT/SIGTERM set a flag instead of killing the process.
 void InstallStopHandler();
 bool StopRequested();
 
 // Milliseconds on a monotonic clock.
 double NowMs();
+// Milliseconds since the epoch (the wall clock): for times that must survive a restart.
+double WallMs();
 
 // "--key value" pairs and bare "--flag"s. Throws Error(kUsage) for anything else or an
 // unknown key (`known` lists keys taking a value; flags are keys mapped to "" in `flags`).
