@@ -16,7 +16,8 @@ endif()
 set(MAPALIGN_CLI_SOURCES mapalign_main.cpp cmd_align.cpp cmd_interpret.cpp cmd_eval.cpp
                          cmd_merge.cpp)
 foreach(extra cmd_submit.cpp cmd_launch.cpp cmd_publish.cpp cmd_results.cpp cmd_replay.cpp
-              robot_publisher.cpp)
+              robot_publisher.cpp cmd_topics.cpp cmd_echo.cpp cmd_status.cpp discovery.cpp
+              wire_json.cpp)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${extra})
     list(APPEND MAPALIGN_CLI_SOURCES ${extra})
   endif()

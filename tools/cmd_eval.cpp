@@ -26,6 +26,7 @@ struct EvalFlags {
   std::string gt, pairs = "all", out, config, prefer_ext;
   int threads = -1;
   bool quiet = false;
+  bool progress = false;
 };
 
 double SecondsSince(Clock::time_point start) {
@@ -64,7 +65,11 @@ int RunEval(const EvalFlags& f) {
     out = std::make_unique<std::ofstream>(f.out, std::ios::binary | std::ios::trunc);
     if (!*out) throw Error(Error::Kind::kInput, f.out + ": cannot open for writing");
   }
-  const bool progress = isatty(fileno(stderr));
+  // Progress on stderr: a live line on a terminal; elsewhere (a log, a pipe) or with
+  // --progress, one line per pair once it is judged (none with --quiet unless --progress).
+  const bool live = isatty(fileno(stderr)) && !f.progress;
+  const bool per_pair = !live && (f.progress || !f.quiet);
+  const bool progress = live;
 
   // Each map is interpreted once; a pair's time is what `mapalign align` would spend on it
   // (interpreting both maps, then hypothesize, score, select), without reading the files.
@@ -86,7 +91,7 @@ int RunEval(const EvalFlags& f) {
     } catch (const Error& e) {
       if (e.kind() != Error::Kind::kInput) throw;
       unreadable[name] = e.what();
-      std::fprintf(stderr, "%smapalign eval: %s (its pairs count as failures)\n",
+      std::fprintf(stderr, "%smapalign: eval: %s (its pairs count as failures)\n",
                    progress ? "\r\033[K" : "", e.what());
       return nullptr;
     }
@@ -124,6 +129,15 @@ int RunEval(const EvalFlags& f) {
     if (r.aligned) estimate = r.transform;
     verdicts.push_back(Judge(p, estimate));
     verdicts.back().seconds = seconds;
+    if (per_pair) {
+      std::fprintf(stderr, "eval [%zu/%zu] %s -> %s: %s, %.3f s\n", k + 1, pairs.size(),
+                   p.src.c_str(), p.dst.c_str(),
+                   verdicts.back().success ? "success"
+                   : r.aligned             ? "failure"
+                                           : "failure (no alignment)",
+                   seconds);
+      std::fflush(stderr);
+    }
     if (out) {
       *out << "{\"src\":" << JsonString(p.src) << ",\"dst\":" << JsonString(p.dst)
            << ",\"matrix\":" << (r.aligned ? MatrixJson(r.transform) : "null")
@@ -148,7 +162,7 @@ int RunEval(const EvalFlags& f) {
                 Median(interpretations), interpretations.size());
   std::fputs(Report(verdicts, f.quiet, extra).c_str(), stdout);
   if (!unreadable.empty()) {
-    std::fprintf(stderr, "mapalign eval: %zu map(s) could not be read; their pairs failed\n",
+    std::fprintf(stderr, "mapalign: eval: %zu map(s) could not be read; their pairs failed\n",
                  unreadable.size());
     return kExitInput;
   }
@@ -167,7 +181,11 @@ Runner SetupEval(CLI::App* cmd) {
   cmd->add_option("--prefer-ext", f->prefer_ext,
                   "read each map from the file of the same name with this extension where one "
                   "exists (e.g. svg: the layouts' vector drawings)");
-  cmd->add_flag("--quiet", f->quiet, "no per-pair lines, only the table");
+  cmd->add_flag("--quiet", f->quiet,
+                "no per-pair lines, only the table (and no progress lines on stderr)");
+  cmd->add_flag("--progress", f->progress,
+                "one progress line per pair on stderr (the default when stderr is not a "
+                "terminal; on a terminal a single live line)");
   return [f] { return RunEval(*f); };
 }
 

@@ -69,7 +69,7 @@ pid_t Spawn(const Child& c) {
     for (const auto& a : c.argv) args.push_back(const_cast<char*>(a.c_str()));
     args.push_back(nullptr);
     execv(args[0], args.data());
-    std::fprintf(stderr, "mapalign launch: cannot run %s: %s\n", args[0], std::strerror(errno));
+    std::fprintf(stderr, "mapalign: launch: cannot run %s: %s\n", args[0], std::strerror(errno));
     _exit(127);
   }
   return pid;

@@ -9,6 +9,7 @@
 #include "mapalign/wire/node.h"
 #include "result_json.h"
 #include "subcommand.h"
+#include "wire_json.h"
 
 namespace mapalign::cli {
 namespace {
@@ -19,27 +20,6 @@ struct ResultsFlags {
   double wait_s = 2;
   int count = 0;
 };
-
-std::string PlacementJson(const wire::PlacementRecord& p) {
-  char version[24];
-  std::snprintf(version, sizeof version, "%016llx", static_cast<unsigned long long>(p.version));
-  std::string out = "{\"robot\":" + JsonString(p.robot) + ",\"version\":\"" + version + "\"";
-  out += ",\"stamp\":" + JsonNumber(p.stamp.sec + p.stamp.nanosec * 1e-9);
-  out += ",\"status\":" + JsonString(p.status) + ",\"stale\":" + (p.stale ? "true" : "false");
-  out += ",\"frame\":" + JsonString(p.frame) + ",\"frame_id\":" + JsonString(p.frame_id);
-  out += ",\"matrix\":" + (p.status == "ok" ? MatrixJson(p.matrix) : std::string("null"));
-  if (p.metric && p.status == "ok") {
-    const auto& m = p.metric->m;
-    out += ",\"metric\":{\"matrix\":" + MatrixJson(*p.metric) + ",\"x\":" + JsonNumber(m[2]) +
-           ",\"y\":" + JsonNumber(m[5]) +
-           ",\"yaw\":" + JsonNumber(std::atan2(m[3] - m[1], m[0] + m[4])) +
-           ",\"scale\":" + JsonNumber(std::hypot(m[0] + m[4], m[3] - m[1]) / 2) + "}";
-  } else {
-    out += ",\"metric\":null";
-  }
-  out += ",\"score\":" + JsonNumber(p.score) + ",\"reason\":" + JsonString(p.reason) + "}";
-  return out;
-}
 
 int RunResults(const ResultsFlags& f) {
   wire::InstallStopHandler();

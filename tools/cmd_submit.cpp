@@ -15,6 +15,7 @@
 #include <thread>
 #include <vector>
 
+#include "discovery.h"
 #include "mapalign/formats.h"
 #include "mapalign/wire/convert.h"
 #include "mapalign/wire/node.h"
@@ -115,6 +116,14 @@ int RunSubmit(const SubmitFlags& f) {
   while (results.Matched() < 1 && left_ms() > 0) {
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
+  if (requests.Matched() == 0 && results.Matched() == 0) {
+    // Nothing of the pipeline answered discovery: say where we looked (a forgotten
+    // CYCLONEDDS_URI or another --domain is the usual cause), then wait as asked.
+    std::fprintf(stderr,
+                 "mapalign: no pipeline node found on domain %d (%s); waiting up to %g s for "
+                 "one\n",
+                 f.domain, CycloneConfigNote().c_str(), f.timeout_s);
+  }
 
   // Map ids are the paths as given; the version (content hash) tells versions apart.
   for (const auto& [path, image] : images) {
@@ -185,8 +194,10 @@ int RunSubmit(const SubmitFlags& f) {
       if (!got[i]) {
         std::fprintf(stderr,
                      "mapalign: submit timed out after %g s: no result for job '%s' (%s -> %s) "
-                     "on domain %d (is the pipeline running? `mapalign launch --domain %d`)\n",
-                     f.timeout_s, job_ids[i].c_str(), src.c_str(), dst.c_str(), f.domain, f.domain);
+                     "on domain %d, %s (is the pipeline running there? `mapalign launch "
+                     "--domain %d`; `mapalign status --domain %d` lists its nodes)\n",
+                     f.timeout_s, job_ids[i].c_str(), src.c_str(), dst.c_str(), f.domain,
+                     CycloneConfigNote().c_str(), f.domain, f.domain);
         code = kExitTimeout;
       } else if (got[i]->status == "timeout") {
         std::fprintf(stderr, "mapalign: %s\n", got[i]->error.c_str());

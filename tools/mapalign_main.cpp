@@ -4,6 +4,7 @@
 #include <exception>
 #include <string>
 
+#include "mapalign/wire/status.h"
 #include "subcommand.h"
 
 int main(int argc, char** argv) {
@@ -11,7 +12,9 @@ int main(int argc, char** argv) {
   mapalign::ReuseFreedMemory();
   CLI::App app{"mapalign: align 2D building maps by region decomposition"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "mapalign 0.1");
+  app.set_version_flag("--version", "mapalign " + mapalign::wire::Version());
+  // --help shows every option's default (subcommands inherit this).
+  app.option_defaults()->always_capture_default();
   cli::Runner chosen;
   for (const cli::Subcommand& sub : cli::Registered()) {
     CLI::App* cmd = app.add_subcommand(sub.name, sub.description);

@@ -6,10 +6,15 @@ target_link_libraries(mapalign_messages PUBLIC mapalign_core mapalign_scorer)
 
 # The one conversion layer between the DDS wire types (idl/mapalign.idl) and the plain types
 # of core.h and messages.h, RAII wrappers for the Cyclone DDS C API, the entities of one node
-# (dds_node.h), and what every pipeline process shares (logging, stop signals, arguments).
+# (dds_node.h), what every pipeline process shares (logging, stop signals, arguments) and the
+# status sample every node publishes (status.h).
 # The nodes themselves are <stage>/src/*_main.cpp.
-add_library(mapalign_wire STATIC src/convert.cpp src/dds.cpp src/log.cpp src/dds_node.cpp)
+add_library(mapalign_wire STATIC src/convert.cpp src/dds.cpp src/log.cpp src/dds_node.cpp
+            src/status.cpp)
 target_include_directories(mapalign_wire PUBLIC include)
+# status.cpp: every node's status sample carries the version.
+set_source_files_properties(src/status.cpp PROPERTIES
+                            COMPILE_DEFINITIONS MAPALIGN_VERSION="${PROJECT_VERSION}")
 # zlib (Debian zlib1g-dev, already under libpng): maps travel deflated.
 find_package(ZLIB REQUIRED)
 target_link_libraries(mapalign_wire PUBLIC mapalign_messages mapalign_core mapalign_formats

@@ -14,6 +14,7 @@
 #include "mapalign/journal.h"
 #include "mapalign/wire/dds_node.h"
 #include "mapalign/wire/node.h"
+#include "mapalign/wire/status.h"
 
 namespace mapalign::wire {
 namespace {
@@ -52,6 +53,7 @@ int Run(const Args& args) {
   coordinator::JobTable table({Log, Drop}, journal.get(), incarnation);
   // Deadlines are absolute times on the wall clock, so that they survive a restart.
   table.Recover(WallMs());
+  StatusPublisher status(node.participant(), "coordinator", options);
 
   Log("ready on domain " + std::to_string(domain) + ", journal " +
       (journal ? journal_path : std::string("in memory")));
@@ -85,6 +87,13 @@ int Run(const Args& args) {
     table.Tick(WallMs());
 
     coordinator::Outbox out = table.TakeOutbox();
+    status.CountResults(out.results.size());
+    // The table's times are wall-clock ms (they survive a restart); the status ages are taken
+    // on the monotonic clock.
+    std::vector<std::pair<std::string, double>> starts = table.JobStarts();
+    const double wall_to_monotonic = NowMs() - WallMs();
+    for (auto& start : starts) start.second += wall_to_monotonic;
+    status.SetJobs(table.jobs_in_flight(), std::move(starts));
     for (const Result& r : out.results) {
       ResultOut sample(r);
       results.Write(sample.sample());

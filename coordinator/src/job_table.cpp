@@ -113,7 +113,7 @@ void JobTable::OnRequest(const Request& request, double now_ms) {
     Result result = ResultFor(r);
     result.status = "error";
     result.error_kind = Error::Kind::kConfig;
-    result.error = ("request config: " + why).substr(0, 1000);
+    result.error = why.substr(0, 1000);  // "request config: ..."
     return Publish(result);
   }
   journal_->AddJob({r, now_ms, now_ms + r.timeout_ms});
@@ -129,8 +129,12 @@ void JobTable::AddJob(const Request& r, double start_ms, double deadline_ms) {
     Result result = ResultFor(r);
     result.status = "error";
     result.error_kind = Error::Kind::kConfig;
-    result.error = ("request config: " + why).substr(0, 1000);
+    result.error = why.substr(0, 1000);  // "request config: ..."
     return Publish(result);
+  }
+  // An empty config means the defaults: the refinement work carries them spelled out.
+  if (job.request.config.find_first_not_of(" \t\r\n") == std::string::npos) {
+    job.request.config = wire::OptionsToText(job.options);
   }
   const uint64_t config = wire::InterpreterConfigVersion(job.options.interpreter());
   job.src_key = {r.src_map_id, r.src_version, config};
@@ -325,7 +329,7 @@ bool JobTable::AdvanceJob(Job& job, double now) {
   for (const auto* a : {&job.src, &job.dst}) {
     if (*a && !(*a)->error.empty()) {
       return Fail(job, "error", Error::Kind::kInput,
-                  "map " + (*a)->key.ToString() + ": interpretation failed: " + (*a)->error);
+                  "map " + (*a)->key.ToString() + ": " + (*a)->error);
     }
   }
   if (job.round == 0 && !job.plan && job.src && job.dst && !job.generated_batches.empty() &&

@@ -19,6 +19,7 @@
 #include "mapalign/formats.h"
 #include "mapalign/wire/convert.h"
 #include "mapalign/wire/node.h"
+#include "mapalign/wire/status.h"
 
 namespace mapalign::wire {
 namespace {
@@ -116,7 +117,8 @@ class FleetNode {
                             "reading DCPSPublication")),
         job_prefix_(JobPrefix()),
         merge_period_s_(std::stod(args.Get("merge-period", "2"))),
-        tracker_(TrackerOptions(args), LoadReference(args.Get("reference", ""))) {
+        tracker_(TrackerOptions(args), LoadReference(args.Get("reference", ""))),
+        status_(participant_, "fleet", options_) {
     limits_.max_pixels = options_.interpreter().max_pixels();
     job_timeout_s_ = TrackerOptions(args).job_timeout_s;
     if (!reference_ && !TrackerOptions(args).pairwise) {
@@ -141,6 +143,9 @@ class FleetNode {
       }
       for (const fleet::Job& job : tracker_.JobsToStart(now)) Start(job);
       PublishPlacements(now);
+      std::vector<std::pair<std::string, double>> starts;
+      for (const auto& [job, start] : job_start_ms_) starts.emplace_back(job, start);
+      status_.SetJobs(jobs_.size(), std::move(starts));
     }
     Log("stopping");
   }
@@ -324,6 +329,7 @@ class FleetNode {
     RequestOut out(r);
     requests_.Write(out.sample());
     jobs_[r.job_id] = job.job_id;
+    job_start_ms_[r.job_id] = NowMs();
   }
 
   // A finished (or abandoned) job's request is unregistered: a long-running fleet would
@@ -334,6 +340,7 @@ class FleetNode {
     RequestOut out(key);
     requests_.Unregister(out.sample());
     jobs_.erase(job_id);
+    job_start_ms_.erase(job_id);
   }
 
   void TakeResults(double now) {
@@ -397,6 +404,7 @@ class FleetNode {
       latest_[p.robot] = record;
       PlacementOut out(record);
       placements_.Write(out.sample());
+      status_.CountResults();
       Log("robot " + p.robot + ": " + p.status + (p.stale ? " (stale)" : "") + ", score " +
           std::to_string(p.score) + (p.reason.empty() ? "" : ", " + p.reason));
     }
@@ -497,6 +505,8 @@ class FleetNode {
   std::map<std::string, std::string> jobs_;        // pipeline job id -> tracker job id
   std::map<std::string, PlacementRecord> latest_;  // what was last published per robot
   fleet::FleetTracker tracker_;
+  std::map<std::string, double> job_start_ms_;  // pipeline job id -> when it was requested
+  StatusPublisher status_;                      // last: its thread stops before the rest goes
 };
 
 int Run(const Args& args) {

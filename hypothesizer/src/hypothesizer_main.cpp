@@ -10,6 +10,7 @@
 #include "mapalign/hypothesizer.h"
 #include "mapalign/wire/dds_node.h"
 #include "mapalign/wire/node.h"
+#include "mapalign/wire/status.h"
 
 namespace mapalign::wire {
 namespace {
@@ -32,6 +33,7 @@ struct Job {
   proto::AlignOptions options;
   ArrangementKey src, dst;
   double deadline_ms = 0;
+  double start_ms = 0;
 };
 
 int Run(const Args& args) {
@@ -45,6 +47,7 @@ int Run(const Args& args) {
   Reader& arrangements = node.Subscribe(kArrangementsTopic);
   Reader& results = node.Subscribe(kResultsTopic);
   Writer& hypotheses = node.Publish(kHypothesesTopic);
+  StatusPublisher status(node.participant(), "hypothesizer", node_options);
 
   ArrangementCache cache(kArrangementCache);
   std::map<std::string, Job> jobs;
@@ -77,6 +80,7 @@ int Run(const Args& args) {
       job.src = {q.src_map_id, q.src_version, config};
       job.dst = {q.dst_map_id, q.dst_version, config};
       job.deadline_ms = NowMs() + q.timeout_ms;
+      job.start_ms = NowMs();
       const std::string id = q.job_id;
       jobs.emplace(id, std::move(job));
     });
@@ -174,9 +178,13 @@ int Run(const Args& args) {
         key.hypotheses.clear();
         keys.push_back(std::move(key));
       }
+      status.CountResults();
       remember_done(it->first);
       it = jobs.erase(it);
     }
+    std::vector<std::pair<std::string, double>> waiting;
+    for (const auto& [id, job] : jobs) waiting.emplace_back(id, job.start_ms);
+    status.SetJobs(jobs.size(), std::move(waiting));
   }
   Log("stopping");
   return 0;

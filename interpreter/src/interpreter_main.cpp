@@ -3,6 +3,7 @@
 // options) is interpreted once and published TRANSIENT_LOCAL, so every later request, and
 // every node that joins later, gets it without interpreting again. Up to --threads maps are
 // interpreted at once (default 2: a request's two maps side by side).
+#include <cstdio>
 #include <deque>
 #include <future>
 #include <map>
@@ -13,19 +14,33 @@
 #include "mapalign/interpreter.h"
 #include "mapalign/wire/dds_node.h"
 #include "mapalign/wire/node.h"
+#include "mapalign/wire/status.h"
 
 namespace mapalign::wire {
 namespace {
 
-constexpr size_t kMapCache = 64;        // map versions kept for future requests
-constexpr size_t kPublishedKept = 256;  // arrangements kept for late joiners
+constexpr size_t kMapCache = 64;         // map versions kept for future requests
+constexpr size_t kPublishedKept = 256;   // arrangements kept for late joiners
+constexpr size_t kBadVersionsKept = 64;  // map samples whose version is not their content's
 
 struct Pending {
   ArrangementKey key;
   proto::InterpreterOptions options;
   double deadline_ms = 0;
   std::string job_id;
+  double start_ms = 0;
 };
+
+// Why no map of this version will ever arrive: the sample that claimed it holds other content.
+std::string BadVersionError(const std::string& map_id, uint64_t claimed, uint64_t content) {
+  char text[200];
+  std::snprintf(text, sizeof text,
+                "its map sample's version %016llx is not the hash of its content (%016llx: FNV-1a "
+                "64 of width, height and pixels, README \"Topics\"), so this version never arrives",
+                static_cast<unsigned long long>(claimed), static_cast<unsigned long long>(content));
+  (void)map_id;
+  return text;
+}
 
 int Run(const Args& args) {
   const proto::AlignOptions node_options = NodeOptions(args);
@@ -39,6 +54,8 @@ int Run(const Args& args) {
   Reader& maps = node.Subscribe(kMapsTopic);
   Reader& requests = node.Subscribe(kRequestsTopic);
   Writer& arrangements = node.Publish(kArrangementsTopic);
+  StatusPublisher status(node.participant(), "interpreter", node_options);
+  status.SetCapacity(static_cast<uint32_t>(threads));
 
   std::map<std::pair<std::string, uint64_t>, std::shared_ptr<const MapImage>> map_cache;
   std::vector<std::future<void>> running;
@@ -46,6 +63,18 @@ int Run(const Args& args) {
   std::set<ArrangementKey> published;
   std::deque<ArrangementKey> published_order;
   std::deque<Pending> pending;
+  // (map id, claimed version) -> the content's version, for samples dropped for that.
+  std::map<std::pair<std::string, uint64_t>, uint64_t> bad_versions;
+  std::deque<std::pair<std::string, uint64_t>> bad_order;
+  // An error arrangement for a key that can never be interpreted: the jobs needing it fail at
+  // once with the reason instead of timing out.
+  auto publish_error = [&](const ArrangementKey& key, const std::string& error) {
+    ArrangementOut out(key, error.substr(0, 1000));
+    arrangements.Write(out.sample());
+    Log("arrangement " + key.ToString() + " not made: " + error);
+    published.insert(key);
+    published_order.push_back(key);
+  };
   Log("ready on domain " + std::to_string(domain));
 
   while (!StopRequested()) {
@@ -55,7 +84,28 @@ int Run(const Args& args) {
       Guarded(kMapsTopic, [&] {
         MapImage map;
         std::string why;
-        if (!FromWire(s, limits, &map, &why)) return Drop(kMapsTopic, why);
+        uint64_t content = 0;
+        if (!FromWire(s, limits, &map, &why, &content)) {
+          Drop(kMapsTopic, why);
+          if (content == 0) return;
+          const auto claimed = std::make_pair(std::string(s.map_id), s.version);
+          if (bad_versions.emplace(claimed, content).second) {
+            bad_order.push_back(claimed);
+            if (bad_order.size() > kBadVersionsKept) {
+              bad_versions.erase(bad_order.front());
+              bad_order.pop_front();
+            }
+          }
+          for (auto p = pending.begin(); p != pending.end();) {
+            if (p->key.map_id == claimed.first && p->key.version == claimed.second) {
+              publish_error(p->key, BadVersionError(claimed.first, claimed.second, content));
+              p = pending.erase(p);
+            } else {
+              ++p;
+            }
+          }
+          return;
+        }
         const auto id = std::make_pair(std::string(s.map_id), s.version);
         if (map_cache.count(id)) return;
         Log("map '" + id.first + "' received (" + std::to_string(map.width) + "x" +
@@ -79,10 +129,17 @@ int Run(const Args& args) {
                                         std::make_pair(r.dst_map_id, r.dst_version)}) {
         const ArrangementKey key{id, version, config};
         if (published.count(key)) continue;
+        const auto bad = bad_versions.find({id, version});
+        if (bad != bad_versions.end()) {
+          publish_error(key, BadVersionError(id, version, bad->second));
+          continue;
+        }
         bool queued = false;
         for (const Pending& p : pending) queued = queued || p.key == key;
-        if (!queued)
-          pending.push_back({key, options.interpreter(), NowMs() + r.timeout_ms, r.job_id});
+        if (!queued) {
+          pending.push_back(
+              {key, options.interpreter(), NowMs() + r.timeout_ms, r.job_id, NowMs()});
+        }
       }
     });
 
@@ -109,7 +166,7 @@ int Run(const Args& args) {
         continue;
       }
       if (running.size() >= static_cast<size_t>(threads)) break;
-      running.push_back(std::async(std::launch::async, [&arrangements, key = it->key,
+      running.push_back(std::async(std::launch::async, [&arrangements, &status, key = it->key,
                                                         options = it->options,
                                                         map = map_it->second] {
         const double start = NowMs();
@@ -118,11 +175,13 @@ int Run(const Args& args) {
           const double ms = NowMs() - start;
           ArrangementOut out(key, a, ms);
           arrangements.Write(out.sample());
+          status.CountResults();
           Log("arrangement " + key.ToString() + " published: " + std::to_string(a.faces.size()) +
               " faces, " + std::to_string(static_cast<int>(ms)) + " ms");
         } catch (const std::exception& e) {  // a bad map must not take the node down
           try {
-            ArrangementOut out(key, std::string(e.what()).substr(0, 1000));
+            ArrangementOut out(key,
+                               ("interpretation failed: " + std::string(e.what())).substr(0, 1000));
             arrangements.Write(out.sample());
           } catch (const std::exception&) {
           }
@@ -139,6 +198,10 @@ int Run(const Args& args) {
       }
       it = pending.erase(it);
     }
+    status.SetLoad(static_cast<uint32_t>(running.size()));
+    std::vector<std::pair<std::string, double>> waiting;
+    for (const Pending& p : pending) waiting.emplace_back(p.job_id, p.start_ms);
+    status.SetJobs(pending.size(), std::move(waiting));
   }
   for (auto& f : running) f.wait();
   Log("stopping");

@@ -16,6 +16,7 @@
 #include "mapalign/scorer.h"
 #include "mapalign/wire/dds_node.h"
 #include "mapalign/wire/node.h"
+#include "mapalign/wire/status.h"
 
 namespace mapalign::wire {
 namespace {
@@ -52,12 +53,6 @@ const RefinementContext* RefinerFor(PairContext& pc, const std::string& options_
   return pc.refiners.emplace(options_text, std::move(made)).first->second.get();
 }
 
-std::string HostName() {
-  char buf[256] = {0};
-  if (gethostname(buf, sizeof buf - 1) != 0) return "unknown";
-  return buf;
-}
-
 int Run(const Args& args) {
   const proto::AlignOptions node_options = NodeOptions(args);
   const int domain = args.GetInt("domain", 0);
@@ -92,6 +87,8 @@ int Run(const Args& args) {
   Reader& work = node.Subscribe(kWorkTopic);
   Writer& scores = node.Publish(kScoresTopic);
   Writer& status = node.Publish(kScorersTopic);
+  StatusPublisher health(node.participant(), "scorer", node_options, me.scorer_id);
+  health.SetCapacity(me.capacity);
 
   ArrangementCache cache(kArrangementCache);
   std::deque<std::pair<ArrangementKey, ArrangementKey>> context_order;
@@ -100,6 +97,17 @@ int Run(const Args& args) {
   // + attempt and the coordinator's incarnation: a restarted coordinator counts attempts from 0
   // again, and its batches must not pass for ones seen before (they were skipped: jobs hung).
   std::set<std::tuple<std::string, uint32_t, uint32_t, uint32_t, uint64_t>> seen;
+
+  std::map<std::string, double> job_seen;  // jobs with batches held: when the first came
+  auto update_health = [&] {
+    std::set<std::string> held;
+    for (const Batch& b : queue) held.insert(b.job_id);
+    for (auto j = job_seen.begin(); j != job_seen.end();) {
+      j = held.count(j->first) ? std::next(j) : job_seen.erase(j);
+    }
+    health.SetLoad(static_cast<uint32_t>(queue.size()));
+    health.SetJobs(job_seen.size(), {job_seen.begin(), job_seen.end()});
+  };
 
   ScorerOut announce(me);
   status.Write(announce.sample());
@@ -146,9 +154,11 @@ int Run(const Args& args) {
         if (b.scorer_id != me.scorer_id) return;
         if (!seen.insert({b.job_id, b.round, b.batch_index, b.attempt, b.incarnation}).second)
           return;
+        job_seen.emplace(b.job_id, NowMs());
         queue.push_back(std::move(b));
       });
     });
+    update_health();
     if (queue.empty()) continue;
 
     // Work on the first batch whose arrangements are here: a scoring batch alone (ScoreAll
@@ -217,6 +227,7 @@ int Run(const Args& args) {
         }
         ScoresOut sample(out);
         scores.Write(sample.sample());
+        health.CountResults();
         Log("job '" + out.job_id + "' round " + std::to_string(out.round) + " batch " +
             std::to_string(out.batch_index) + ": " + std::to_string(out.scores.size()) +
             " scored in " + std::to_string(static_cast<int>(NowMs() - start)) + " ms");
@@ -288,6 +299,7 @@ int Run(const Args& args) {
           finished.insert({out.job_id, out.round, out.batch_index});
           continue;
         }
+        health.CountResults();
         Log("job '" + out.job_id + "' refinement batch " + std::to_string(out.batch_index) + ": " +
             std::to_string(out.refined.size()) + " refined in " + std::to_string(ms) + " ms (" +
             std::to_string(group.size()) + " at once)");

@@ -205,6 +205,15 @@ TEST(Usage, MissingArgumentsAndUnknownFlagsExitTwo) {
   EXPECT_EQ(RunMapalign({"--help"}).exit_code, 0);
 }
 
+TEST(Usage, HelpShowsTheDefaults) {
+  const CommandResult submit = RunMapalign({"submit", "--help"});
+  EXPECT_EQ(submit.exit_code, 0);
+  EXPECT_NE(submit.out.find("=120"), std::string::npos) << "--timeout's default: " << submit.out;
+  const CommandResult topics = RunMapalign({"topics", "--help"});
+  EXPECT_NE(topics.out.find("--wait FLOAT:FLOAT in [0.1 - 3600]=2"), std::string::npos)
+      << topics.out;
+}
+
 TEST(Usage, ErrorsAreOneLineStartingWithMapalignAndNameTheProblem) {
   const CommandResult unknown = RunMapalign({"frobnicate"});
   EXPECT_EQ(unknown.err.rfind("mapalign: unknown command 'frobnicate'", 0), 0u) << unknown.err;

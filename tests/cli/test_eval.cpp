@@ -143,6 +143,24 @@ TEST(Eval, AlignsEveryPairWritesResultsAndPrintsTheTable) {
       << results;
 }
 
+// stderr is a pipe here: one progress line per pair (a terminal gets one live line instead);
+// --quiet silences them unless --progress asks.
+TEST(Eval, ProgressIsOneLinePerPairWhenStderrIsNotATerminal) {
+  const std::string dir = TempDir("eval_progress");
+  const std::string gt = WriteSyntheticGroundTruth(dir);
+  const CommandResult r = RunMapalign({"eval", "--gt", gt});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err.find('\r'), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("eval [1/3] "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("eval [3/3] "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("scan -> layout: success"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 3) << r.err;
+  const CommandResult quiet = RunMapalign({"eval", "--gt", gt, "--quiet"});
+  EXPECT_EQ(quiet.err, "");
+  const CommandResult asked = RunMapalign({"eval", "--gt", gt, "--quiet", "--progress"});
+  EXPECT_EQ(std::count(asked.err.begin(), asked.err.end(), '\n'), 3) << asked.err;
+}
+
 TEST(Eval, PairsFlagSelectsKinds) {
   const std::string dir = TempDir("eval_pairs");
   const std::string gt = WriteSyntheticGroundTruth(dir);

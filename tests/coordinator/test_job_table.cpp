@@ -404,8 +404,45 @@ TEST(JobTable, BadConfigGetsAnErrorResultAtOnce) {
   EXPECT_EQ(out.results[0].status, "error");
   EXPECT_EQ(out.results[0].error_kind, Error::Kind::kConfig);
   EXPECT_EQ(out.results[0].error.rfind("request config: ", 0), 0u);
+  EXPECT_EQ(out.results[0].error.find("request config", 1), std::string::npos)
+      << "the prefix repeats: " << out.results[0].error;
   ASSERT_EQ(h.drops.size(), 1u);
   EXPECT_EQ(h.drops[0].rfind("mapalign/requests: request 'bad': ", 0), 0u);
+}
+
+// A request without a config gets the pipeline's defaults; the refinement work carries them
+// spelled out (a scorer refuses a refinement batch without options).
+TEST(JobTable, AnEmptyConfigMeansTheDefaults) {
+  const World& w = World::Get();
+  Harness h;
+  h.Join("a", 2);
+  h.table.OnArrangement(In(w.src_key, w.src));
+  h.table.OnArrangement(In(w.dst_key, w.dst));
+  Request r = MakeRequest("plain");
+  r.config = "";
+  h.table.OnRequest(r, h.now);
+  for (Batch& b : Round0("plain", 1)) h.table.OnHypotheses(std::move(b), h.now);
+  const std::string defaults = wire::OptionsToText(DefaultOptions());
+  size_t refinement_batches = 0;
+  for (int i = 0; i < 200 && h.results.empty(); ++i) {
+    h.Tick();
+    for (const auto& [id, batches] : h.held) {
+      for (const Batch& b : batches) {
+        if (b.round != wire::kRefineRound) continue;
+        ++refinement_batches;
+        EXPECT_EQ(b.options, defaults);
+      }
+    }
+    h.AnswerAll();
+  }
+  ASSERT_EQ(h.results.size(), 1u);
+  EXPECT_GT(refinement_batches, 0u);
+  const AlignmentResult want = AlignArrangements(w.src, w.dst, DefaultOptions());
+  const Result& got = h.results[0];
+  ASSERT_EQ(got.status, want.aligned ? "ok" : "no_alignment") << got.error;
+  EXPECT_EQ(got.result.transform.m, want.transform.m);
+  EXPECT_EQ(got.result.score, want.score);
+  EXPECT_EQ(got.result.hypotheses_scored, want.hypotheses_scored);
 }
 
 TEST(JobTable, ResultIsTheSameWhateverTheOrderOfInputs) {

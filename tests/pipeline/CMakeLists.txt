@@ -6,3 +6,14 @@ mapalign_add_test(pipeline_test SOURCES cluster.cpp test_pipeline.cpp test_fleet
                   LIBS mapalign_wire mapalign_cli LABELS pipeline TIMEOUT 90)
 add_dependencies(pipeline_test mapalign mapalign-interpreter mapalign-hypothesizer
                  mapalign-scorer mapalign-coordinator mapalign-fleet)
+# Watching the pipeline (`mapalign topics`, `echo`, `status`) over real processes, beside a
+# type of nobody's (watch_types.idl, compiled by idlc here), domains 60..69.
+idlc_generate(TARGET watch_test_idl FILES watch_types.idl)
+mapalign_add_test(watch_test SOURCES cluster.cpp test_watch.cpp
+                  ${CMAKE_CURRENT_BINARY_DIR}/watch_types.c
+                  LIBS mapalign_wire mapalign_cli LABELS pipeline TIMEOUT 120)
+add_dependencies(watch_test watch_test_idl_generate mapalign mapalign-interpreter
+                 mapalign-hypothesizer mapalign-scorer mapalign-coordinator)
+target_include_directories(watch_test SYSTEM PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
+set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/watch_types.c PROPERTIES
+                            COMPILE_OPTIONS -Wno-error)

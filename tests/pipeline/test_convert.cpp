@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
 #include "floor_plan.h"
@@ -429,6 +430,140 @@ TEST(WireConvert, ArrangementCacheKeepsWhatIsUsed) {
   EXPECT_NE(cache.Find({"reference", 1, 2}), nullptr);
   EXPECT_EQ(cache.Find({"robot@1", 1, 2}), nullptr);
   EXPECT_NE(cache.Find({"robot@2", 1, 2}), nullptr);
+}
+
+// Results: only a failed job has an error kind, only selection's answer a matrix.
+TEST(WireConvert, ResultsCarryAnErrorKindOnlyWhenFailedAndAMatrixOnlyWhenAnswered) {
+  Result ok;
+  ok.job_id = "j";
+  ok.status = "ok";
+  ok.result.aligned = true;
+  ok.result.transform.m = {1.5, 0.25, 10, -0.25, 1.5, 20};
+  ResultOut ok_out(ok);
+  EXPECT_EQ(ok_out.sample()->error_kind, mapalign_wire_ERROR_KIND_NONE);
+  ASSERT_EQ(ok_out.sample()->matrix._length, 6u);
+  Result back;
+  std::string why;
+  ASSERT_TRUE(FromWire(*ok_out.sample(), Limits(), &back, &why)) << why;
+  EXPECT_EQ(back.result.transform.m, ok.result.transform.m);
+
+  for (const char* status : {"error", "timeout"}) {
+    Result failed;
+    failed.job_id = "j";
+    failed.status = status;
+    failed.error = "it went wrong";
+    failed.error_kind = Error::Kind::kInput;
+    ResultOut out(failed);
+    EXPECT_EQ(out.sample()->matrix._length, 0u) << status << ": no matrix, not an identity";
+    EXPECT_EQ(out.sample()->error_kind, mapalign_wire_ERROR_KIND_INPUT) << status;
+    ASSERT_TRUE(FromWire(*out.sample(), Limits(), &back, &why)) << why;
+    EXPECT_EQ(back.error_kind, Error::Kind::kInput);
+  }
+
+  // Inconsistent samples are refused: an error with no kind, an ok result with one or with no
+  // matrix, an error with a matrix.
+  mapalign_wire_AlignmentResultSample bad = *ok_out.sample();
+  bad.error_kind = mapalign_wire_ERROR_KIND_INTERNAL;
+  EXPECT_FALSE(FromWire(bad, Limits(), &back, &why));
+  EXPECT_NE(why.find("error_kind"), std::string::npos) << why;
+  bad = *ok_out.sample();
+  bad.matrix._length = 0;
+  EXPECT_FALSE(FromWire(bad, Limits(), &back, &why));
+  char error[] = "error";
+  bad = *ok_out.sample();
+  bad.status = error;
+  bad.aligned = false;
+  bad.error_kind = mapalign_wire_ERROR_KIND_INTERNAL;
+  EXPECT_FALSE(FromWire(bad, Limits(), &back, &why));
+  EXPECT_NE(why.find("matrix"), std::string::npos) << why;
+  bad.matrix._length = 0;
+  bad.error_kind = mapalign_wire_ERROR_KIND_NONE;
+  EXPECT_FALSE(FromWire(bad, Limits(), &back, &why));
+}
+
+TEST(WireConvert, AnEmptyConfigIsTheDefaultsAndErrorsSayRequestConfigOnce) {
+  proto::AlignOptions options;
+  std::string why;
+  for (const char* empty : {"", "  \n\t"}) {
+    ASSERT_TRUE(OptionsFromText(empty, &options, &why)) << why;
+    EXPECT_EQ(OptionsToText(options), OptionsToText(DefaultOptions()));
+  }
+  EXPECT_FALSE(OptionsFromText("no_such_field: 1", &options, &why));
+  EXPECT_EQ(why.rfind("request config: ", 0), 0u) << why;
+  EXPECT_EQ(why.find("request config", 1), std::string::npos) << why;
+  EXPECT_NE(why.find("1:"), std::string::npos) << "names the line: " << why;
+  EXPECT_FALSE(OptionsFromText("interpreter { max_pixels: 0 }", &options, &why));
+  EXPECT_EQ(why.rfind("request config: ", 0), 0u) << why;
+  EXPECT_EQ(why.find("request config", 1), std::string::npos) << why;
+}
+
+TEST(WireConvert, AMapWhoseVersionIsNotItsContentsSaysWhichItIs) {
+  MapImage map;
+  map.width = 4;
+  map.height = 3;
+  map.pixels.assign(12, 255);
+  const uint64_t right = ContentVersion(map);
+  MapOut out("m", right + 1, map);
+  MapImage back;
+  std::string why;
+  uint64_t content = 0;
+  EXPECT_FALSE(FromWire(*out.sample(), Limits(), &back, &why, &content));
+  EXPECT_EQ(content, right);
+  char hex[24];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(right));
+  EXPECT_NE(why.find(hex), std::string::npos) << why;
+  MapOut good("m", right, map);
+  content = 0;
+  EXPECT_TRUE(FromWire(*good.sample(), Limits(), &back, &why, &content));
+  EXPECT_EQ(content, 0u);
+}
+
+TEST(WireConvert, NodeStatusRoundTrips) {
+  NodeStatusRecord r;
+  r.node_id = "scorer@h:1";
+  r.kind = "scorer";
+  r.host = "h";
+  r.pid = 1;
+  r.version = "0.1";
+  r.config_hash = 0x1234567890abcdefull;
+  r.uptime_s = 12.5;
+  r.capacity = 2;
+  r.load = 1;
+  r.jobs_in_flight = 3;
+  r.oldest_jobs = {{"a", 4.5}, {"b", 1}};
+  r.results_per_min = 17;
+  r.results_total = 99;
+  r.drops = {{"mapalign/maps", "map '*': size NxN is not positive", 2}};
+  NodeStatusOut out(r);
+  NodeStatusRecord back;
+  std::string why;
+  ASSERT_TRUE(FromWire(*out.sample(), Limits(), &back, &why)) << why;
+  EXPECT_EQ(back.node_id, r.node_id);
+  EXPECT_EQ(back.config_hash, r.config_hash);
+  EXPECT_EQ(back.oldest_jobs, r.oldest_jobs);
+  ASSERT_EQ(back.drops.size(), 1u);
+  EXPECT_EQ(back.drops[0].reason, r.drops[0].reason);
+  EXPECT_EQ(back.drops[0].count, 2u);
+}
+
+TEST(WireConvert, DropsAreCountedPerTopicAndKindOfFault) {
+  EXPECT_EQ(DropReason("map 'a.png': size 0x7 is not positive"),
+            "map '*': size NxN is not positive");
+  EXPECT_EQ(DropReason("map 'b': size 10x20 is not positive"), "map '*': size NxN is not positive");
+  EXPECT_EQ(DropReason("arrangement 'x'@00ab12cd/ff00aa11 bad in XCDR1"),
+            "arrangement '*'@* bad in XCDR1");
+  Drop("test/drops", "batch 3 of job 'j1': round 7 is not 0 to 3");
+  Drop("test/drops", "batch 4 of job 'j2': round 9 is not 0 to 3");
+  Drop("test/drops", "something else");
+  uint64_t rounds = 0, other = 0;
+  for (const DropCounter& d : DropCounters()) {
+    if (d.topic != "test/drops") continue;
+    if (d.reason == "batch N of job '*': round N is not N to N") rounds = d.count;
+    if (d.reason == "something else") other = d.count;
+  }
+  EXPECT_EQ(rounds, 2u);
+  EXPECT_EQ(other, 1u);
+  EXPECT_EQ(DroppedCount("test/drops"), 3u);
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -20,6 +21,13 @@ std::map<std::string, uint64_t>& DropCounts() {
   static std::map<std::string, uint64_t> counts;
   return counts;
 }
+// By topic, then reason (DropReason).
+std::map<std::string, std::map<std::string, uint64_t>>& DropReasons() {
+  static std::map<std::string, std::map<std::string, uint64_t>> reasons;
+  return reasons;
+}
+size_t reasons_counted = 0;
+constexpr const char* kOtherReasons = "(other reasons)";
 
 char* Str(const std::string& s) { return const_cast<char*>(s.c_str()); }
 
@@ -106,11 +114,63 @@ bool Decode(uint8_t encoding, const uint8_t* data, uint32_t length, uint64_t exp
 
 }  // namespace
 
+std::string DropReason(const std::string& why) {
+  std::string out;
+  const size_t n = std::min<size_t>(why.size(), 400);
+  bool in_word = false;  // digits inside a word (XCDR1) stay; "10x20" is two numbers
+  for (size_t i = 0; i < n;) {
+    const auto c = static_cast<unsigned char>(why[i]);
+    if (c == '\'') {  // a quoted id
+      const size_t end = why.find('\'', i + 1);
+      out += "'*'";
+      i = end == std::string::npos ? n : end + 1;
+      in_word = false;
+    } else if (c == '@') {  // an arrangement key's hashes: @0123abcd/4567ef01
+      out += "@*";
+      for (++i; i < n && (std::isxdigit(static_cast<unsigned char>(why[i])) || why[i] == '/');) ++i;
+      in_word = false;
+    } else if (std::isdigit(c) && !in_word) {
+      out += 'N';
+      while (i < n && (std::isdigit(static_cast<unsigned char>(why[i])) || why[i] == '.')) ++i;
+    } else {
+      // A word starts with a letter after something that is neither a letter nor a digit.
+      if (std::isalpha(c)) {
+        in_word = in_word || i == 0 || !std::isalnum(static_cast<unsigned char>(why[i - 1]));
+      } else if (!std::isdigit(c)) {
+        in_word = false;
+      }
+      out += static_cast<char>(c);
+      ++i;
+    }
+  }
+  return out;
+}
+
+std::vector<DropCounter> DropCounters() {
+  std::lock_guard<std::mutex> lock(drop_mutex);
+  std::vector<DropCounter> all;
+  for (const auto& [topic, reasons] : DropReasons()) {
+    for (const auto& [reason, count] : reasons) all.push_back({topic, reason, count});
+  }
+  return all;
+}
+
 void Drop(const std::string& topic, const std::string& why) {
   uint64_t n;
+  const std::string reason = DropReason(why);
   {
     std::lock_guard<std::mutex> lock(drop_mutex);
     n = ++DropCounts()[topic];
+    std::map<std::string, uint64_t>& reasons = DropReasons()[topic];
+    auto it = reasons.find(reason);
+    if (it != reasons.end()) {
+      ++it->second;
+    } else if (reasons_counted < kMaxDropReasons) {
+      reasons[reason] = 1;
+      ++reasons_counted;
+    } else {
+      ++reasons[kOtherReasons];
+    }
   }
   Log("dropped bad sample on " + topic + ": " + why +
       " (dropped on this topic: " + std::to_string(n) + ")");
@@ -136,7 +196,7 @@ MapOut::MapOut(const std::string& map_id, uint64_t version, const MapImage& map)
 }
 
 bool FromWire(const mapalign_wire_MapSample& s, const Limits& limits, MapImage* out,
-              std::string* why) {
+              std::string* why, uint64_t* content_version) {
   Checker c{why};
   c(GoodString(s.map_id, limits.max_string, true), "map_id empty or too long");
   const std::string id = S(s.map_id).substr(0, 64);
@@ -176,8 +236,18 @@ bool FromWire(const mapalign_wire_MapSample& s, const Limits& limits, MapImage* 
     }
     m.drawn_walls.push_back({P(g.a), P(g.b)});
   }
-  if (!c(ContentVersion(m) == s.version, "map '" + id + "': version is not the content's hash"))
+  const uint64_t content = ContentVersion(m);
+  if (content != s.version) {
+    char text[160];
+    std::snprintf(text, sizeof text,
+                  "': version %016llx is not the content's %016llx (FNV-1a 64 of width, height "
+                  "and pixels, README \"Topics\")",
+                  static_cast<unsigned long long>(s.version),
+                  static_cast<unsigned long long>(content));
+    *why = "map '" + id + text;
+    if (content_version != nullptr) *content_version = content;
     return false;
+  }
   *out = std::move(m);
   return true;
 }
@@ -565,15 +635,39 @@ bool FromWire(const mapalign_wire_ScoreBatch& s, const Limits& limits, Scores* o
 }
 
 // ---- results
+namespace {
+bool Failed(const std::string& status) { return status == "error" || status == "timeout"; }
+
+mapalign_wire_ErrorKind KindToWire(Error::Kind kind) {
+  switch (kind) {
+    case Error::Kind::kUsage:
+      return mapalign_wire_ERROR_KIND_USAGE;
+    case Error::Kind::kConfig:
+      return mapalign_wire_ERROR_KIND_CONFIG;
+    case Error::Kind::kInput:
+      return mapalign_wire_ERROR_KIND_INPUT;
+    case Error::Kind::kInternal:
+      break;
+  }
+  return mapalign_wire_ERROR_KIND_INTERNAL;
+}
+}  // namespace
+
 ResultOut::ResultOut(const Result& r) : r_(r) {
   const AlignmentResult& a = r_.result;
   s_.job_id = Str(r_.job_id);
   s_.status = Str(r_.status);
   s_.error = Str(r_.error);
-  s_.error_kind = static_cast<int32_t>(r_.error_kind);
-  s_.aligned = a.aligned;
+  // Only a failed job has an error kind; only selection's answer has a matrix.
+  const bool failed = Failed(r_.status);
+  s_.error_kind = failed ? KindToWire(r_.error_kind) : mapalign_wire_ERROR_KIND_NONE;
+  s_.aligned = a.aligned && !failed;
   s_.reason = Str(r_.result.reason);
-  for (int k = 0; k < 6; ++k) s_.matrix[k] = a.transform.m[k];
+  if (!failed) {
+    s_.matrix._buffer = const_cast<double*>(r_.result.transform.m.data());
+    s_.matrix._length = s_.matrix._maximum = 6;
+    s_.matrix._release = false;
+  }
   s_.score = a.score;
   s_.hypothesis_id = a.hypothesis_id;
   s_.hypotheses_generated = a.hypotheses_generated;
@@ -607,21 +701,44 @@ bool FromWire(const mapalign_wire_AlignmentResultSample& s, const Limits& limits
         GoodString(s.src_map_id, limits.max_string, false) &&
         GoodString(s.dst_map_id, limits.max_string, false),
     where + ": client or map ids too long");
-  c(s.error_kind >= 0 && s.error_kind <= static_cast<int32_t>(Error::Kind::kInternal),
+  const bool failed = Failed(status);
+  c(failed ? s.error_kind != mapalign_wire_ERROR_KIND_NONE
+           : s.error_kind == mapalign_wire_ERROR_KIND_NONE,
+    where + ": error_kind " + std::to_string(static_cast<int>(s.error_kind)) + " with status '" +
+        status + "'");
+  c(s.error_kind >= mapalign_wire_ERROR_KIND_NONE &&
+        s.error_kind <= mapalign_wire_ERROR_KIND_INTERNAL,
     where + ": bad error_kind");
+  c(s.matrix._length == (failed ? 0u : 6u), where + ": " + std::to_string(s.matrix._length) +
+                                                " matrix numbers with status '" + status + "'");
+  c(!(failed && s.aligned), where + ": aligned with status '" + status + "'");
   bool finite = Finite(s.score);
-  for (int k = 0; k < 6; ++k) finite = finite && Finite(s.matrix[k]) && Finite(s.times_ms[k]);
+  for (int k = 0; k < 6; ++k) finite = finite && Finite(s.times_ms[k]);
+  for (uint32_t k = 0; k < s.matrix._length && k < 6; ++k)
+    finite = finite && Finite(s.matrix._buffer[k]);
   c(finite, where + ": numbers not finite");
   if (!c.ok) return false;
   Result r;
   r.job_id = S(s.job_id);
   r.status = status;
   r.error = S(s.error);
-  r.error_kind = static_cast<Error::Kind>(s.error_kind);
+  switch (s.error_kind) {
+    case mapalign_wire_ERROR_KIND_USAGE:
+      r.error_kind = Error::Kind::kUsage;
+      break;
+    case mapalign_wire_ERROR_KIND_CONFIG:
+      r.error_kind = Error::Kind::kConfig;
+      break;
+    case mapalign_wire_ERROR_KIND_INPUT:
+      r.error_kind = Error::Kind::kInput;
+      break;
+    default:  // NONE (status ok or no_alignment: not an error) and INTERNAL
+      r.error_kind = Error::Kind::kInternal;
+  }
   AlignmentResult& a = r.result;
   a.aligned = s.aligned;
   a.reason = S(s.reason);
-  for (int k = 0; k < 6; ++k) a.transform.m[k] = s.matrix[k];
+  for (uint32_t k = 0; k < s.matrix._length; ++k) a.transform.m[k] = s.matrix._buffer[k];
   a.score = s.score;
   a.hypothesis_id = s.hypothesis_id;
   a.hypotheses_generated = s.hypotheses_generated;
@@ -665,6 +782,71 @@ bool FromWire(const mapalign_wire_ScorerStatus& s, const Limits& limits, ScorerI
   out->pid = s.pid;
   out->capacity = s.capacity;
   out->threads = s.threads;
+  return true;
+}
+
+// ---- node status
+NodeStatusOut::NodeStatusOut(const NodeStatusRecord& r) : r_(r) {
+  s_.node_id = Str(r_.node_id);
+  s_.kind = Str(r_.kind);
+  s_.host = Str(r_.host);
+  s_.pid = r_.pid;
+  s_.version = Str(r_.version);
+  s_.config_hash = r_.config_hash;
+  s_.uptime_s = r_.uptime_s;
+  s_.capacity = r_.capacity;
+  s_.load = r_.load;
+  s_.jobs_in_flight = r_.jobs_in_flight;
+  for (const auto& [job, age] : r_.oldest_jobs) jobs_.push_back({Str(job), age});
+  Borrow(&s_.oldest_jobs, jobs_);
+  s_.results_per_min = r_.results_per_min;
+  s_.results_total = r_.results_total;
+  for (const DropCounter& d : r_.drops) drops_.push_back({Str(d.topic), Str(d.reason), d.count});
+  Borrow(&s_.drops, drops_);
+}
+
+bool FromWire(const mapalign_wire_NodeStatus& s, const Limits& limits, NodeStatusRecord* out,
+              std::string* why) {
+  Checker c{why};
+  c(GoodString(s.node_id, limits.max_string, true), "node_id empty or too long");
+  const std::string where = "status of '" + S(s.node_id).substr(0, 64) + "'";
+  for (const char* text : {s.kind, s.host, s.version}) {
+    c(GoodString(text, 256, false), where + ": kind/host/version too long");
+  }
+  c(s.oldest_jobs._length <= 1000 && s.drops._length <= 10000, where + ": too many entries");
+  c(Finite(s.uptime_s) && Finite(s.results_per_min), where + ": numbers not finite");
+  if (!c.ok) return false;
+  NodeStatusRecord r;
+  r.node_id = S(s.node_id);
+  r.kind = S(s.kind);
+  r.host = S(s.host);
+  r.pid = s.pid;
+  r.version = S(s.version);
+  r.config_hash = s.config_hash;
+  r.uptime_s = s.uptime_s;
+  r.capacity = s.capacity;
+  r.load = s.load;
+  r.jobs_in_flight = s.jobs_in_flight;
+  for (uint32_t i = 0; i < s.oldest_jobs._length; ++i) {
+    const auto& j = s.oldest_jobs._buffer[i];
+    if (!c(GoodString(j.job_id, limits.max_string, false) && Finite(j.age_s),
+           where + ": job entry " + std::to_string(i) + " bad")) {
+      return false;
+    }
+    r.oldest_jobs.emplace_back(S(j.job_id), j.age_s);
+  }
+  r.results_per_min = s.results_per_min;
+  r.results_total = s.results_total;
+  for (uint32_t i = 0; i < s.drops._length; ++i) {
+    const auto& d = s.drops._buffer[i];
+    if (!c(GoodString(d.topic, limits.max_string, false) &&
+               GoodString(d.reason, limits.max_string, false),
+           where + ": drop entry " + std::to_string(i) + " too long")) {
+      return false;
+    }
+    r.drops.push_back({S(d.topic), S(d.reason), d.count});
+  }
+  *out = std::move(r);
   return true;
 }
 

@@ -125,6 +125,11 @@ TopicQos QosOf(const std::string& topic) {
   } else if (t == kScorersTopic) {
     q.durability = Durability::kTransientLocal;
     q.liveliness_lease_ms = kScorerLeaseMs;
+  } else if (t == kStatusTopic) {
+    // The latest status per node; a late reader gets every live node's.
+    q.durability = Durability::kTransientLocal;
+    q.reader_keep_all = false;
+    q.liveliness_lease_ms = kStatusLeaseMs;
   }
   if (t == kRobotMapsTopic || t == kPlacementsTopic || t.rfind("rt/", 0) == 0) {
     // The latest per robot is all that matters (a newer map or placement supersedes the

@@ -14,6 +14,7 @@ const dds_topic_descriptor_t* DescriptorOf(const std::string& t) {
   if (t == kScorersTopic) return &mapalign_wire_ScorerStatus_desc;
   if (t == kRobotMapsTopic) return &mapalign_wire_RobotMapSample_desc;
   if (t == kPlacementsTopic) return &mapalign_wire_PlacementSample_desc;
+  if (t == kStatusTopic) return &mapalign_wire_NodeStatus_desc;
   throw Error(Error::Kind::kInternal, "no pipeline type for topic " + t);
 }
 

@@ -17,6 +17,31 @@ std::string& ProcessName() {
   return name;
 }
 std::mutex log_mutex;
+
+// What --help says a node option defaults to ("<node>:<key>" first, then "<key>").
+std::string DefaultOf(const std::string& node, const std::string& key) {
+  static const std::map<std::string, std::string> defaults{
+      {"config", "the defaults of configs/default.textproto"},
+      {"domain", "0"},
+      {"mapalign-interpreter:threads", "2"},
+      {"mapalign-scorer:threads", "the config's scorer.threads, 0 = all cores"},
+      {"capacity", "2"},
+      {"id", "<host>:<pid>"},
+      {"delay-ms", "0"},
+      {"reference", "none"},
+      {"pattern", "rt/*/map"},
+      {"merged-topic", "rt/map_merged"},
+      {"min-interval", "2"},
+      {"min-change", "0.002"},
+      {"job-timeout", "30"},
+      {"max-in-flight", "4"},
+      {"merge-period", "2"},
+      {"pairwise", "false"},
+  };
+  auto it = defaults.find(node + ":" + key);
+  if (it == defaults.end()) it = defaults.find(key);
+  return it == defaults.end() ? "" : it->second;
+}
 volatile sig_atomic_t stop_flag = 0;
 void OnStop(int) { stop_flag = 1; }
 }  // namespace
@@ -162,6 +187,10 @@ int RunNode(const std::string& name, int argc, char** argv, int (*body)(const Ar
         std::cout << "usage: " << name;
         for (const auto& k : known_keys) std::cout << " [--" << k << " VALUE]";
         std::cout << "\n";
+        for (const auto& k : known_keys) {
+          const std::string d = DefaultOf(name, k);
+          std::cout << "  --" << k << (d.empty() ? "" : "  (default: " + d + ")") << "\n";
+        }
         return 0;
       }
     }

@@ -1,10 +1,12 @@
 // The DDS-free part of the messages: versions (FNV-1a 64), keys and the options' text form.
 #include "mapalign/wire/messages.h"
 
+#include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
 
 #include <cstdio>
 #include <cstring>
+#include <string>
 
 namespace mapalign::wire {
 
@@ -54,10 +56,30 @@ std::string OptionsToText(const proto::AlignOptions& options) {
   return text;
 }
 
+namespace {
+// The first parse error, as "line:column: message" (1-based).
+class FirstError : public google::protobuf::io::ErrorCollector {
+ public:
+  void AddError(int line, int column, const std::string& message) override {
+    if (text.empty())
+      text = std::to_string(line + 1) + ":" + std::to_string(column + 1) + ": " + message;
+  }
+  std::string text;
+};
+}  // namespace
+
 bool OptionsFromText(const std::string& text, proto::AlignOptions* out, std::string* why) {
+  // No config at all: the pipeline's defaults (a client need not spell them out).
+  if (text.find_first_not_of(" \t\r\n") == std::string::npos) {
+    *out = DefaultOptions();
+    return true;
+  }
   proto::AlignOptions parsed;
-  if (!google::protobuf::TextFormat::ParseFromString(text, &parsed)) {
-    *why = "config is not a valid text-format AlignOptions";
+  google::protobuf::TextFormat::Parser parser;
+  FirstError errors;
+  parser.RecordErrorsTo(&errors);
+  if (!parser.ParseFromString(text, &parsed)) {
+    *why = "request config: not text-format AlignOptions: " + errors.text;
     return false;
   }
   try {

@@ -93,6 +93,12 @@ class JobTable {
 
   Outbox TakeOutbox() { return std::exchange(out_, Outbox{}); }
   size_t jobs_in_flight() const { return jobs_.size(); }
+  // The jobs in flight, oldest first: id and start (the now_ms its request came at).
+  std::vector<std::pair<std::string, double>> JobStarts() const {
+    std::vector<std::pair<std::string, double>> starts;
+    for (const auto& [seq, job] : jobs_) starts.emplace_back(job.request.job_id, job.start_ms);
+    return starts;
+  }
 
  private:
   struct WorkBatch {

@@ -34,9 +34,17 @@ struct Limits {
   uint32_t max_capacity = 256;  // batches a scorer takes at once
 };
 
-// Logs a dropped sample (topic, why) and counts it.
+// Logs a dropped sample (topic, why) and counts it, per topic and per reason (DropReason).
 void Drop(const std::string& topic, const std::string& why);
 uint64_t DroppedCount(const std::string& topic);
+// The kind of fault a drop message names: the message with quoted ids, version hashes and
+// numbers elided ("map 'a': size 0x0 is not positive" -> "map '*': size NxN is not positive"),
+// so that counters stay few however many samples are bad.
+std::string DropReason(const std::string& why);
+// Every counter of this process, by topic then reason (at most kMaxDropReasons reasons; the
+// rest count under "(other reasons)"); what mapalign/status publishes.
+inline constexpr size_t kMaxDropReasons = 64;
+std::vector<DropCounter> DropCounters();
 
 // Time in ROS 2's split form.
 struct RosTime {
@@ -58,9 +66,11 @@ class MapOut {
   std::vector<mapalign_wire_Segment2> drawn_walls_;
   mapalign_wire_MapSample s_{};
 };
-// Also checks that the version is the content's (ContentVersion).
+// Also checks that the version is the content's (ContentVersion). When that is the only
+// fault, `content_version` (if given) gets the content's version: a request naming the
+// sample's version can never be served.
 bool FromWire(const mapalign_wire_MapSample& s, const Limits& limits, MapImage* out,
-              std::string* why);
+              std::string* why, uint64_t* content_version = nullptr);
 
 // ---- arrangements
 class ArrangementOut {
@@ -166,6 +176,23 @@ class ScorerOut {
 bool FromWire(const mapalign_wire_ScorerStatus& s, const Limits& limits, ScorerInfo* out,
               std::string* why);
 
+// ---- node status (mapalign/status; see status.h for the publisher every node runs)
+class NodeStatusOut {
+ public:
+  explicit NodeStatusOut(const NodeStatusRecord& r);
+  NodeStatusOut(const NodeStatusOut&) = delete;
+  NodeStatusOut& operator=(const NodeStatusOut&) = delete;
+  const mapalign_wire_NodeStatus* sample() const { return &s_; }
+
+ private:
+  NodeStatusRecord r_;
+  std::vector<mapalign_wire_JobAge> jobs_;
+  std::vector<mapalign_wire_DropCount> drops_;
+  mapalign_wire_NodeStatus s_{};
+};
+bool FromWire(const mapalign_wire_NodeStatus& s, const Limits& limits, NodeStatusRecord* out,
+              std::string* why);
+
 // ---- ROS 2 occupancy grids (nav_msgs/msg/OccupancyGrid, rt/<ns>/map)
 class OccupancyGridOut {
  public:
@@ -194,8 +221,8 @@ struct RobotMapIn {
 };
 class RobotMapOut {
  public:
-  RobotMapOut(const std::string& robot, const MapImage& image,
-              const std::optional<MapFrame>& frame, RosTime stamp);  // deflates the pixels
+  RobotMapOut(const std::string& robot, const MapImage& image, const std::optional<MapFrame>& frame,
+              RosTime stamp);  // deflates the pixels
   RobotMapOut(const RobotMapOut&) = delete;
   RobotMapOut& operator=(const RobotMapOut&) = delete;
   const mapalign_wire_RobotMapSample* sample() const { return &s_; }

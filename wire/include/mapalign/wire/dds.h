@@ -17,6 +17,9 @@ namespace mapalign::wire {
 
 // Liveliness lease of the scorers' writers: a killed scorer is noticed in about this long.
 inline constexpr int64_t kScorerLeaseMs = 1000;
+// Liveliness lease of the nodes' status writers (mapalign/status): a killed node disappears
+// from `mapalign status` in about this long. Each node writes its status every second.
+inline constexpr int64_t kStatusLeaseMs = 2000;
 
 // Owns one DDS entity; deleting it deletes its children.
 class Entity {

@@ -9,6 +9,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "mapalign/core.h"
@@ -39,7 +40,8 @@ struct ArrangementKey {
 };
 
 // Text-format options: the complete message (every field printed) and its parsing into an
-// empty message, then ValidateOptions. False with the reason on bad text.
+// empty message, then ValidateOptions. An empty text (or only white space) is the defaults
+// (DefaultOptions). False with the reason on bad text; the reason starts "request config: ".
 std::string OptionsToText(const proto::AlignOptions& options);
 bool OptionsFromText(const std::string& text, proto::AlignOptions* out, std::string* why);
 
@@ -160,6 +162,25 @@ struct Result {
   uint64_t src_version = 0;
   std::string dst_map_id;
   uint64_t dst_version = 0;
+};
+
+// ---- node status (mapalign/status)
+struct DropCounter {
+  std::string topic;
+  std::string reason;
+  uint64_t count = 0;
+};
+struct NodeStatusRecord {
+  std::string node_id, kind, host;
+  int32_t pid = 0;
+  std::string version;
+  uint64_t config_hash = 0;
+  double uptime_s = 0;
+  uint32_t capacity = 0, load = 0, jobs_in_flight = 0;
+  std::vector<std::pair<std::string, double>> oldest_jobs;  // job id, age in seconds
+  double results_per_min = 0;
+  uint64_t results_total = 0;
+  std::vector<DropCounter> drops;
 };
 
 // ---- scorers

@@ -15,6 +15,8 @@ inline constexpr const char* kResultsTopic = "mapalign/results";
 inline constexpr const char* kScorersTopic = "mapalign/scorers";
 inline constexpr const char* kRobotMapsTopic = "mapalign/robot_maps";
 inline constexpr const char* kPlacementsTopic = "mapalign/placements";
+// Every node's health (NodeStatus, wire/status.h): `mapalign status`.
+inline constexpr const char* kStatusTopic = "mapalign/status";
 // ROS 2 topics (ros2-wire-notes.md): robots' maps rt/<ns>/map; what the fleet publishes.
 inline constexpr const char* kRosTfStaticTopic = "rt/tf_static";
 inline constexpr const char* kRosMergedMapTopic = "rt/map_merged";
