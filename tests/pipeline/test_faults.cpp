@@ -267,7 +267,9 @@ TEST(Faults, PoisonSamplesOnEveryTopicLeaveEveryNodeAnswering) {
     char ok[] = "ok";
     r.job_id = id2;
     r.status = ok;
-    r.matrix[0] = nan;
+    double matrix[6] = {nan, 0, 0, 0, 1, 0};
+    r.matrix._buffer = matrix;
+    r.matrix._length = r.matrix._maximum = 6;
     in.Write(&mapalign_wire_AlignmentResultSample_desc, wire::kResultsTopic, r, 1);
   }
 
