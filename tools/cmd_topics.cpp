@@ -28,6 +28,7 @@ struct TopicsFlags {
   double period_s = 1;
   double window_s = 5;
   int count = 0;
+  bool rates = true;
 };
 
 // The meters of one topic (one per type and key kind its writers use) and their totals over
@@ -93,6 +94,8 @@ std::vector<TopicView> Views(const Discovery& discovery, std::map<std::string, T
       if (!tr.error.empty()) v.note = tr.error;
     } else if (v.writers.empty()) {
       v.note = "no writer";
+    } else if (t == traffic.end()) {
+      v.note = "not measured";
     } else if (t != traffic.end()) {
       v.note = t->second.error;
     }
@@ -206,7 +209,7 @@ int RunTopics(const TopicsFlags& f) {
     discovery.Poll();
     // A meter per topic and (type, key kind) of its writers, from the first sight on.
     for (const auto& [guid, e] : discovery.endpoints()) {
-      if (!e.writer) continue;
+      if (!e.writer || !f.rates) continue;
       Traffic& t = traffic[e.topic];
       auto& meter = t.meters[{e.type, e.keyed}];
       if (meter) continue;
@@ -262,6 +265,9 @@ Runner SetupTopics(CLI::App* cmd) {
   cmd->add_option("--window", f->window_s, "with --follow: seconds the rates are measured over")
       ->check(CLI::Range(0.1, 3600.0));
   cmd->add_option("--count", f->count, "with --follow: stop after this many refreshes (0: never)");
+  cmd->add_flag("--no-rates{false}", f->rates,
+                "do not measure rates (measuring subscribes to every topic: each writer then "
+                "sends this process a copy of every sample)");
   return [f] { return RunTopics(*f); };
 }
 

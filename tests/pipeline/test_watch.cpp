@@ -211,6 +211,14 @@ TEST(Watch, TopicsListsThePipelinesAndOtherTopicsWithTypesQosAndRates) {
   EXPECT_GT(Num(chat, "bytes_per_s"), 8 * 40);
   EXPECT_EQ(At(List(chat, "writers").values(0).struct_value(), "keyed").bool_value(), true);
 
+  // --no-rates: the same list, nothing subscribed to.
+  const Finished listed =
+      c.RunCli({"topics", "--domain", D(c), "--json", "--wait", "1", "--no-rates"});
+  ASSERT_EQ(listed.exit_code, 0) << listed.err;
+  const auto unmeasured = TopicsByName(listed.out);
+  ASSERT_EQ(unmeasured.count("chatter"), 1u);
+  EXPECT_FALSE(At(unmeasured.at("chatter"), "measured").bool_value());
+
   // The table for people, and --follow printing JSON lines when stdout is not a terminal.
   const Finished table = c.RunCli({"topics", "--domain", D(c), "--wait", "2"});
   ASSERT_EQ(table.exit_code, 0) << table.err;
