@@ -486,6 +486,22 @@ TEST(Watch, StatusShowsEveryNodeAndForgetsAKilledScorerWithinItsLease) {
   }
 }
 
+// The fleet node publishes its status too: the placements it made per minute, its jobs.
+TEST(Watch, StatusShowsTheFleetNode) {
+  Cluster c(67, "watch_fleet_status");
+  const std::string reference = c.dir() + "/plan.png";
+  WritePng(Draw(OfficePlan()), reference);
+  c.StartPipeline(1);
+  c.Start("mapalign-fleet", {"--pairwise", "false", "--reference", reference}, "fleet");
+  WaitReady(c, 1);
+  ASSERT_TRUE(c.WaitForLog("fleet", "ready", 1, 30)) << c.Log("fleet");
+  const Finished r = c.RunCli({"status", "--domain", D(c), "--json", "--wait", "3"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::vector<Struct> nodes = Nodes(r.out);
+  EXPECT_EQ(CountKind(nodes, "fleet"), 1) << r.out;
+  EXPECT_EQ(nodes.size(), 5u) << r.out;
+}
+
 TEST(Watch, NoCommandCrashesBesideAStringKeyedTypeWithTypeInformation) {
   Cluster c(63, "watch_foreign");
   wire::Participant p(c.domain());
