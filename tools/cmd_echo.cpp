@@ -136,9 +136,24 @@ int RunEcho(const EchoFlags& f) {
   }
 
   int printed = 0;
+  std::set<std::string> warned;  // writers of the topic with another type: never matched
+  double next_check = 0;
   while (!wire::StopRequested() && (f.count <= 0 || printed < f.count)) {
     if (wire::NowMs() - start > wait_ms) break;
     waitset.Wait(100);
+    if (wire::NowMs() >= next_check) {
+      next_check = wire::NowMs() + 1000;
+      discovery.Poll();
+      for (const auto& [guid, e] : discovery.endpoints()) {
+        if (!e.writer || e.topic != f.topic || e.type == type || !warned.insert(guid).second) {
+          continue;
+        }
+        std::fprintf(stderr,
+                     "mapalign: echo: the writer of %s on %s has type %s, not %s: its samples "
+                     "are not shown\n",
+                     discovery.Owner(e).c_str(), f.topic.c_str(), e.type.c_str(), type.c_str());
+      }
+    }
     for (;;) {
       void* samples[8] = {nullptr};
       dds_sample_info_t infos[8];

@@ -100,8 +100,8 @@ void WaitReady(const Cluster& c, int scorers) {
 // A Chatter sample every 50 ms on "chatter": a string key, appendable, with type information.
 class Chatter {
  public:
-  explicit Chatter(const wire::Participant& p)
-      : topic_(p, &watchtest_Chatter_desc, "chatter"), writer_(topic_) {
+  explicit Chatter(const wire::Participant& p, const std::string& topic = "chatter")
+      : topic_(p, &watchtest_Chatter_desc, topic), writer_(topic_) {
     thread_ = std::thread([this] {
       char name[] = "alice", text[] = "hello from a type mapalign does not know";
       for (int32_t i = 0; !stop_; ++i) {
@@ -514,6 +514,14 @@ TEST(Watch, NoCommandCrashesBesideAStringKeyedTypeWithTypeInformation) {
       {"echo", "chatter", "--domain", D(c), "--json", "--wait", "10"},
       {"status", "--domain", D(c), "--wait", "1"},
       {"status", "--domain", D(c), "--json", "--wait", "1"}};
+  // Nobody's type on one of our topic names too: echo shows none of it and says why.
+  Chatter impostor(p, wire::kResultsTopic);
+  const Finished echo = c.RunCli({"echo", wire::kResultsTopic, "--domain", D(c), "--wait", "3"});
+  EXPECT_EQ(echo.exit_code, 0) << echo.err;
+  EXPECT_EQ(echo.out, "");
+  EXPECT_NE(echo.err.find("has type watchtest::Chatter, not mapalign::wire::AlignmentResultSample"),
+            std::string::npos)
+      << echo.err;
   for (const auto& args : commands) {
     const Finished r = c.RunCli(args, 30);
     std::string line;
