@@ -45,9 +45,10 @@ struct Child {
   double restart_at_ms = 0;  // > 0: dead, to be restarted then
 };
 
-// A node that ran this long before dying is restarted at once; one that dies sooner waits
-// kFirstBackoffMs, then twice as long each time it dies young again, up to kMaxBackoffMs.
-constexpr double kStableMs = 10000, kFirstBackoffMs = 250, kMaxBackoffMs = 10000;
+// A node that ran this long before dying is restarted at once (a kill, a crash in service);
+// one that dies sooner waits kFirstBackoffMs, then twice as long each time it dies young
+// again, up to kMaxBackoffMs (a crash loop: 17 restarts in 5 s before).
+constexpr double kStableMs = 2000, kFirstBackoffMs = 250, kMaxBackoffMs = 10000;
 
 std::string BinDir() {
   char buf[PATH_MAX] = {0};

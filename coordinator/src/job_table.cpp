@@ -148,6 +148,7 @@ void JobTable::AddJob(const Request& r, double start_ms, double deadline_ms) {
   Job& added = jobs_.emplace(job.seq, std::move(job)).first->second;
   for (auto e = early_.begin(); e != early_.end();) {
     if (e->second.job_id == added.request.job_id) {
+      early_hypotheses_ -= e->second.hypotheses.size();
       Adopt(added, std::move(e->second));
       e = early_.erase(e);
     } else {
@@ -157,6 +158,12 @@ void JobTable::AddJob(const Request& r, double start_ms, double deadline_ms) {
 }
 
 void JobTable::OnArrangement(std::shared_ptr<const ArrangementIn> arrangement) {
+  // Jobs waiting for it take it now: with more maps in flight than the cache holds, it could
+  // be evicted before their next Tick (and it is never sent again).
+  for (auto& [seq, job] : jobs_) {
+    if (!job.src && job.src_key == arrangement->key) job.src = arrangement;
+    if (!job.dst && job.dst_key == arrangement->key) job.dst = arrangement;
+  }
   cache_.Add(std::move(arrangement));
 }
 
@@ -169,9 +176,11 @@ void JobTable::OnHypotheses(Batch b, double now_ms) {
   if (j == by_id_.end()) {
     if (journal_->Finished(b.job_id)) return;  // over
     // The hypothesizer can be quicker than the request's way here: keep it for a while.
+    early_hypotheses_ += b.hypotheses.size();
     early_.emplace_back(now_ms, std::move(b));
     while (!early_.empty() &&
-           (early_.size() > kEarlyKept || now_ms - early_.front().first > kEarlyMs)) {
+           (early_hypotheses_ > kEarlyHypotheses || now_ms - early_.front().first > kEarlyMs)) {
+      early_hypotheses_ -= early_.front().second.hypotheses.size();
       early_.pop_front();
     }
     return;

@@ -53,6 +53,14 @@ const RefinementContext* RefinerFor(PairContext& pc, const std::string& options_
   return pc.refiners.emplace(options_text, std::move(made)).first->second.get();
 }
 
+// Writes a score batch and unregisters it at once: each batch is its own instance (job,
+// round, batch), which a writer (and every reader) otherwise keeps registered for as long as
+// the scorer lives: 1 MB per 100 jobs in every scorer and the coordinator.
+void Answer(Writer& scores, const ScoresOut& sample) {
+  scores.Write(sample.sample());
+  scores.Unregister(sample.sample());
+}
+
 int Run(const Args& args) {
   const proto::AlignOptions node_options = NodeOptions(args);
   const int domain = args.GetInt("domain", 0);
@@ -177,7 +185,7 @@ int Run(const Args& args) {
       out.incarnation = batch.incarnation;
       out.error = why.substr(0, 1000);
       ScoresOut sample(out);
-      scores.Write(sample.sample());
+      Answer(scores, sample);
       Log("job '" + out.job_id + "' round " + std::to_string(out.round) + " batch " +
           std::to_string(out.batch_index) + " failed: " + out.error);
     };
@@ -226,7 +234,7 @@ int Run(const Args& args) {
           break;
         }
         ScoresOut sample(out);
-        scores.Write(sample.sample());
+        Answer(scores, sample);
         health.CountResults();
         Log("job '" + out.job_id + "' round " + std::to_string(out.round) + " batch " +
             std::to_string(out.batch_index) + ": " + std::to_string(out.scores.size()) +
@@ -292,7 +300,7 @@ int Run(const Args& args) {
       std::set<BatchId> finished;
       for (const Scores& out : outs) {
         ScoresOut sample(out);
-        scores.Write(sample.sample());
+        Answer(scores, sample);
         if (!out.error.empty()) {
           Log("job '" + out.job_id + "' refinement batch " + std::to_string(out.batch_index) +
               " failed: " + out.error);

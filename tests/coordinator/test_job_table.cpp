@@ -709,3 +709,28 @@ TEST(JobTable, MemoryJournalKeepsTheLatestResults) {
 
 }  // namespace
 }  // namespace mapalign::coordinator
+
+namespace mapalign::coordinator {
+namespace {
+
+// A restarted coordinator reads every job's round-0 batches at once, often before the
+// requests: all of them wait (256 kept dropped the rest, whose jobs hung until the timeout).
+TEST(JobTable, ManyRoundZeroBatchesBeforeTheirRequestsAllWait) {
+  const World& w = World::Get();
+  Harness h;
+  h.Join("a", 1);
+  h.table.OnArrangement(In(w.src_key, w.src));
+  h.table.OnArrangement(In(w.dst_key, w.dst));
+  const int jobs = 300;  // more than the 256 batches once kept, within kEarlyHypotheses
+  for (int i = 0; i < jobs; ++i) {
+    for (Batch& b : Round0("j" + std::to_string(i), 1)) h.table.OnHypotheses(std::move(b), h.now);
+  }
+  for (int i = 0; i < jobs; ++i) h.table.OnRequest(MakeRequest("j" + std::to_string(i)), h.now);
+  h.Tick();
+  int planned = 0;
+  for (const std::string& line : h.log) planned += line.find("' round 1: ") != std::string::npos;
+  EXPECT_EQ(planned, jobs);
+}
+
+}  // namespace
+}  // namespace mapalign::coordinator

@@ -394,3 +394,39 @@ TEST(Faults, CoordinatorKilledMidJobResumesFromItsJournal) {
 
 }  // namespace
 }  // namespace mapalign::testing
+
+namespace mapalign::testing {
+namespace {
+
+// `launch` restarts a killed node (logging its new pid) and gives up on one that exits with a
+// configuration error (3: here the coordinator's journal cannot be opened) instead of
+// restarting it forever.
+TEST(Faults, LaunchRestartsAKilledNodeAndGivesUpOnAConfigurationError) {
+  Cluster c(72, "launch_restarts");
+  const pid_t launch = c.Start("mapalign",
+                               {"launch", "--domain", std::to_string(c.domain()), "--scorers", "1",
+                                "--journal", "/nonexistent-dir/journal.sqlite"},
+                               "launch");
+  ASSERT_TRUE(c.WaitForLog("launch", "coordinator (pid ", 1, 20)) << c.Log("launch");
+  EXPECT_TRUE(c.WaitForLog("launch", "exited with 3 (usage or configuration error", 1, 10))
+      << c.Log("launch");
+  ASSERT_TRUE(c.WaitForLog("launch", "started scorer 1 (pid ", 1, 5)) << c.Log("launch");
+  std::string log = c.Log("launch");
+  const size_t at = log.find("started scorer 1 (pid ");
+  const pid_t scorer = std::stoi(log.substr(at + std::string("started scorer 1 (pid ").size()));
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  kill(scorer, SIGKILL);
+  ASSERT_TRUE(c.WaitForLog("launch", "restarted scorer 1 (pid ", 1, 10)) << c.Log("launch");
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  log = c.Log("launch");
+  EXPECT_EQ(Count(log, "restarted coordinator"), 0) << log;  // never, however long
+  EXPECT_EQ(Count(log, "restarted scorer 1 (pid "), 1) << log;
+  EXPECT_NE(log.find("scorer 1 (pid " + std::to_string(scorer) + ") killed by signal 9"),
+            std::string::npos)
+      << log;
+  c.Kill(launch, SIGTERM);
+  EXPECT_EQ(c.Wait(launch, 15).exit_code, 0);
+}
+
+}  // namespace
+}  // namespace mapalign::testing

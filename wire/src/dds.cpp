@@ -108,7 +108,9 @@ void Entity::Reset() {
 
 dds_entity_t Check(dds_entity_t rc, const std::string& what) {
   if (rc < 0) {
-    throw Error(Error::Kind::kInternal,
+    // Creating entities fails on a bad DDS configuration (an unknown element, a receive
+    // buffer above the kernel's limit, no free participant index): a configuration error.
+    throw Error(Error::Kind::kConfig,
                 "DDS: " + what + " failed: " + dds_strretcode(rc) +
                     " (is CYCLONEDDS_URI a valid configuration? see configs/cyclonedds/)");
   }

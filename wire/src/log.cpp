@@ -1,12 +1,15 @@
 #include <dds/ddsrt/log.h>
+#include <malloc.h>
 #include <signal.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
 #include <ctime>
+#include <fstream>
 #include <iostream>
 #include <mutex>
+#include <thread>
 
 #include "mapalign/wire/node.h"
 
@@ -94,6 +97,55 @@ void DdsLogSink(void*, const dds_log_data_t* data) {
 
 void RouteDdsLog() { dds_set_log_sink(DdsLogSink, nullptr); }
 
+namespace {
+double CpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
+double RssMb() {
+  std::ifstream statm("/proc/self/statm");
+  double pages = 0, resident = 0;
+  statm >> pages >> resident;
+  return resident * static_cast<double>(sysconf(_SC_PAGESIZE)) / (1 << 20);
+}
+}  // namespace
+
+void ReleaseMemoryWhenIdle() {
+  // The nodes keep freed memory in the heap while they work (ReuseFreedMemory: faulting fresh
+  // pages in cost more than the work); once a node has been idle (under 1 % of a core for
+  // kIdleSeconds) the heap's free memory goes back to the system, once per idle spell.
+  constexpr double kIdleSeconds = 5, kIdleCpu = 0.01;
+  std::thread([] {
+    double last_cpu = CpuSeconds(), idle_for = 0;
+    bool trimmed = true;
+    for (;;) {
+      std::this_thread::sleep_for(std::chrono::seconds(1));
+      const double cpu = CpuSeconds();
+      const bool idle = cpu - last_cpu < kIdleCpu;
+      last_cpu = cpu;
+      if (!idle) {
+        idle_for = 0;
+        trimmed = false;
+        continue;
+      }
+      idle_for += 1;
+      if (trimmed || idle_for < kIdleSeconds) continue;
+      const double before = RssMb();
+      malloc_trim(0);
+      trimmed = true;
+      const double after = RssMb();
+      if (before - after >= 1) {
+        char line[96];
+        std::snprintf(line, sizeof line, "idle: returned %.1f MB to the system (RSS %.1f MB)",
+                      before - after, after);
+        Log(line);
+      }
+    }
+  }).detach();
+}
+
 void Log(const std::string& message) {
   const auto now = std::chrono::system_clock::now();
   const std::time_t t = std::chrono::system_clock::to_time_t(now);
@@ -180,6 +232,7 @@ int RunNode(const std::string& name, int argc, char** argv, int (*body)(const Ar
   SetProcessName(name);
   RouteDdsLog();
   ReuseFreedMemory();  // nodes handle map after map
+  ReleaseMemoryWhenIdle();
   try {
     std::vector<std::string> v(argv + 1, argv + argc);
     for (const auto& a : v) {
@@ -199,7 +252,11 @@ int RunNode(const std::string& name, int argc, char** argv, int (*body)(const Ar
     return body(args);
   } catch (const Error& e) {
     Log(std::string("error: ") + e.what());
-    return e.kind() == Error::Kind::kUsage ? 2 : 3;
+    // 2 and 3 (usage, configuration or input: the node's --config, its DDS configuration,
+    // its journal) would only fail again: `launch` does not restart them. A failure while
+    // running (kInternal: a write that timed out) is 4, and restarted.
+    if (e.kind() == Error::Kind::kUsage) return 2;
+    return e.kind() == Error::Kind::kInternal ? 4 : 3;
   } catch (const std::exception& e) {
     Log(std::string("internal error: ") + e.what());
     return 4;

@@ -46,13 +46,16 @@ struct Outbox {
 
 class JobTable {
  public:
-  // Bounds: the arrangements kept, results late joiners can still read, finished job ids
-  // remembered (so a repeated request is ignored), round-0 batches kept that came before
-  // their request and for how long.
-  static constexpr size_t kArrangementCache = 64;
+  // Bounds: the arrangements kept (a job in flight holds its own), results late joiners can
+  // still read, finished job ids remembered without a journal file (so a repeated request is
+  // ignored), round-0 batches kept that came before their request (by the hypotheses they
+  // hold) and for how long. A restarted coordinator gets the round-0 batches of every job in
+  // flight at once, often before their requests: 256 batches kept dropped the rest, and those
+  // jobs hung until their timeout.
+  static constexpr size_t kArrangementCache = 256;
   static constexpr size_t kResultsKept = 1024;
   static constexpr size_t kJobsRemembered = 4096;
-  static constexpr size_t kEarlyKept = 256;
+  static constexpr size_t kEarlyHypotheses = 1000000;
   static constexpr double kEarlyMs = 60000;
   // A hypothesis scores in microseconds: below this many per batch, messages would dominate.
   static constexpr size_t kMinScoringBatch = 128;
@@ -169,6 +172,7 @@ class JobTable {
   std::map<std::string, Scorer> scorers_by_id_;
   std::deque<std::pair<std::string, std::string>> result_keys_;  // shown: job id, client
   std::deque<std::pair<double, wire::Batch>> early_;  // round-0 batches of jobs not requested
+  size_t early_hypotheses_ = 0;
 };
 
 }  // namespace mapalign::coordinator

@@ -44,7 +44,7 @@ class Entity {
   dds_entity_t handle_ = 0;
 };
 
-// Throws Error(kInternal) naming `what` when `rc` is a DDS error; returns rc otherwise.
+// Throws Error(kConfig) naming `what` when `rc` is a DDS error; returns rc otherwise.
 dds_entity_t Check(dds_entity_t rc, const std::string& what);
 
 // How a topic's samples are kept and delivered (same on both sides unless noted).

@@ -19,6 +19,10 @@ void Log(const std::string& message);
 // left out). RunNode does this for every node.
 void RouteDdsLog();
 
+// A thread that gives the heap's free memory back to the system (malloc_trim) once the
+// process has been idle for 5 s. RunNode starts it for every node.
+void ReleaseMemoryWhenIdle();
+
 // SIGINT/SIGTERM set a flag instead of killing the process.
 void InstallStopHandler();
 bool StopRequested();
