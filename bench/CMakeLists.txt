@@ -8,3 +8,8 @@ target_compile_definitions(align_bench PRIVATE MAPALIGN_HALMSTAD_DIR="${MAPALIGN
 # score_bench: hypotheses and scoring throughput on synthetic arrangements (1 and 2 threads).
 add_executable(score_bench score_bench.cpp)
 target_link_libraries(score_bench PRIVATE mapalign_hypothesizer mapalign_scorer mapalign_test_support)
+
+# make_pairs: generated furnished/cropped/warped pairs with exact ground truth, as a gt.json
+# directory for `mapalign eval` (tests/support/pair_generator.h).
+add_executable(make_pairs make_pairs.cpp)
+target_link_libraries(make_pairs PRIVATE mapalign_formats mapalign_test_support)

@@ -10,6 +10,7 @@
 #include <map>
 #include <memory>
 
+#include "calibration.h"
 #include "evaluation.h"
 #include "mapalign/coordinator.h"
 #include "mapalign/formats.h"
@@ -23,7 +24,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 struct EvalFlags {
-  std::string gt, pairs = "all", out, config, prefer_ext;
+  std::string gt, pairs = "all", out, config, prefer_ext, plot;
   int threads = -1;
   bool quiet = false;
   bool progress = false;
@@ -98,6 +99,7 @@ int RunEval(const EvalFlags& f) {
   };
 
   std::vector<Verdict> verdicts;
+  std::vector<CalibrationPoint> calibration;
   std::vector<double> pair_seconds, align_seconds;
   std::string slowest;
   double slowest_seconds = -1;
@@ -125,24 +127,34 @@ int RunEval(const EvalFlags& f) {
     }
     pair_seconds.push_back(seconds);
     align_seconds.push_back(align);
+    // The method's answer is judged, whatever its confidence; the confidence is judged apart.
     std::optional<Transform> estimate;
-    if (r.aligned) estimate = r.transform;
+    if (r.has_estimate) estimate = r.transform;
     verdicts.push_back(Judge(p, estimate));
     verdicts.back().seconds = seconds;
+    calibration.push_back({r.has_estimate ? r.confidence : 0.0, verdicts.back().success});
     if (per_pair) {
       std::fprintf(stderr, "eval [%zu/%zu] %s -> %s: %s, %.3f s\n", k + 1, pairs.size(),
                    p.src.c_str(), p.dst.c_str(),
                    verdicts.back().success ? "success"
-                   : r.aligned             ? "failure"
+                   : r.has_estimate        ? "failure"
                                            : "failure (no alignment)",
                    seconds);
       std::fflush(stderr);
     }
     if (out) {
+      const ConfidenceFeatures& c = r.features;
       *out << "{\"src\":" << JsonString(p.src) << ",\"dst\":" << JsonString(p.dst)
-           << ",\"matrix\":" << (r.aligned ? MatrixJson(r.transform) : "null")
-           << ",\"score\":" << JsonNumber(r.score) << ",\"seconds\":" << JsonNumber(seconds)
-           << "}\n";
+           << ",\"env\":" << JsonString(p.env) << ",\"kind\":" << JsonString(p.kind)
+           << ",\"matrix\":" << (r.has_estimate ? MatrixJson(r.transform) : "null")
+           << ",\"status\":" << JsonString(r.aligned ? "ok" : "no_alignment")
+           << ",\"score\":" << JsonNumber(r.score) << ",\"confidence\":" << JsonNumber(r.confidence)
+           << ",\"success\":" << (verdicts.back().success ? "true" : "false") << ",\"features\":["
+           << JsonNumber(c.quality) << "," << JsonNumber(c.score) << "," << JsonNumber(c.runner_up)
+           << "," << JsonNumber(c.wall_forward) << "," << JsonNumber(c.wall_reverse) << ","
+           << JsonNumber(c.inside) << "," << JsonNumber(c.support) << "," << JsonNumber(c.faces)
+           << "]"
+           << ",\"seconds\":" << JsonNumber(seconds) << "}\n";
       out->flush();
     }
   }
@@ -160,7 +172,10 @@ int RunEval(const EvalFlags& f) {
                 "align only: median %.3f; interpretation per map: median %.3f (%zu maps)\n",
                 Median(pair_seconds), slowest_seconds, slowest.c_str(), Median(align_seconds),
                 Median(interpretations), interpretations.size());
-  std::fputs(Report(verdicts, f.quiet, extra).c_str(), stdout);
+  const double threshold = options.confidence().threshold();
+  std::fputs(Report(verdicts, f.quiet, extra + CalibrationReport(calibration, threshold)).c_str(),
+             stdout);
+  if (!f.plot.empty()) WriteReliabilityPlot(calibration, threshold, f.plot);
   if (!unreadable.empty()) {
     std::fprintf(stderr, "mapalign: eval: %zu map(s) could not be read; their pairs failed\n",
                  unreadable.size());
@@ -174,7 +189,11 @@ Runner SetupEval(CLI::App* cmd) {
   cmd->add_option("--gt", f->gt, "ground truth (e.g. /work/shared/halmstad/gt.json)")->required();
   cmd->add_option("--pairs", f->pairs, "which pairs")
       ->check(CLI::IsMember({"sensor-layout", "sensor-sensor", "all"}));
-  cmd->add_option("--out", f->out, "write results.jsonl lines {src, dst, matrix} here");
+  cmd->add_option("--out", f->out,
+                  "write results.jsonl lines {src, dst, matrix, status, confidence, success, "
+                  "features, ...} here (evaluate.py reads them)");
+  cmd->add_option("--plot", f->plot,
+                  "write the reliability plot (confidence bins vs observed success) to this PNG");
   cmd->add_option("--config", f->config, "text-format options (configs/default.textproto)");
   cmd->add_option("--threads", f->threads, "scorer threads (0 = all cores); overrides the config")
       ->check(CLI::Range(0, 256));

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <tuple>
 
@@ -144,6 +145,8 @@ std::vector<GtPair> SelectPairs(const GroundTruth& gt, const std::string& which)
       out.push_back(p);
     } else if (p.kind == "sensor->sensor" && (which == "all" || which == "sensor-sensor")) {
       if (p.src < p.dst) out.push_back(p);
+    } else if (which == "all" && p.kind != "sensor->layout" && p.kind != "sensor->sensor") {
+      out.push_back(p);  // other kinds (e.g. bench/make_pairs' furnished->layout), as given
     }
   }
   std::sort(out.begin(), out.end(), [](const GtPair& a, const GtPair& b) {
@@ -232,14 +235,25 @@ std::string Report(const std::vector<Verdict>& rows, bool quiet, const std::stri
       c.second += 1;
     }
   }
-  const std::vector<std::pair<std::string, std::string>> env_cols = {
-      {"E5", "HH_E5"}, {"F5", "HH_F5"}, {"HIH", "HIH"}, {"KPT4A", "KPT"}, {"total", "total"}};
+  // Columns: the environments present (the Halmstad ones under their usual labels), then the
+  // total; rows: the kinds present, sensor->layout first.
+  const std::map<std::string, std::string> labels = {
+      {"E5", "HH_E5"}, {"F5", "HH_F5"}, {"HIH", "HIH"}, {"KPT4A", "KPT"}};
+  std::vector<std::pair<std::string, std::string>> env_cols;
   std::vector<std::string> kinds;
-  for (const char* k : {"sensor->layout", "sensor->sensor"}) {
-    if (std::any_of(rows.begin(), rows.end(), [&](const Verdict& r) { return r.kind == k; })) {
-      kinds.push_back(k);
+  for (const Verdict& r : rows) {
+    if (std::none_of(env_cols.begin(), env_cols.end(),
+                     [&](const auto& c) { return c.first == r.env; })) {
+      const auto label = labels.find(r.env);
+      env_cols.emplace_back(r.env, label == labels.end() ? r.env : label->second);
     }
+    if (std::find(kinds.begin(), kinds.end(), r.kind) == kinds.end()) kinds.push_back(r.kind);
   }
+  std::sort(env_cols.begin(), env_cols.end());
+  env_cols.emplace_back("total", "total");
+  std::sort(kinds.begin(), kinds.end(), [](const std::string& a, const std::string& b) {
+    return std::make_pair(a != "sensor->layout", a) < std::make_pair(b != "sensor->layout", b);
+  });
   out += std::string(28, ' ');
   for (const auto& col : env_cols) out += RightAlign(col.second, 17);
   out += "\n";

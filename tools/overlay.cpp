@@ -117,7 +117,7 @@ void WriteOverlayPng(const MapImage& src, const MapImage& dst, const AlignmentRe
     }
   }
   cv::Mat warped;  // the source in the destination frame (empty when not aligned)
-  if (result.aligned) {
+  if (result.has_estimate) {
     const auto& m = result.transform.m;
     const cv::Mat affine = (cv::Mat_<double>(2, 3) << m[0], m[1], m[2], m[3], m[4], m[5]);
     cv::warpAffine(AsMat(src), warped, affine, d.size(), cv::INTER_NEAREST, cv::BORDER_CONSTANT,
@@ -157,7 +157,7 @@ void WriteOverlayPng(const MapImage& src, const MapImage& dst, const AlignmentRe
   }
 
   char text[512];
-  if (result.aligned) {
+  if (result.has_estimate) {
     const Similarity s = ToSimilarity(result.transform);
     std::snprintf(text, sizeof(text), "score %.4f  scale %.4f  rotation %.2f deg  t (%.1f, %.1f)",
                   result.score, s.scale, s.rotation_deg, s.tx, s.ty);

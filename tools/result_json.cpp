@@ -110,7 +110,7 @@ std::string AlignmentJson(const AlignmentResult& r, const ResultMaps& maps) {
   out += ",\"reason\":" + JsonString(r.reason);
   out += ",\"src\":" + JsonString(maps.src);
   out += ",\"dst\":" + JsonString(maps.dst);
-  if (r.aligned) {
+  if (r.aligned || r.has_estimate) {
     const Similarity s = ToSimilarity(r.transform);
     out += ",\"matrix\":" + MatrixJson(r.transform);
     out += ",\"similarity\":{\"scale\":" + JsonNumber(s.scale) +
@@ -131,6 +131,7 @@ std::string AlignmentJson(const AlignmentResult& r, const ResultMaps& maps) {
     }
   }
   out += ",\"score\":" + JsonNumber(r.score);
+  out += ",\"confidence\":" + JsonNumber(r.confidence);
   out += ",\"hypothesis_id\":" + std::to_string(r.hypothesis_id);
   out += ",\"hypotheses\":{\"generated\":" + std::to_string(r.hypotheses_generated) +
          ",\"kept\":" + std::to_string(r.hypotheses_kept) +
@@ -163,7 +164,8 @@ proto::AlignmentRecord AlignmentRecordOf(const AlignmentResult& r, const ResultM
     metric->set_yaw(m->yaw);
     metric->set_scale(m->scale);
   }
-  if (r.aligned) {
+  record.set_confidence(r.confidence);
+  if (r.aligned || r.has_estimate) {
     for (double v : r.transform.m) record.add_matrix(v);
     for (double v : {0.0, 0.0, 1.0}) record.add_matrix(v);
     const Similarity s = ToSimilarity(r.transform);

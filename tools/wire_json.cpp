@@ -400,7 +400,8 @@ std::string PlacementJson(const wire::PlacementRecord& p) {
   } else {
     out += ",\"metric\":null";
   }
-  out += ",\"score\":" + JsonNumber(p.score) + ",\"reason\":" + JsonString(p.reason) + "}";
+  out += ",\"score\":" + JsonNumber(p.score) + ",\"confidence\":" + JsonNumber(p.confidence) +
+         ",\"reason\":" + JsonString(p.reason) + "}";
   return out;
 }
 

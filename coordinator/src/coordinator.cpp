@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <exception>
 #include <limits>
 #include <map>
@@ -167,24 +168,89 @@ std::vector<MatchScore> DistinctCandidates(const Arrangement& src, const Ranking
   return out;
 }
 
+double Sigmoid(double x) { return 1.0 / (1.0 + std::exp(-x)); }
+
+// log(1 + n) / log(1 + full), capped at 1: counts whose first few matter most.
+double LogScaled(double n, double full) {
+  return std::min(1.0, std::log1p(std::max(n, 0.0)) / std::log1p(full));
+}
+
+// The measures confidence is computed from, for the chosen `transform` (refined or not).
+// `winner` is the refined candidate chosen (null without refinement).
+ConfidenceFeatures Assess(const Arrangement& src, const Arrangement& dst, const Ranking& r,
+                          const Transform& transform, const RefinedCandidate* winner,
+                          const std::vector<RefinedCandidate>& refined,
+                          const proto::RefinementOptions& options) {
+  ConfidenceFeatures f;
+  const RefinementContext walls(src, dst, options);
+  const RefinementContext::WallFit fit = walls.MeasureWalls(transform);
+  f.wall_forward = fit.forward;
+  f.wall_reverse = fit.reverse;
+  f.inside = fit.inside;
+  f.score = winner != nullptr ? winner->score : r.result.score;
+  f.quality = winner != nullptr ? winner->quality : r.result.score * fit.forward * fit.reverse;
+  const std::array<Point, 4> probes = ProbePoints(src);
+  if (winner != nullptr && winner->quality > 0) {
+    double best_other = 0;
+    for (const RefinedCandidate& c : refined) {
+      if (!SameCandidate(c.transform, transform, probes, options)) {
+        best_other = std::max(best_other, c.quality);
+      }
+    }
+    f.runner_up = std::min(1.0, best_other / winner->quality);
+  }
+  // Hypotheses from other region pairs that propose the same transform.
+  const Transform& start = r.by_id.at(r.result.hypothesis_id)->transform;
+  size_t agreeing = 0;
+  for (const auto& [id, score] : r.ranked) {
+    if (score > 0 && SameCandidate(r.by_id.at(id)->transform, start, probes, options)) ++agreeing;
+  }
+  f.support = LogScaled(static_cast<double>(agreeing), 64);
+  f.faces = LogScaled(std::min(src.faces.size(), dst.faces.size()), 64);
+  return f;
+}
+
+// Fills in the confidence of an aligned result and withholds it below the threshold.
+void Judge(const Arrangement& src, const Arrangement& dst, const Ranking& r,
+           const RefinedCandidate* winner, const std::vector<RefinedCandidate>& refined,
+           const proto::AlignOptions& options, AlignmentResult* result) {
+  if (!result->aligned) return;
+  result->has_estimate = true;
+  result->features = Assess(src, dst, r, result->transform, winner, refined, options.refinement());
+  result->confidence = Confidence(result->features, options.confidence());
+  if (result->confidence < options.confidence().threshold()) {
+    result->aligned = false;
+    char why[96];
+    std::snprintf(why, sizeof(why), "low_confidence: %.3f below the threshold %.3f",
+                  result->confidence, options.confidence().threshold());
+    result->reason = why;
+  }
+}
+
 // The candidate of best quality wins (ties -> the better ranked); candidates without a refined
 // result are skipped, and with none the unrefined argmax stands.
-AlignmentResult ApplyRefined(Ranking r, const std::vector<MatchScore>& candidates,
-                             const std::vector<RefinedCandidate>& refined) {
+AlignmentResult ApplyRefined(const Arrangement& src, const Arrangement& dst, Ranking r,
+                             const std::vector<MatchScore>& candidates,
+                             const std::vector<RefinedCandidate>& refined,
+                             const proto::AlignOptions& options) {
   std::map<uint32_t, const RefinedCandidate*> refined_of;
   for (const RefinedCandidate& c : refined) refined_of.emplace(c.hypothesis_id, &c);
   const RefinedCandidate* best = nullptr;
+  std::vector<RefinedCandidate> considered;
   for (const MatchScore& c : candidates) {
     const auto it = refined_of.find(c.hypothesis_id);
     if (it == refined_of.end()) continue;
+    considered.push_back(*it->second);
     if (best == nullptr || it->second->quality > best->quality) best = it->second;
   }
+  AlignmentResult result = r.result;
   if (best != nullptr) {
-    r.result.hypothesis_id = best->hypothesis_id;
-    r.result.transform = best->transform;
-    r.result.score = best->score;
+    result.hypothesis_id = best->hypothesis_id;
+    result.transform = best->transform;
+    result.score = best->score;
   }
-  return r.result;
+  Judge(src, dst, r, best, considered, options, &result);
+  return result;
 }
 
 // Refines every candidate, in parallel; the order of the output follows `candidates`.
@@ -230,7 +296,7 @@ AlignmentResult SelectWith(const Arrangement& src, const Arrangement& dst,
                            const proto::AlignOptions& options, const ScoringContext* context) {
   Ranking r = Rank(src, dst, hypotheses, scores);
   const std::vector<MatchScore> candidates = DistinctCandidates(src, r, options.refinement());
-  if (candidates.empty()) return r.result;
+  if (candidates.empty()) return ApplyRefined(src, dst, std::move(r), {}, {}, options);
   std::unique_ptr<ScoringContext> own;
   if (context == nullptr) {
     own = std::make_unique<ScoringContext>(src, dst);
@@ -238,7 +304,7 @@ AlignmentResult SelectWith(const Arrangement& src, const Arrangement& dst,
   }
   const std::vector<RefinedCandidate> refined =
       RefineAll(src, dst, *context, r, candidates, options);
-  return ApplyRefined(std::move(r), candidates, refined);
+  return ApplyRefined(src, dst, std::move(r), candidates, refined, options);
 }
 
 std::vector<Hypothesis> Subset(const std::vector<Hypothesis>& all,
@@ -355,6 +421,16 @@ std::vector<uint32_t> ScoringPlan::SecondRound(
   return out;
 }
 
+double Confidence(const ConfidenceFeatures& f, const proto::ConfidenceOptions& options) {
+  const double x[] = {f.quality,      f.score,  f.runner_up, f.wall_forward,
+                      f.wall_reverse, f.inside, f.support,   f.faces};
+  constexpr int kFeatures = sizeof(x) / sizeof(x[0]);
+  if (options.weights_size() != kFeatures + 1) return 0;
+  double z = options.weights(0);
+  for (int k = 0; k < kFeatures; ++k) z += options.weights(k + 1) * x[k];
+  return Sigmoid(z);
+}
+
 AlignmentResult Select(const Arrangement& src, const Arrangement& dst,
                        const std::vector<Hypothesis>& hypotheses,
                        const std::vector<MatchScore>& scores, const proto::AlignOptions& options) {
@@ -375,7 +451,7 @@ AlignmentResult SelectRefined(const Arrangement& src, const Arrangement& dst,
                               const proto::AlignOptions& options) {
   Ranking r = Rank(src, dst, hypotheses, scores);
   const std::vector<MatchScore> candidates = DistinctCandidates(src, r, options.refinement());
-  return ApplyRefined(std::move(r), candidates, refined);
+  return ApplyRefined(src, dst, std::move(r), candidates, refined, options);
 }
 
 AlignmentResult AlignArrangements(const Arrangement& src, const Arrangement& dst,

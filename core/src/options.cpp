@@ -5,11 +5,15 @@
 
 #include <cmath>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 
 #include "mapalign/core.h"
 
 namespace mapalign {
+
+// Bias, then quality, score, runner_up, wall_forward, wall_reverse, inside, support, faces.
+constexpr double kConfidenceWeights[] = {-8, 6, 2, -4, 3, 3, 0, 1, 1};
 
 proto::AlignOptions DefaultOptions() {
   proto::AlignOptions o;
@@ -72,6 +76,11 @@ proto::AlignOptions DefaultOptions() {
   fo->set_svg_y_up(false);
 
   o.mutable_coordinator()->set_journal("");  // in memory
+
+  // Fitted by bench/fit_confidence.py (README: Confidence).
+  auto* co = o.mutable_confidence();
+  co->set_threshold(0.5);
+  for (double w : kConfidenceWeights) co->add_weights(w);
   return o;
 }
 
@@ -115,6 +124,12 @@ proto::AlignOptions LoadOptions(const std::string& path) {
   if (!parser.MergeFromString(text.str(), &options)) {
     throw Error(Error::Kind::kConfig,
                 errors.first().empty() ? path + ": cannot parse config" : errors.first());
+  }
+  // A repeated field merges by appending: weights given in the file replace the defaults.
+  proto::AlignOptions own;
+  google::protobuf::TextFormat::ParseFromString(text.str(), &own);
+  if (own.confidence().weights_size() > 0) {
+    *options.mutable_confidence()->mutable_weights() = own.confidence().weights();
   }
   ValidateOptions(options, path);
   return options;
@@ -178,6 +193,17 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
           "must be in (0, 1]");
   Require(re.distinct_px() >= 0, where, "refinement.distinct_px", "must be >= 0");
   Require(re.distinct_deg() >= 0, where, "refinement.distinct_deg", "must be >= 0");
+
+  const auto& co = o.confidence();
+  Require(co.threshold() >= 0 && co.threshold() <= 1, where, "confidence.threshold",
+          "must be in [0, 1]");
+  Require(co.weights_size() == static_cast<int>(std::size(kConfidenceWeights)), where,
+          "confidence.weights",
+          "must be " + std::to_string(std::size(kConfidenceWeights)) +
+              " numbers (bias, then one per feature)");
+  for (double w : co.weights()) {
+    Require(std::isfinite(w), where, "confidence.weights", "must be finite");
+  }
 
   const auto& fo = o.formats();
   Require(fo.min_side_px() >= 1 && fo.min_side_px() <= 4096, where, "formats.min_side_px",

@@ -356,6 +356,7 @@ class FleetNode {
       r.aligned = result.status == "ok" && result.result.aligned;
       r.transform = result.result.transform;
       r.score = result.result.score;
+      r.confidence = result.result.confidence;
       r.reason = result.status == "ok" || result.status == "no_alignment"
                      ? result.result.reason
                      : result.status + ": " + result.error;
@@ -387,6 +388,7 @@ class FleetNode {
       record.frame = p.frame;
       record.matrix = p.to_frame;
       record.score = p.score;
+      record.confidence = p.confidence;
       record.reason = p.reason;
       int frame_height = 0;
       const std::optional<MapFrame> frame = FrameOf(p.frame, &frame_height);

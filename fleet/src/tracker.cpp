@@ -60,7 +60,7 @@ struct Components {
 bool Placement::operator==(const Placement& o) const {
   return robot == o.robot && version == o.version && stamp_s == o.stamp_s && status == o.status &&
          stale == o.stale && frame == o.frame && to_frame.m == o.to_frame.m && score == o.score &&
-         reason == o.reason;
+         confidence == o.confidence && reason == o.reason;
 }
 
 double ChangedFraction(const MapImage& a, const MapImage& b) {
@@ -208,6 +208,7 @@ void FleetTracker::OnResult(const JobResult& result, double /*now_s*/) {
   if (unit.ok && !Invert(result.transform, &inverse)) unit.ok = false;
   unit.transform = unit.ok ? result.transform : Transform{};
   unit.score = unit.ok ? result.score : 0;
+  unit.confidence = unit.ok ? result.confidence : 0;
   unit.reason = unit.ok           ? std::string()
                 : !result.aligned ? result.reason
                                   : "alignment is not an invertible finite transform";
@@ -223,6 +224,7 @@ void FleetTracker::OnResult(const JobResult& result, double /*now_s*/) {
     p.frame = kReference;
     p.to_frame = unit.transform;
     p.score = unit.score;
+    p.confidence = unit.confidence;
     robot.last_ok = p;
   } else if (robot.last_ok) {
     // Placed by an older map is better than unplaced: keep the last ok placement, and say why
@@ -280,9 +282,9 @@ std::vector<Placement> FleetTracker::TakeChangedPlacements() {
 }
 
 // Pairwise: the robots (and the reference) are nodes, the latest successful answers are edges.
-// A maximum spanning forest by score places every robot of a component relative to one node;
-// an edge off the forest that contradicts the forest's path between its ends reveals a wrong
-// alignment on that cycle, and the least confident edge of the cycle goes.
+// A maximum spanning forest by confidence (then score) places every robot of a component relative
+// to one node; an edge off the forest that contradicts the forest's path between its ends reveals a
+// wrong alignment on that cycle, and the least confident edge of the cycle goes.
 std::vector<Placement> FleetTracker::GraphPlacements() const {
   std::vector<std::string> names;  // node index -> name; the reference first when there is one
   if (reference_) names.push_back(kReference);
@@ -298,16 +300,19 @@ std::vector<Placement> FleetTracker::GraphPlacements() const {
   for (const auto& [key, unit] : units_) {
     if (unit.answered && unit.ok) edges.push_back({&unit, index.at(unit.src), index.at(unit.dst)});
   }
-  // Kruskal's order: best score first, ties by names (the key order units_ has).
-  std::stable_sort(edges.begin(), edges.end(),
-                   [](const Edge& x, const Edge& y) { return x.unit->score > y.unit->score; });
+  // Kruskal's order: most confident first, then best score, ties by names (the key order
+  // units_ has).
+  std::stable_sort(edges.begin(), edges.end(), [](const Edge& x, const Edge& y) {
+    return std::make_pair(x.unit->confidence, x.unit->score) >
+           std::make_pair(y.unit->confidence, y.unit->score);
+  });
   std::vector<bool> rejected(edges.size(), false);
 
   const size_t n = names.size();
   std::vector<std::vector<size_t>> tree(n);  // node -> incident tree edges
   std::vector<size_t> parent_edge(n), depth(n), root(n);
   std::vector<Transform> to_root(n);
-  std::vector<double> path_score(n);
+  std::vector<double> path_score(n), path_confidence(n);
   std::vector<bool> in_tree(edges.size());
   auto build = [&] {
     for (auto& t : tree) t.clear();
@@ -325,7 +330,8 @@ std::vector<Placement> FleetTracker::GraphPlacements() const {
     for (size_t r = 0; r < n; ++r) {
       if (seen[r]) continue;
       seen[r] = true;
-      root[r] = r, depth[r] = 0, to_root[r] = Transform{}, path_score[r] = 1;
+      root[r] = r, depth[r] = 0, to_root[r] = Transform{}, path_score[r] = 1,
+      path_confidence[r] = 1;
       parent_edge[r] = edges.size();
       std::vector<size_t> queue{r};
       for (size_t q = 0; q < queue.size(); ++q) {
@@ -345,6 +351,7 @@ std::vector<Placement> FleetTracker::GraphPlacements() const {
           if (edges[e].a != c) Invert(u.transform, &step);
           to_root[c] = Compose(to_root[p], step);
           path_score[c] = std::min(path_score[p], u.score);
+          path_confidence[c] = path_confidence[p] * u.confidence;
           queue.push_back(c);
         }
       }
@@ -417,6 +424,7 @@ std::vector<Placement> FleetTracker::GraphPlacements() const {
       p.frame = names[frame];
       p.to_frame = to_root[i];
       p.score = path_score[i];
+      p.confidence = path_confidence[i];
       if (i != frame) {
         // The version the edge that attaches it aligned.
         const Unit& u = *edges[parent_edge[i]].unit;

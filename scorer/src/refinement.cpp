@@ -144,11 +144,12 @@ Transform RefineByWalls(const std::vector<Point>& src_points, const PointGrid& d
   return current;
 }
 
-// Fraction of source wall points that land within `radius` of a destination wall point, among
-// those that land inside the destination image: how well the walls coincide where both maps
-// can be compared.
+// Among source wall points that land inside the destination image (how many: *inside), the
+// fraction within `radius` of a destination wall point: how well the walls coincide where both
+// maps can be compared.
 double WallAgreement(const std::vector<Point>& src_points, const PointGrid& dst_grid,
-                     const Arrangement& dst, const Transform& t, double radius) {
+                     const Arrangement& dst, const Transform& t, double radius,
+                     uint64_t* inside_count = nullptr) {
   uint64_t inside = 0, agreeing = 0;
   for (const Point& p : src_points) {
     const Point q = t.Apply(p);
@@ -157,6 +158,7 @@ double WallAgreement(const std::vector<Point>& src_points, const PointGrid& dst_
     double d2 = 0;
     if (dst_grid.Nearest(q, radius, &d2) >= 0) ++agreeing;
   }
+  if (inside_count != nullptr) *inside_count = inside;
   return inside == 0 ? 0.0 : static_cast<double>(agreeing) / static_cast<double>(inside);
 }
 
@@ -245,17 +247,26 @@ RefinedCandidate RefinementContext::Refine(const ScoringContext& scoring, uint32
   if (c.src.wall_points.empty() || c.dst.wall_points.empty()) return out;
   out.transform = RefineByWalls(c.src.wall_points, c.dst_grid, c.dst.wall_points, start, c.options);
   out.score = scoring.MatchScore(out.transform);
-  const double radius = c.options.gate_px() / 3.0;
-  double agreement = WallAgreement(c.src.wall_points, c.dst_grid, c.dst, out.transform, radius);
-  if (c.options.reverse_check()) {
-    // Wall points are in pixels of their own map: the radius follows the scale back.
-    const double scale = ToSimilarity(out.transform).scale;
-    agreement *= ReverseWallAgreement(c.dst.wall_points, c.src_grid, c.src_rooms, out.transform,
-                                      radius / std::max(scale, 1e-9));
-  }
+  const WallFit fit = MeasureWalls(out.transform);
+  const double agreement = c.options.reverse_check() ? fit.forward * fit.reverse : fit.forward;
   // The better of the two scores: refinement on walls may trade region overlap for wall fit.
   out.quality = std::max(start_score, out.score) * agreement;
   return out;
+}
+
+RefinementContext::WallFit RefinementContext::MeasureWalls(const Transform& t) const {
+  const Impl& c = *impl_;
+  WallFit fit;
+  if (c.src.wall_points.empty() || c.dst.wall_points.empty()) return fit;
+  const double radius = c.options.gate_px() / 3.0;
+  uint64_t inside = 0;
+  fit.forward = WallAgreement(c.src.wall_points, c.dst_grid, c.dst, t, radius, &inside);
+  fit.inside = static_cast<double>(inside) / static_cast<double>(c.src.wall_points.size());
+  // Wall points are in pixels of their own map: the radius follows the scale back.
+  const double scale = ToSimilarity(t).scale;
+  fit.reverse = ReverseWallAgreement(c.dst.wall_points, c.src_grid, c.src_rooms, t,
+                                     radius / std::max(scale, 1e-9));
+  return fit;
 }
 
 }  // namespace mapalign

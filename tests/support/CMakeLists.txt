@@ -1,3 +1,3 @@
-add_library(mapalign_test_support STATIC floor_plan.cpp)
+add_library(mapalign_test_support STATIC floor_plan.cpp pair_generator.cpp)
 target_include_directories(mapalign_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mapalign_test_support PUBLIC mapalign_core opencv_core opencv_imgproc)

@@ -685,6 +685,8 @@ ResultOut::ResultOut(const Result& r) : r_(r) {
   s_.src_version = r_.src_version;
   s_.dst_map_id = Str(r_.dst_map_id);
   s_.dst_version = r_.dst_version;
+  s_.confidence = a.confidence;
+  s_.has_estimate = a.has_estimate;
 }
 
 bool FromWire(const mapalign_wire_AlignmentResultSample& s, const Limits& limits, Result* out,
@@ -717,6 +719,7 @@ bool FromWire(const mapalign_wire_AlignmentResultSample& s, const Limits& limits
   for (uint32_t k = 0; k < s.matrix._length && k < 6; ++k)
     finite = finite && Finite(s.matrix._buffer[k]);
   c(finite, where + ": numbers not finite");
+  c(s.confidence >= 0 && s.confidence <= 1, where + ": confidence not in [0, 1]");
   if (!c.ok) return false;
   Result r;
   r.job_id = S(s.job_id);
@@ -744,6 +747,8 @@ bool FromWire(const mapalign_wire_AlignmentResultSample& s, const Limits& limits
   a.hypotheses_generated = s.hypotheses_generated;
   a.hypotheses_kept = s.hypotheses_kept;
   a.hypotheses_scored = s.hypotheses_scored;
+  a.confidence = s.confidence;
+  a.has_estimate = s.has_estimate;
   a.src_faces = s.src_faces;
   a.dst_faces = s.dst_faces;
   a.times = {s.times_ms[0], s.times_ms[1], s.times_ms[2],
@@ -992,6 +997,7 @@ PlacementOut::PlacementOut(const PlacementRecord& p) : p_(p) {
   if (p_.metric) std::copy(p_.metric->m.begin(), p_.metric->m.end(), s_.metric);
   s_.score = p_.score;
   s_.reason = Str(p_.reason);
+  s_.confidence = p_.confidence;
 }
 
 bool FromWire(const mapalign_wire_PlacementSample& s, const Limits& limits, PlacementRecord* out,
@@ -1008,6 +1014,7 @@ bool FromWire(const mapalign_wire_PlacementSample& s, const Limits& limits, Plac
   bool finite = Finite(s.score);
   for (int i = 0; i < 6; ++i) finite = finite && Finite(s.matrix[i]) && Finite(s.metric[i]);
   c(finite, "placement of '" + id + "': numbers not finite");
+  c(s.confidence >= 0 && s.confidence <= 1, "placement of '" + id + "': confidence not in [0, 1]");
   if (!c.ok) return false;
   PlacementRecord p;
   p.robot = S(s.robot);
@@ -1025,6 +1032,7 @@ bool FromWire(const mapalign_wire_PlacementSample& s, const Limits& limits, Plac
   }
   p.score = s.score;
   p.reason = S(s.reason);
+  p.confidence = s.confidence;
   *out = std::move(p);
   return true;
 }

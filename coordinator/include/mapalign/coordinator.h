@@ -54,6 +54,12 @@ AlignmentResult SelectRefined(const Arrangement& src, const Arrangement& dst,
                               const std::vector<RefinedCandidate>& refined,
                               const proto::AlignOptions& options);
 
+// The calibrated probability that an alignment with these features is right: a logistic model
+// whose weights are ConfidenceOptions.weights (bias first). Selection fills in every aligned
+// result's `confidence` with it and turns a result below the threshold into no_alignment
+// (reason low_confidence), keeping the transform as an estimate.
+double Confidence(const ConfidenceFeatures& features, const proto::ConfidenceOptions& options);
+
 // Hypothesize -> plan -> score (threads) -> select, on already interpreted maps.
 AlignmentResult AlignArrangements(const Arrangement& src, const Arrangement& dst,
                                   const proto::AlignOptions& options);

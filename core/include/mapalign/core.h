@@ -111,10 +111,29 @@ struct StageTimes {
   double total_ms = 0;
 };
 
+// What the confidence of an alignment is computed from (coordinator.h: Confidence): measures
+// the method has anyway, each in [0, 1]. Kept in the result so that `mapalign eval` can fit
+// and check the calibration.
+struct ConfidenceFeatures {
+  double quality = 0;       // the winner's selection quality: score x wall agreement both ways
+  double score = 0;         // the winner's match score
+  double runner_up = 0;     // the best distinct competitor's quality / the winner's (0: none)
+  double wall_forward = 0;  // source wall points near a destination wall, of those inside it
+  double wall_reverse = 0;  // destination wall points in explored source rooms near a source wall
+  double inside = 0;        // source wall points that land inside the destination image
+  double support = 0;       // scored hypotheses that agree with the winner, log-scaled to [0, 1]
+  double faces = 0;         // the smaller face count, log-scaled to [0, 1]
+};
+
 struct AlignmentResult {
   bool aligned = false;
   std::string reason;  // why not aligned
+  // The best transform found, also when not aligned for low confidence (then `has_estimate`
+  // says it is meaningful: for inspection, not for use).
   Transform transform;
+  bool has_estimate = false;
+  double confidence = 0;  // calibrated probability that `transform` is right
+  ConfidenceFeatures features;
   double score = 0;            // match score of the chosen transform
   uint32_t hypothesis_id = 0;  // the hypothesis the chosen transform came from
   uint64_t hypotheses_generated = 0;

@@ -60,6 +60,7 @@ struct JobResult {
   bool aligned = false;  // false: no alignment, error or timeout
   Transform transform;   // source px -> destination px (when aligned)
   double score = 0;
+  double confidence = 0;  // probability that transform is right (when aligned)
   std::string reason;  // why not aligned
 };
 
@@ -78,6 +79,9 @@ struct Placement {
   std::string frame;   // kReference, or the robot whose map is the common frame (pairwise)
   Transform to_frame;  // robot px -> frame px (when status == "ok")
   double score = 0;    // the score of the alignment(s) the placement rests on (the smallest)
+  // The probability that the placement is right: its alignment's confidence, or the product
+  // of the confidences of the alignments along its path (pairwise).
+  double confidence = 0;
   std::string reason;
   bool operator==(const Placement& o) const;
 };
@@ -125,6 +129,7 @@ class FleetTracker {
     bool ok = false;
     Transform transform;  // src px -> dst px
     double score = 0;
+    double confidence = 0;
     std::string reason;
   };
   using UnitKey = std::pair<std::string, std::string>;

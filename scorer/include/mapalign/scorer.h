@@ -58,6 +58,14 @@ class RefinementContext {
   RefinedCandidate Refine(const ScoringContext& scoring, uint32_t hypothesis_id,
                           const Transform& start, double start_score) const;
 
+  // How the walls of the two maps meet under `t`, with the radius Refine rates by.
+  struct WallFit {
+    double forward = 0;  // source wall points near a destination wall, of those inside it
+    double reverse = 0;  // destination wall points in explored source rooms near a source wall
+    double inside = 0;   // source wall points that land inside the destination image
+  };
+  WallFit MeasureWalls(const Transform& t) const;
+
  private:
   struct Impl;
   Impl* impl_;

@@ -247,6 +247,7 @@ struct PlacementRecord {
   Transform matrix;                 // robot px -> frame px
   std::optional<Transform> metric;  // robot metres -> frame metres
   double score = 0;
+  double confidence = 0;
   std::string reason;
 };
 class PlacementOut {

@@ -1,0 +1,130 @@
+#!/usr/bin/env python3
+"""Fits the confidence model (ConfidenceOptions.weights) on `mapalign eval --out` files.
+
+usage: fit_confidence.py --fit A.jsonl [B.jsonl ...] [--check C.jsonl ...] [--l2 0.01]
+                         [--threshold 0.5]
+
+Each line of an eval --out file carries the pair's ConfidenceFeatures ("features", core.h
+order) and whether its estimate passed the strict criterion ("success"). A logistic
+regression with a small L2 penalty (Newton's method; plain Python, no numpy on this machine)
+is fitted on the --fit files; the AUC and what the threshold keeps are printed for the fitted
+and for the --check files (pairs not used for fitting), then the weights as a config block.
+Pairs without an estimate (all-zero features) cannot be ok and are left out of the fit.
+"""
+import argparse
+import json
+import math
+
+NAMES = ["quality", "score", "runner_up", "wall_forward", "wall_reverse", "inside", "support",
+         "faces"]
+
+
+def load(paths):
+    rows = []
+    for path in paths:
+        with open(path) as f:
+            for n, line in enumerate(f, 1):
+                line = line.strip()
+                if not line:
+                    continue
+                r = json.loads(line)
+                if "features" not in r:
+                    raise SystemExit(f"{path}:{n}: no features (an eval --out file of an older mapalign?)")
+                rows.append((r["features"], bool(r["success"]), r.get("env", "")))
+    return rows
+
+
+def predict(w, x):
+    z = w[0] + sum(wi * xi for wi, xi in zip(w[1:], x))
+    return 1.0 / (1.0 + math.exp(-max(-60.0, min(60.0, z))))
+
+
+def solve(a, b):
+    """Gaussian elimination with partial pivoting: a x = b."""
+    n = len(b)
+    m = [row[:] + [b[i]] for i, row in enumerate(a)]
+    for c in range(n):
+        p = max(range(c, n), key=lambda r: abs(m[r][c]))
+        m[c], m[p] = m[p], m[c]
+        if abs(m[c][c]) < 1e-12:
+            m[c][c] = 1e-12
+        for r in range(n):
+            if r != c:
+                f = m[r][c] / m[c][c]
+                for k in range(c, n + 1):
+                    m[r][k] -= f * m[c][k]
+    return [m[i][n] / m[i][i] for i in range(n)]
+
+
+def fit(rows, l2):
+    d = len(NAMES) + 1
+    w = [0.0] * d
+    for _ in range(50):
+        grad = [0.0] * d
+        hess = [[0.0] * d for _ in range(d)]
+        for x, y, _ in rows:
+            xs = [1.0] + list(x)
+            p = predict(w, x)
+            for i in range(d):
+                grad[i] += (p - float(y)) * xs[i]
+                for j in range(d):
+                    hess[i][j] += p * (1 - p) * xs[i] * xs[j]
+        for i in range(1, d):  # the bias is not penalized
+            grad[i] += l2 * len(rows) * w[i]
+            hess[i][i] += l2 * len(rows)
+        step = solve(hess, grad)
+        w = [wi - si for wi, si in zip(w, step)]
+        if max(abs(s) for s in step) < 1e-9:
+            break
+    return w
+
+
+def auc(scored):
+    scored = sorted(scored)
+    rank_sum, right, i = 0.0, 0, 0
+    while i < len(scored):
+        j = i
+        while j < len(scored) and scored[j][0] == scored[i][0]:
+            j += 1
+        mean_rank = (i + 1 + j) / 2
+        for k in range(i, j):
+            if scored[k][1]:
+                rank_sum += mean_rank
+                right += 1
+        i = j
+    wrong = len(scored) - right
+    if right == 0 or wrong == 0:
+        return float("nan")
+    return (rank_sum - right * (right + 1) / 2) / (right * wrong)
+
+
+def report(label, rows, w, threshold):
+    scored = [(predict(w, x) if any(x) else 0.0, y) for x, y, _ in rows]
+    ok = [y for c, y in scored if c >= threshold]
+    right = sum(y for _, y in scored)
+    print(f"{label}: {len(rows)} pairs, {right} right; AUC {auc(scored):.3f}; at {threshold}: "
+          f"{len(ok)} ok, {sum(ok)} right ({100 * sum(ok) / max(len(ok), 1):.1f}% of ok), "
+          f"{sum(ok)}/{right} right ones kept ({100 * sum(ok) / max(right, 1):.1f}%)")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--fit", nargs="+", required=True)
+    ap.add_argument("--check", nargs="*", default=[])
+    ap.add_argument("--l2", type=float, default=0.01)
+    ap.add_argument("--threshold", type=float, default=0.5)
+    a = ap.parse_args()
+    rows = load(a.fit)
+    w = fit([r for r in rows if any(r[0])], a.l2)
+    report("fitted on", rows, w, a.threshold)
+    for path in a.check:
+        report(f"check {path}", load([path]), w, a.threshold)
+    print("confidence {")
+    print(f"  threshold: {a.threshold}")
+    print("  weights: [" + ", ".join(f"{v:.4g}" for v in w) + "]")
+    print("}")
+    print("# " + ", ".join(["bias"] + NAMES))
+
+
+if __name__ == "__main__":
+    main()

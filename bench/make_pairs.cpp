@@ -1,0 +1,151 @@
+// Writes a set of generated alignment pairs (tests/support/pair_generator.h) as a ground-truth
+// directory that `mapalign eval --gt OUT/gt.json` and align_bench read: maps/*.png + gt.json.
+//
+// usage: make_pairs OUT_DIR [--count N] [--seed S] [--styles rooms,identical,two_angles]
+//                   [--layout NAME=FILE]...
+//   N pairs per style (default 20) from procedural plans, and N per --layout from that image
+//   (e.g. a dev building's layout: furnished, cropped and warped copies of it). The env of a
+//   pair is its style or layout name; its kind is "furnished->layout". Same seed, same set.
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "floor_plan.h"
+#include "mapalign/formats.h"
+#include "mapalign/options.h"
+#include "pair_generator.h"
+
+namespace {
+
+using namespace mapalign;
+using namespace mapalign::testing;
+
+[[noreturn]] void Usage(const std::string& why) {
+  std::fprintf(stderr,
+               "make_pairs: %s\nusage: make_pairs OUT_DIR [--count N] [--seed S] "
+               "[--styles rooms,identical,two_angles] [--layout NAME=FILE]...\n",
+               why.c_str());
+  std::exit(2);
+}
+
+std::string Points(const std::vector<Point>& points) {
+  std::string out = "[";
+  char buffer[96];
+  for (size_t i = 0; i < points.size(); ++i) {
+    std::snprintf(buffer, sizeof(buffer), "%s[%.17g, %.17g]", i ? ", " : "", points[i].x,
+                  points[i].y);
+    out += buffer;
+  }
+  return out + "]";
+}
+
+std::string Matrix(const Transform& t) {
+  char buffer[320];
+  std::snprintf(buffer, sizeof(buffer), "[[%.17g, %.17g, %.17g], [%.17g, %.17g, %.17g], [0, 0, 1]]",
+                t.m[0], t.m[1], t.m[2], t.m[3], t.m[4], t.m[5]);
+  return buffer;
+}
+
+struct Source {
+  std::string env;
+  MapImage plan;  // empty: a procedural plan per pair
+  PlanStyle style = PlanStyle::kRooms;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || argv[1][0] == '-') Usage("OUT_DIR first");
+  const std::filesystem::path out = argv[1];
+  int count = 20;
+  unsigned seed = 1;
+  std::vector<Source> sources;
+  std::string styles = "rooms,identical,two_angles";
+  std::vector<std::pair<std::string, std::string>> layouts;
+  for (int i = 2; i < argc; ++i) {
+    const std::string flag = argv[i];
+    if (i + 1 >= argc) Usage(flag + " needs a value");
+    const std::string value = argv[++i];
+    if (flag == "--count") {
+      count = std::atoi(value.c_str());
+      if (count < 1) Usage("--count takes a positive number");
+    } else if (flag == "--seed") {
+      seed = static_cast<unsigned>(std::strtoul(value.c_str(), nullptr, 10));
+    } else if (flag == "--styles") {
+      styles = value;
+    } else if (flag == "--layout") {
+      const size_t eq = value.find('=');
+      if (eq == std::string::npos || eq == 0) Usage("--layout takes NAME=FILE");
+      layouts.emplace_back(value.substr(0, eq), value.substr(eq + 1));
+    } else {
+      Usage("unknown flag " + flag);
+    }
+  }
+  for (const PlanStyle style : {PlanStyle::kRooms, PlanStyle::kIdentical, PlanStyle::kTwoAngles}) {
+    const std::string name = PlanStyleName(style);
+    if (("," + styles + ",").find("," + name + ",") != std::string::npos) {
+      sources.push_back({name, {}, style});
+    }
+  }
+  const proto::AlignOptions options = DefaultOptions();
+  for (const auto& [name, file] : layouts) {
+    try {
+      sources.push_back({name, LoadMapFile(file, options).image, PlanStyle::kRooms});
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "make_pairs: %s\n", e.what());
+      return 3;
+    }
+  }
+
+  std::filesystem::create_directories(out / "maps");
+  std::string maps, pairs;
+  for (const Source& source : sources) {
+    for (int k = 0; k < count; ++k) {
+      const unsigned pair_seed = seed * 100003u + static_cast<unsigned>(k) * 131u +
+                                 static_cast<unsigned>(std::hash<std::string>{}(source.env) % 997);
+      const MapImage plan =
+          source.plan.pixels.empty() ? GeneratePlan(source.style, pair_seed) : source.plan;
+      PairRecipe recipe;
+      recipe.seed = pair_seed;
+      const GeneratedPair pair = MakePair(plan, recipe);
+      char id[64];
+      std::snprintf(id, sizeof(id), "%s_%03d", source.env.c_str(), k);
+      const std::string src = std::string(id) + "_src", dst = std::string(id) + "_dst";
+      WritePng(pair.src, (out / "maps" / (src + ".png")).string());
+      std::string dst_name = dst;
+      if (source.plan.pixels.empty()) {
+        WritePng(pair.dst, (out / "maps" / (dst + ".png")).string());
+      } else {
+        dst_name = source.env + "_layout";
+        if (k == 0) WritePng(pair.dst, (out / "maps" / (dst_name + ".png")).string());
+      }
+      if (!maps.empty()) maps += ",\n";
+      maps += "  \"" + src + "\": \"maps/" + src + ".png\"";
+      if (dst_name == dst || k == 0)
+        maps += ",\n  \"" + dst_name + "\": \"maps/" + dst_name + ".png\"";
+      if (!pairs.empty()) pairs += ",\n";
+      char kept[32];
+      std::snprintf(kept, sizeof(kept), "%.3f", pair.kept_fraction);
+      pairs += "  \"" + src + "->" + dst_name + "\": {\"src\": \"" + src + "\", \"dst\": \"" +
+               dst_name + "\", \"env\": \"" + source.env +
+               "\", \"kind\": \"furnished->layout\", \"matrix\": " + Matrix(pair.truth) +
+               ", \"n_keypoints\": " + std::to_string(pair.src_keypoints.size()) +
+               ", \"rms_residual\": 0, \"kept_fraction\": " + kept +
+               ", \"src_keypoints\": " + Points(pair.src_keypoints) +
+               ", \"dst_keypoints\": " + Points(pair.dst_keypoints) + "}";
+    }
+  }
+  std::ofstream gt(out / "gt.json");
+  gt << "{\n\"convention\": \"matrix maps SOURCE pixels to DESTINATION pixels (x = column, y = "
+        "row, origin top-left as stored)\",\n\"generator\": \"make_pairs seed "
+     << seed << " count " << count << "\",\n\"maps\": {\n"
+     << maps << "\n},\n\"pairs\": {\n"
+     << pairs << "\n}\n}\n";
+  std::printf("make_pairs: wrote %zu pairs to %s\n", sources.size() * count,
+              (out / "gt.json").c_str());
+  return 0;
+}

@@ -1,0 +1,364 @@
+#include "pair_generator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <random>
+
+#include "floor_plan.h"
+
+namespace mapalign::testing {
+namespace {
+
+constexpr uint8_t kWall = 0, kFree = 255, kUnknown = 127;
+
+using Rng = std::mt19937;
+
+// An empty range (small blocks) gives its lower end.
+int UniformInt(Rng& rng, int lo, int hi) {
+  return hi <= lo ? lo : std::uniform_int_distribution<int>(lo, hi)(rng);
+}
+double Uniform(Rng& rng, double lo, double hi) {
+  return std::uniform_real_distribution<double>(lo, hi)(rng);
+}
+
+MapImage FromMat(const cv::Mat& mat) {
+  MapImage map;
+  map.width = mat.cols;
+  map.height = mat.rows;
+  map.pixels.assign(mat.datastart, mat.dataend);
+  return map;
+}
+
+cv::Mat ToMat(const MapImage& map) {
+  return cv::Mat(map.height, map.width, CV_8UC1, const_cast<uint8_t*>(map.pixels.data())).clone();
+}
+
+// Rooms tiling a block: each split of a rectangle leaves a wall with one door in it.
+struct Block {
+  std::vector<cv::Rect> rooms;
+  std::vector<cv::Rect> doors;  // centred on the wall they open, as thick as the wall + 2
+};
+
+void Split(const cv::Rect& r, int min_room, int wall, Rng& rng, Block* block, int depth = 0) {
+  const bool can_x = r.width >= 2 * min_room, can_y = r.height >= 2 * min_room;
+  // Rooms stop splitting at random once they are of a plausible size.
+  const bool stop = (!can_x && !can_y) || (depth >= 2 && Uniform(rng, 0, 1) < 0.3);
+  if (stop) {
+    block->rooms.push_back(r);
+    return;
+  }
+  const bool along_x = can_x && (!can_y || r.width > r.height || Uniform(rng, 0, 1) < 0.3);
+  const int door = UniformInt(rng, 22, 36);
+  if (along_x) {
+    const int cut = r.x + UniformInt(rng, min_room, r.width - min_room);
+    Split({r.x, r.y, cut - r.x, r.height}, min_room, wall, rng, block, depth + 1);
+    Split({cut, r.y, r.x + r.width - cut, r.height}, min_room, wall, rng, block, depth + 1);
+    const int y = r.y + UniformInt(rng, wall + 4, std::max(wall + 4, r.height - door - wall - 4));
+    block->doors.push_back({cut - wall / 2 - 1, y, wall + 2, door});
+  } else {
+    const int cut = r.y + UniformInt(rng, min_room, r.height - min_room);
+    Split({r.x, r.y, r.width, cut - r.y}, min_room, wall, rng, block, depth + 1);
+    Split({r.x, cut, r.width, r.y + r.height - cut}, min_room, wall, rng, block, depth + 1);
+    const int x = r.x + UniformInt(rng, wall + 4, std::max(wall + 4, r.width - door - wall - 4));
+    block->doors.push_back({x, cut - wall / 2 - 1, door, wall + 2});
+  }
+}
+
+// Walls `wall` thick between rooms and around the block; the canvas keeps its other pixels.
+void DrawBlock(const Block& block, const cv::Rect& outline, int wall, cv::Mat* canvas) {
+  const int h = wall / 2;
+  cv::rectangle(
+      *canvas,
+      cv::Rect(outline.x - h, outline.y - h, outline.width + 2 * h, outline.height + 2 * h),
+      cv::Scalar(kWall), cv::FILLED);
+  for (const cv::Rect& r : block.rooms) {
+    cv::rectangle(*canvas, cv::Rect(r.x + h, r.y + h, r.width - 2 * h, r.height - 2 * h),
+                  cv::Scalar(kFree), cv::FILLED);
+  }
+  for (const cv::Rect& d : block.doors) cv::rectangle(*canvas, d, cv::Scalar(kFree), cv::FILLED);
+}
+
+cv::Mat RoomsPlan(Rng& rng, int width, int height, int wall) {
+  const int margin = 40;
+  cv::Mat canvas(height + 2 * margin, width + 2 * margin, CV_8UC1, cv::Scalar(kUnknown));
+  const cv::Rect outline(margin, margin, width, height);
+  Block block;
+  // Half of the buildings have a corridor along their length, rooms split on both sides.
+  if (Uniform(rng, 0, 1) < 0.5) {
+    const bool horizontal = width >= height;
+    const int corridor = UniformInt(rng, 36, 60);
+    const int length = horizontal ? height : width;
+    const int at = UniformInt(rng, length / 3, 2 * length / 3 - corridor);
+    cv::Rect a, c, b;
+    if (horizontal) {
+      a = {outline.x, outline.y, width, at};
+      c = {outline.x, outline.y + at, width, corridor};
+      b = {outline.x, outline.y + at + corridor, width, height - at - corridor};
+    } else {
+      a = {outline.x, outline.y, at, height};
+      c = {outline.x + at, outline.y, corridor, height};
+      b = {outline.x + at + corridor, outline.y, width - at - corridor, height};
+    }
+    const size_t first_b = [&] {
+      Split(a, UniformInt(rng, 70, 110), wall, rng, &block);
+      return block.rooms.size();
+    }();
+    Split(b, UniformInt(rng, 70, 110), wall, rng, &block);
+    block.rooms.push_back(c);
+    // Every room along the corridor opens onto it.
+    for (size_t i = 0; i + 1 < block.rooms.size(); ++i) {
+      const cv::Rect& r = block.rooms[i];
+      const bool in_a = i < first_b;
+      const int door = UniformInt(rng, 22, 32);
+      if (horizontal) {
+        const int edge = in_a ? r.y + r.height : r.y;
+        if (edge != (in_a ? c.y : c.y + c.height)) continue;
+        const int x =
+            r.x + UniformInt(rng, wall + 4, std::max(wall + 4, r.width - door - wall - 4));
+        block.doors.push_back({x, edge - wall / 2 - 1, door, wall + 2});
+      } else {
+        const int edge = in_a ? r.x + r.width : r.x;
+        if (edge != (in_a ? c.x : c.x + c.width)) continue;
+        const int y =
+            r.y + UniformInt(rng, wall + 4, std::max(wall + 4, r.height - door - wall - 4));
+        block.doors.push_back({edge - wall / 2 - 1, y, wall + 2, door});
+      }
+    }
+  } else {
+    Split(outline, UniformInt(rng, 70, 120), wall, rng, &block);
+  }
+  DrawBlock(block, outline, wall, &canvas);
+  return canvas;
+}
+
+cv::Mat IdenticalRoomsPlan(Rng& rng, int wall) {
+  const int rooms = UniformInt(rng, 5, 11);
+  const int room_w = UniformInt(rng, 60, 90), room_h = UniformInt(rng, 70, 110);
+  const int corridor = UniformInt(rng, 36, 56);
+  const int rows = UniformInt(rng, 1, 2);  // double-loaded corridors, one or two
+  const int margin = 40;
+  const int width = rooms * room_w, height = rows * (2 * room_h + corridor);
+  cv::Mat canvas(height + 2 * margin, width + 2 * margin, CV_8UC1, cv::Scalar(kUnknown));
+  Block block;
+  const int door = UniformInt(rng, 22, 30);
+  const int door_at = UniformInt(rng, wall + 4, room_w - door - wall - 4);
+  for (int row = 0; row < rows; ++row) {
+    const int y0 = margin + row * (2 * room_h + corridor);
+    const cv::Rect c(margin, y0 + room_h, width, corridor);
+    block.rooms.push_back(c);
+    for (int k = 0; k < rooms; ++k) {
+      const int x = margin + k * room_w;
+      block.rooms.push_back({x, y0, room_w, room_h});
+      block.rooms.push_back({x, y0 + room_h + corridor, room_w, room_h});
+      block.doors.push_back({x + door_at, c.y - wall / 2 - 1, door, wall + 2});
+      block.doors.push_back({x + door_at, c.y + c.height - wall / 2 - 1, door, wall + 2});
+    }
+  }
+  // A stair or service room at one end breaks the symmetry half the time, as in most buildings.
+  if (Uniform(rng, 0, 1) < 0.5) {
+    const cv::Rect end(margin + width, margin, UniformInt(rng, 60, 120), height);
+    block.rooms.push_back(end);
+    for (int row = 0; row < rows; ++row) {
+      const int y = margin + row * (2 * room_h + corridor) + room_h + 6;
+      block.doors.push_back({end.x - wall / 2 - 1, y, wall + 2, corridor - 12});
+    }
+    canvas =
+        cv::Mat(height + 2 * margin, width + end.width + 2 * margin, CV_8UC1, cv::Scalar(kUnknown));
+    DrawBlock(block, {margin, margin, width + end.width, height}, wall, &canvas);
+    return canvas;
+  }
+  DrawBlock(block, {margin, margin, width, height}, wall, &canvas);
+  return canvas;
+}
+
+// A Manhattan block with a wing turned by 20-70 degrees attached at its right side: walls at
+// two unrelated angles in one building.
+cv::Mat TwoAnglesPlan(Rng& rng, int wall) {
+  const cv::Mat main = RoomsPlan(rng, UniformInt(rng, 400, 600), UniformInt(rng, 300, 450), wall);
+  const cv::Mat wing = RoomsPlan(rng, UniformInt(rng, 220, 340), UniformInt(rng, 160, 240), wall);
+  const double angle = Uniform(rng, 20, 70) * (Uniform(rng, 0, 1) < 0.5 ? 1 : -1);
+  const int margin = 40;
+  // The wing's left-middle point (inside its outline by one wall) goes to the main block's
+  // right-middle, so the two overlap by a wall and form one building.
+  const cv::Point2f wing_anchor(margin + wall, wing.rows / 2.0f);
+  const int size = main.cols + wing.cols + wing.rows;
+  cv::Mat canvas(main.rows + 2 * wing.cols, size, CV_8UC1, cv::Scalar(kUnknown));
+  const int oy = wing.cols;
+  main.copyTo(canvas(cv::Rect(0, oy, main.cols, main.rows)));
+  const cv::Point2f main_anchor(main.cols - margin - wall / 2.0f, oy + main.rows / 2.0f);
+  cv::Mat m = cv::getRotationMatrix2D(wing_anchor, angle, 1.0);
+  m.at<double>(0, 2) += main_anchor.x - wing_anchor.x;
+  m.at<double>(1, 2) += main_anchor.y - wing_anchor.y;
+  cv::Mat warped;
+  cv::warpAffine(wing, warped, m, canvas.size(), cv::INTER_NEAREST, cv::BORDER_CONSTANT,
+                 cv::Scalar(kUnknown));
+  // Where both are drawn the main block stands; a passage joins them.
+  for (int y = 0; y < canvas.rows; ++y) {
+    for (int x = 0; x < canvas.cols; ++x) {
+      uint8_t& c = canvas.at<uint8_t>(y, x);
+      if (c == kUnknown) c = warped.at<uint8_t>(y, x);
+    }
+  }
+  cv::rectangle(canvas,
+                cv::Rect(int(main_anchor.x) - 2 * wall, int(main_anchor.y) - 14, 4 * wall, 28),
+                cv::Scalar(kFree), cv::FILLED);
+  // Crop to what is drawn.
+  cv::Mat known = canvas != kUnknown;
+  const cv::Rect box = cv::boundingRect(known);
+  cv::Mat out(box.height + 2 * margin, box.width + 2 * margin, CV_8UC1, cv::Scalar(kUnknown));
+  canvas(box).copyTo(out(cv::Rect(margin, margin, box.width, box.height)));
+  return out;
+}
+
+// Tables, shelves and blobs on free pixels of the plan, some against walls.
+void Furnish(const cv::Mat& plan, double per_room, Rng& rng, cv::Mat* map) {
+  std::vector<cv::Point> free;
+  for (int y = 0; y < plan.rows; y += 3) {
+    for (int x = 0; x < plan.cols; x += 3) {
+      if (plan.at<uint8_t>(y, x) == kFree) free.push_back({x, y});
+    }
+  }
+  if (free.empty()) return;
+  // About one room per 100 x 100 px of floor.
+  const int pieces = static_cast<int>(per_room * free.size() * 9 / 10000.0 * 2.0);
+  cv::Mat drawn(plan.size(), CV_8UC1, cv::Scalar(kFree));
+  for (int k = 0; k < pieces; ++k) {
+    cv::Point c = free[UniformInt(rng, 0, static_cast<int>(free.size()) - 1)];
+    const int kind = UniformInt(rng, 0, 3);
+    if (kind == 0) {  // a table or desk, possibly turned
+      const cv::RotatedRect r(c, cv::Size2f(Uniform(rng, 10, 40), Uniform(rng, 8, 24)),
+                              Uniform(rng, 0, 1) < 0.7 ? 0.0f : float(Uniform(rng, 0, 180)));
+      cv::Point2f v[4];
+      r.points(v);
+      std::vector<cv::Point> poly(v, v + 4);
+      cv::fillConvexPoly(drawn, poly, cv::Scalar(kWall));
+    } else if (kind == 1) {  // a blob: a plant, a chair cluster, a person
+      cv::circle(drawn, c, UniformInt(rng, 3, 12), cv::Scalar(kWall), cv::FILLED);
+    } else {  // a shelf or cabinet against the nearest wall in a random axis direction
+      const int dx[4] = {1, -1, 0, 0}, dy[4] = {0, 0, 1, -1};
+      const int d = UniformInt(rng, 0, 3);
+      cv::Point p = c;
+      while (p.x > 0 && p.y > 0 && p.x < plan.cols - 1 && p.y < plan.rows - 1 &&
+             plan.at<uint8_t>(p) == kFree) {
+        p += cv::Point(dx[d], dy[d]);
+      }
+      const int depth = UniformInt(rng, 6, 16), length = UniformInt(rng, 20, 60);
+      cv::Rect shelf =
+          dx[d] != 0 ? cv::Rect(p.x - (dx[d] > 0 ? depth : 0), p.y - length / 2, depth, length)
+                     : cv::Rect(p.x - length / 2, p.y - (dy[d] > 0 ? depth : 0), length, depth);
+      cv::rectangle(drawn, shelf, cv::Scalar(kWall), cv::FILLED);
+    }
+  }
+  for (int y = 0; y < plan.rows; ++y) {
+    for (int x = 0; x < plan.cols; ++x) {
+      if (plan.at<uint8_t>(y, x) == kFree && drawn.at<uint8_t>(y, x) == kWall) {
+        map->at<uint8_t>(y, x) = kWall;
+      }
+    }
+  }
+}
+
+}  // namespace
+
+const char* PlanStyleName(PlanStyle style) {
+  switch (style) {
+    case PlanStyle::kRooms:
+      return "rooms";
+    case PlanStyle::kIdentical:
+      return "identical";
+    case PlanStyle::kTwoAngles:
+      return "two_angles";
+  }
+  return "?";
+}
+
+MapImage GeneratePlan(PlanStyle style, unsigned seed) {
+  Rng rng(seed);
+  const int wall = UniformInt(rng, 4, 8);
+  switch (style) {
+    case PlanStyle::kRooms:
+      return FromMat(RoomsPlan(rng, UniformInt(rng, 450, 850), UniformInt(rng, 350, 700), wall));
+    case PlanStyle::kIdentical:
+      return FromMat(IdenticalRoomsPlan(rng, wall));
+    case PlanStyle::kTwoAngles:
+      return FromMat(TwoAnglesPlan(rng, wall));
+  }
+  return {};
+}
+
+GeneratedPair MakePair(const MapImage& plan_image, const PairRecipe& recipe) {
+  Rng rng(recipe.seed * 7919u + 17u);
+  const cv::Mat plan = ToMat(plan_image);
+  cv::Mat furnished = plan.clone();
+  Furnish(plan, recipe.furniture, rng, &furnished);
+
+  // The building: what is drawn (for a plan whose outside is white too, everything).
+  cv::Mat building = plan != kUnknown;
+  const cv::Rect box = cv::boundingRect(building);
+  const double building_px = cv::countNonZero(building);
+
+  // The part the source keeps: a window of the wanted fraction of the building's box.
+  const double want = Uniform(rng, recipe.min_kept, recipe.max_kept);
+  const double aspect = Uniform(rng, 0.6, 1.6);
+  int w = std::clamp(int(std::sqrt(want * box.area() * aspect)), 40, box.width);
+  int h = std::clamp(int(want * box.area() / std::max(w, 1)), 40, box.height);
+  const int x0 = box.x + UniformInt(rng, 0, box.width - w);
+  const int y0 = box.y + UniformInt(rng, 0, box.height - h);
+  const Rect keep{x0, y0, x0 + w, y0 + h};
+
+  // Turned by any angle and scaled, landing with a margin in a canvas that fits it.
+  const double scale = Uniform(rng, recipe.min_scale, recipe.max_scale);
+  const double angle = Uniform(rng, 0, 360);
+  Similarity turn{scale, angle, 0, 0};
+  const Transform t0 = FromSimilarity(turn);
+  double lo_x = 1e300, lo_y = 1e300, hi_x = -1e300, hi_y = -1e300;
+  for (const Point p : {Point{double(x0), double(y0)}, Point{double(x0 + w), double(y0)},
+                        Point{double(x0 + w), double(y0 + h)}, Point{double(x0), double(y0 + h)}}) {
+    const Point q = t0.Apply(p);
+    lo_x = std::min(lo_x, q.x), lo_y = std::min(lo_y, q.y);
+    hi_x = std::max(hi_x, q.x), hi_y = std::max(hi_y, q.y);
+  }
+  const int margin = 30;
+  turn.tx = margin - lo_x;
+  turn.ty = margin - lo_y;
+  Distortion d;
+  d.similarity = turn;
+  d.width = int(hi_x - lo_x) + 2 * margin;
+  d.height = int(hi_y - lo_y) + 2 * margin;
+  d.keep = keep;
+
+  GeneratedPair pair;
+  pair.src = Distort(FromMat(furnished), d);
+  // Sensor noise where the robot has seen something: spurious hits and misses, never in the
+  // unknown around it.
+  std::uniform_real_distribution<double> u(0, 1);
+  for (uint8_t& v : pair.src.pixels) {
+    if (v != kUnknown && u(rng) < recipe.noise_fraction) v = u(rng) < 0.5 ? kWall : kFree;
+  }
+  pair.dst = plan_image;
+  Invert(FromSimilarity(turn), &pair.truth);
+  const cv::Rect window(x0, y0, w, h);
+  pair.kept_fraction = cv::countNonZero(building(window & box)) / std::max(building_px, 1.0);
+  // Keypoints: a 4 x 4 grid over the window, where the building is.
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 4; ++j) {
+      const Point p{x0 + (j + 0.5) * w / 4.0, y0 + (i + 0.5) * h / 4.0};
+      if (!building.at<uint8_t>(int(p.y), int(p.x))) continue;
+      pair.dst_keypoints.push_back(p);
+      pair.src_keypoints.push_back(FromSimilarity(turn).Apply(p));
+    }
+  }
+  if (pair.dst_keypoints.size() < 3) {
+    pair.dst_keypoints.clear();
+    pair.src_keypoints.clear();
+    for (const Point p : {Point{double(x0), double(y0)}, Point{double(x0 + w), double(y0)},
+                          Point{double(x0 + w), double(y0 + h)}}) {
+      pair.dst_keypoints.push_back(p);
+      pair.src_keypoints.push_back(FromSimilarity(turn).Apply(p));
+    }
+  }
+  return pair;
+}
+
+}  // namespace mapalign::testing

@@ -1,0 +1,51 @@
+// Generated alignment pairs with exact ground truth, for conditions the dev buildings do not
+// cover: a clean floor plan as the destination, and as the source the same building furnished
+// (tables, shelves, blobs touching walls), cropped to a part of it, turned by any angle, scaled
+// 0.7-1.4, with sensor-like noise and unknown space. Plans are procedural (random room
+// subdivisions, rows of identical rooms, a wing at a second unrelated angle) or any given
+// layout image (e.g. a dev building's). bench/make_pairs writes them as a gt.json set that
+// `mapalign eval` measures; tests use a few.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "mapalign/core.h"
+
+namespace mapalign::testing {
+
+enum class PlanStyle {
+  kRooms,      // random subdivision of a rectangular building into rooms, doors in every wall
+  kIdentical,  // corridors lined with rows of equal rooms
+  kTwoAngles,  // a Manhattan block and a wing at an unrelated angle (20-70 deg) joined to it
+};
+
+const char* PlanStyleName(PlanStyle style);
+
+// A clean floor plan: walls 0, rooms 255, outside 127.
+MapImage GeneratePlan(PlanStyle style, unsigned seed);
+
+struct GeneratedPair {
+  MapImage src;     // furnished, cropped, warped, noisy
+  MapImage dst;     // the clean plan
+  Transform truth;  // src px -> dst px
+  // Points of the building inside the source's view, in both maps (the keypoints gt.json
+  // carries for the strict criterion).
+  std::vector<Point> src_keypoints, dst_keypoints;
+  double kept_fraction = 0;  // of the plan's building area left in the source
+};
+
+struct PairRecipe {
+  unsigned seed = 1;
+  double min_kept = 0.25;  // fraction of the building the source keeps, drawn in [min, max]
+  double max_kept = 0.9;
+  double min_scale = 0.7;
+  double max_scale = 1.4;
+  double furniture = 1.0;  // pieces of furniture per room, on average x this
+  double noise_fraction = 0.002;
+};
+
+// The source is made from `plan` by the recipe; the destination is `plan` itself.
+GeneratedPair MakePair(const MapImage& plan, const PairRecipe& recipe);
+
+}  // namespace mapalign::testing
