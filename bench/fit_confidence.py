@@ -98,6 +98,17 @@ def auc(scored):
     return (rank_sum - right * (right + 1) / 2) / (right * wrong)
 
 
+def lowest_threshold(rows, w, precision):
+    """The lowest threshold (in steps of 0.01) at which `precision` of the ok ones are right."""
+    scored = [(predict(w, x) if any(x) else 0.0, y) for x, y, _ in rows]
+    for k in range(1, 100):
+        t = k / 100
+        ok = [y for c, y in scored if c >= t]
+        if ok and sum(ok) >= precision * len(ok):
+            return t
+    return 0.99
+
+
 def report(label, rows, w, threshold):
     scored = [(predict(w, x) if any(x) else 0.0, y) for x, y, _ in rows]
     ok = [y for c, y in scored if c >= threshold]
@@ -112,10 +123,14 @@ def main():
     ap.add_argument("--fit", nargs="+", required=True)
     ap.add_argument("--check", nargs="*", default=[])
     ap.add_argument("--l2", type=float, default=0.01)
-    ap.add_argument("--threshold", type=float, default=0.5)
+    ap.add_argument("--threshold", type=float, default=None,
+                    help="default: the lowest at which --precision of the fitted ok are right")
+    ap.add_argument("--precision", type=float, default=0.99)
     a = ap.parse_args()
     rows = load(a.fit)
     w = fit([r for r in rows if any(r[0])], a.l2)
+    if a.threshold is None:
+        a.threshold = lowest_threshold(rows, w, a.precision)
     report("fitted on", rows, w, a.threshold)
     for path in a.check:
         report(f"check {path}", load([path]), w, a.threshold)

@@ -199,11 +199,16 @@ ConfidenceFeatures Assess(const Arrangement& src, const Arrangement& dst, const 
     }
     f.runner_up = std::min(1.0, best_other / winner->quality);
   }
-  // Hypotheses from other region pairs that propose the same transform.
-  const Transform& start = r.by_id.at(r.result.hypothesis_id)->transform;
+  // Hypotheses from other region pairs that propose roughly the same transform (four times
+  // the tolerance of "the same candidate": region fits are coarse).
+  proto::RefinementOptions near = options;
+  near.set_distinct_px(4 * options.distinct_px());
+  near.set_distinct_deg(4 * options.distinct_deg());
   size_t agreeing = 0;
   for (const auto& [id, score] : r.ranked) {
-    if (score > 0 && SameCandidate(r.by_id.at(id)->transform, start, probes, options)) ++agreeing;
+    if (score > 0 && SameCandidate(r.by_id.at(id)->transform, transform, probes, near)) {
+      ++agreeing;
+    }
   }
   f.support = LogScaled(static_cast<double>(agreeing), 64);
   f.faces = LogScaled(std::min(src.faces.size(), dst.faces.size()), 64);

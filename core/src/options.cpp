@@ -13,7 +13,8 @@
 namespace mapalign {
 
 // Bias, then quality, score, runner_up, wall_forward, wall_reverse, inside, support, faces.
-constexpr double kConfidenceWeights[] = {-8, 6, 2, -4, 3, 3, 0, 1, 1};
+constexpr double kConfidenceWeights[] = {0.8294, 0.673, 1.492,   -2.502, 0.08065,
+                                         0.987,  0.609, -0.2648, 0.05303};
 
 proto::AlignOptions DefaultOptions() {
   proto::AlignOptions o;
@@ -40,6 +41,7 @@ proto::AlignOptions DefaultOptions() {
   in->set_wall_point_spacing(4);
   in->set_orientation_downsample(4);
   in->set_orientation_refine_deg(1.0);
+  in->set_clutter_max_extent(0.03);
 
   auto* hy = o.mutable_hypothesizer();
   hy->set_max_axis_scale_mismatch(0.3);
@@ -79,7 +81,7 @@ proto::AlignOptions DefaultOptions() {
 
   // Fitted by bench/fit_confidence.py (README: Confidence).
   auto* co = o.mutable_confidence();
-  co->set_threshold(0.5);
+  co->set_threshold(0.77);
   for (double w : kConfidenceWeights) co->add_weights(w);
   return o;
 }
@@ -169,6 +171,8 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
           "interpreter.orientation_downsample", "must be in [1, 16]");
   Require(in.orientation_refine_deg() >= 0 && in.orientation_refine_deg() <= 45, where,
           "interpreter.orientation_refine_deg", "must be in [0, 45]");
+  Require(in.clutter_max_extent() >= 0 && in.clutter_max_extent() <= 0.5, where,
+          "interpreter.clutter_max_extent", "must be in [0, 0.5]");
 
   const auto& hy = o.hypothesizer();
   Require(hy.max_axis_scale_mismatch() > 0, where, "hypothesizer.max_axis_scale_mismatch",

@@ -489,6 +489,27 @@ std::vector<Point> SampleWallPoints(const std::vector<WallPixel>& wall_pixels, i
   return out;
 }
 
+// Occupied blobs (8-connected, < occupied_below) whose bounding box is smaller than
+// `max_extent` px both ways become free: walls are long connected structures, furniture and
+// sensor speckle are not. A blob touching a wall is part of the wall's component and stays.
+void RemoveClutter(double max_extent, uint32_t occupied_below, cv::Mat* gray) {
+  cv::Mat occupied = *gray < static_cast<double>(occupied_below);
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(occupied, labels, stats, centroids, 8, CV_32S);
+  std::vector<uint8_t> clutter(n, 0);
+  for (int k = 1; k < n; ++k) {
+    clutter[k] = stats.at<int>(k, cv::CC_STAT_WIDTH) < max_extent &&
+                 stats.at<int>(k, cv::CC_STAT_HEIGHT) < max_extent;
+  }
+  for (int y = 0; y < gray->rows; ++y) {
+    const int* label = labels.ptr<int>(y);
+    uint8_t* row = gray->ptr<uint8_t>(y);
+    for (int x = 0; x < gray->cols; ++x) {
+      if (clutter[label[x]]) row[x] = 255;
+    }
+  }
+}
+
 }  // namespace
 
 Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
@@ -499,7 +520,12 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
       map.pixels.size() != static_cast<size_t>(map.width) * map.height) {
     throw Error(Error::Kind::kInput, "map image has inconsistent size");
   }
-  const cv::Mat gray = AsMat(map);
+  cv::Mat gray = AsMat(map);
+  if (o.clutter_max_extent() > 0) {
+    gray = gray.clone();  // the map's own pixels stay as they are
+    RemoveClutter(o.clutter_max_extent() * std::max(map.width, map.height), o.occupied_below(),
+                  &gray);
+  }
   const std::vector<WallPixel> wall_pixels = WallPixels(gray, o.wall_below());
   arrangement.wall_points =
       SampleWallPoints(wall_pixels, map.width, map.height, o.wall_point_spacing());

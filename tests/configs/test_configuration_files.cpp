@@ -80,6 +80,26 @@ TEST(ConfigurationFiles, PartialConfigKeepsOtherDefaults) {
                    DefaultOptions().interpreter().prune_distance_threshold());
 }
 
+TEST(ConfigurationFiles, ConfidenceWeightsInAConfigReplaceTheDefaults) {
+  // Text merging appends to repeated fields: the file's weights must replace, not extend.
+  const std::string path = WriteTemp("mapalign_weights.textproto",
+                                     "confidence { threshold: 0.8 weights: [1, 2, 3, 4, 5, 6, 7, "
+                                     "8, 9] }\n");
+  const proto::AlignOptions o = LoadOptions(path);
+  ASSERT_EQ(o.confidence().weights_size(), 9);
+  EXPECT_EQ(o.confidence().weights(0), 1);
+  EXPECT_EQ(o.confidence().weights(8), 9);
+  EXPECT_EQ(o.confidence().threshold(), 0.8);
+  const std::string bad = WriteTemp("mapalign_bad_weights.textproto",
+                                    "confidence { weights: [1, 2] }\n");
+  try {
+    LoadOptions(bad);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("confidence.weights"), std::string::npos) << e.what();
+  }
+}
+
 TEST(ConfigurationFiles, MissingConfigIsAConfigError) {
   try {
     LoadOptions("/nonexistent/mapalign.textproto");

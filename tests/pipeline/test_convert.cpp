@@ -251,6 +251,29 @@ TEST(WireConvert, ScorerFailuresAndResultIdentityTravel) {
     EXPECT_EQ(in.src_version, r.src_version);
     EXPECT_EQ(in.dst_map_id, r.dst_map_id);
     EXPECT_EQ(in.dst_version, r.dst_version);
+TEST(WireConvert, ResultsCarryConfidenceAndTheEstimateOfALowConfidenceAnswer) {
+  Result r;
+  r.job_id = "j";
+  r.status = "no_alignment";
+  r.result.reason = "low_confidence: 0.2 below the threshold 0.5";
+  r.result.has_estimate = true;
+  r.result.confidence = 0.2;
+  r.result.transform.m = {0.5, -0.25, 3, 0.25, 0.5, 4};
+  std::string why;
+  {
+    ResultOut out(r);
+    Result in;
+    ASSERT_TRUE(FromWire(*out.sample(), Limits(), &in, &why)) << why;
+    EXPECT_TRUE(in.result.has_estimate);
+    EXPECT_EQ(in.result.confidence, 0.2);
+    EXPECT_EQ(in.result.transform.m, r.result.transform.m);
+  }
+  r.result.confidence = 1.5;
+  {
+    ResultOut out(r);
+    Result in;
+    EXPECT_FALSE(FromWire(*out.sample(), Limits(), &in, &why));
+    EXPECT_NE(why.find("confidence"), std::string::npos) << why;
   }
 }
 

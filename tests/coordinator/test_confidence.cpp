@@ -1,0 +1,123 @@
+// Confidence: the logistic model over the result's features, and what selection does with it
+// on generated pairs (tests/support/pair_generator.h): an `ok` answer is right by the strict
+// criterion, a pair of two different buildings is never `ok`, and the threshold decides.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "evaluation.h"
+#include "mapalign/coordinator.h"
+#include "mapalign/interpreter.h"
+#include "mapalign/options.h"
+#include "pair_generator.h"
+
+namespace mapalign {
+namespace {
+
+using testing::GeneratedPair;
+using testing::PlanStyle;
+
+bool Right(const GeneratedPair& pair, const AlignmentResult& r) {
+  cli::GtPair gt;
+  gt.src = "src", gt.dst = "dst", gt.env = "generated", gt.kind = "furnished->layout";
+  gt.n_keypoints = static_cast<int>(pair.src_keypoints.size());
+  gt.src_keypoints = pair.src_keypoints;
+  gt.dst_keypoints = pair.dst_keypoints;
+  return cli::Judge(gt, r.has_estimate ? std::optional<Transform>(r.transform) : std::nullopt)
+      .success;
+}
+
+GeneratedPair Pair(PlanStyle style, unsigned seed) {
+  testing::PairRecipe recipe;
+  recipe.seed = seed;
+  return testing::MakePair(testing::GeneratePlan(style, seed), recipe);
+}
+
+AlignmentResult AlignPair(const MapImage& src, const MapImage& dst,
+                          const proto::AlignOptions& options) {
+  return AlignArrangements(Interpret(src, options.interpreter()),
+                           Interpret(dst, options.interpreter()), options);
+}
+
+TEST(PairGenerator, IsDeterministicAndItsTruthMapsTheKeypoints) {
+  for (const PlanStyle style : {PlanStyle::kRooms, PlanStyle::kIdentical, PlanStyle::kTwoAngles}) {
+    const GeneratedPair a = Pair(style, 7), b = Pair(style, 7);
+    EXPECT_EQ(a.src.pixels, b.src.pixels);
+    EXPECT_EQ(a.dst.pixels, b.dst.pixels);
+    ASSERT_GE(a.src_keypoints.size(), 3u);
+    for (size_t i = 0; i < a.src_keypoints.size(); ++i) {
+      const Point p = a.truth.Apply(a.src_keypoints[i]);
+      EXPECT_NEAR(p.x, a.dst_keypoints[i].x, 1e-6);
+      EXPECT_NEAR(p.y, a.dst_keypoints[i].y, 1e-6);
+    }
+    const Similarity s = ToSimilarity(a.truth);
+    EXPECT_GE(1 / s.scale, 0.7 - 1e-9);
+    EXPECT_LE(1 / s.scale, 1.4 + 1e-9);
+    EXPECT_GT(a.kept_fraction, 0.05);
+  }
+}
+
+TEST(Confidence, IsTheLogisticOfTheWeightedFeatures) {
+  proto::ConfidenceOptions options;
+  for (double w : {0.5, 1.0, 0.0, -2.0, 0.0, 0.0, 0.0, 0.0, 3.0}) options.add_weights(w);
+  ConfidenceFeatures f;
+  f.quality = 0.3;
+  f.runner_up = 0.25;
+  f.faces = 0.1;
+  const double z = 0.5 + 0.3 - 2 * 0.25 + 3 * 0.1;
+  EXPECT_DOUBLE_EQ(Confidence(f, options), 1 / (1 + std::exp(-z)));
+}
+
+TEST(Confidence, OkAnswersOnGeneratedPairsAreRight) {
+  const proto::AlignOptions options = DefaultOptions();
+  int ok = 0;
+  for (const PlanStyle style : {PlanStyle::kRooms, PlanStyle::kTwoAngles}) {
+    for (unsigned seed = 1; seed <= 4; ++seed) {
+      const GeneratedPair pair = Pair(style, seed);
+      const AlignmentResult r = AlignPair(pair.src, pair.dst, options);
+      ASSERT_TRUE(r.aligned || !r.has_estimate || r.reason.rfind("low_confidence", 0) == 0)
+          << r.reason;
+      EXPECT_GE(r.confidence, 0);
+      EXPECT_LE(r.confidence, 1);
+      if (r.aligned) {
+        ++ok;
+        EXPECT_TRUE(Right(pair, r)) << testing::PlanStyleName(style) << " seed " << seed
+                                    << ": ok with confidence " << r.confidence << " but wrong";
+      }
+    }
+  }
+  EXPECT_GE(ok, 3) << "too few confident answers to mean anything";
+}
+
+TEST(Confidence, TwoDifferentBuildingsAreNeverOk) {
+  const proto::AlignOptions options = DefaultOptions();
+  for (unsigned seed = 1; seed <= 3; ++seed) {
+    const GeneratedPair a = Pair(PlanStyle::kRooms, seed);
+    const MapImage other = testing::GeneratePlan(PlanStyle::kRooms, seed + 100);
+    const AlignmentResult r = AlignPair(a.src, other, options);
+    EXPECT_FALSE(r.aligned) << "seed " << seed << ": confidence " << r.confidence;
+    if (r.has_estimate) {
+      EXPECT_EQ(r.reason.rfind("low_confidence", 0), 0u) << r.reason;
+    }
+  }
+}
+
+TEST(Confidence, TheThresholdDecidesWhatIsOk) {
+  const GeneratedPair pair = Pair(PlanStyle::kRooms, 1);
+  proto::AlignOptions options = DefaultOptions();
+  options.mutable_confidence()->set_threshold(0);
+  const AlignmentResult all = AlignPair(pair.src, pair.dst, options);
+  ASSERT_TRUE(all.aligned);
+  options.mutable_confidence()->set_threshold(1);
+  const AlignmentResult none = AlignPair(pair.src, pair.dst, options);
+  EXPECT_FALSE(none.aligned);
+  EXPECT_TRUE(none.has_estimate);
+  EXPECT_EQ(none.reason.rfind("low_confidence", 0), 0u) << none.reason;
+  // The estimate and its confidence do not depend on the threshold.
+  EXPECT_EQ(none.transform.m, all.transform.m);
+  EXPECT_EQ(none.confidence, all.confidence);
+}
+
+}  // namespace
+}  // namespace mapalign
