@@ -251,6 +251,9 @@ TEST(WireConvert, ScorerFailuresAndResultIdentityTravel) {
     EXPECT_EQ(in.src_version, r.src_version);
     EXPECT_EQ(in.dst_map_id, r.dst_map_id);
     EXPECT_EQ(in.dst_version, r.dst_version);
+  }
+}
+
 TEST(WireConvert, ResultsCarryConfidenceAndTheEstimateOfALowConfidenceAnswer) {
   Result r;
   r.job_id = "j";
