@@ -145,8 +145,8 @@ int RunEval(const EvalFlags& f) {
     if (out) {
       const ConfidenceFeatures& c = r.features;
       *out << "{\"src\":" << JsonString(p.src) << ",\"dst\":" << JsonString(p.dst)
-           << ",\"env\":" << JsonString(p.env) << ",\"kind\":" << JsonString(p.kind)
            << ",\"matrix\":" << (r.has_estimate ? MatrixJson(r.transform) : "null")
+           << ",\"env\":" << JsonString(p.env) << ",\"kind\":" << JsonString(p.kind)
            << ",\"status\":" << JsonString(r.aligned ? "ok" : "no_alignment")
            << ",\"score\":" << JsonNumber(r.score) << ",\"confidence\":" << JsonNumber(r.confidence)
            << ",\"success\":" << (verdicts.back().success ? "true" : "false") << ",\"features\":["

@@ -189,21 +189,22 @@ ConfidenceFeatures Assess(const Arrangement& src, const Arrangement& dst, const 
   f.inside = fit.inside;
   f.score = winner != nullptr ? winner->score : r.result.score;
   f.quality = winner != nullptr ? winner->quality : r.result.score * fit.forward * fit.reverse;
+  // Transforms within four times the tolerance of "the same candidate" are one answer here:
+  // refinement can leave two starts a few pixels apart, and region fits are coarse.
   const std::array<Point, 4> probes = ProbePoints(src);
+  proto::RefinementOptions near = options;
+  near.set_distinct_px(4 * options.distinct_px());
+  near.set_distinct_deg(4 * options.distinct_deg());
   if (winner != nullptr && winner->quality > 0) {
     double best_other = 0;
     for (const RefinedCandidate& c : refined) {
-      if (!SameCandidate(c.transform, transform, probes, options)) {
+      if (!SameCandidate(c.transform, transform, probes, near)) {
         best_other = std::max(best_other, c.quality);
       }
     }
     f.runner_up = std::min(1.0, best_other / winner->quality);
   }
-  // Hypotheses from other region pairs that propose roughly the same transform (four times
-  // the tolerance of "the same candidate": region fits are coarse).
-  proto::RefinementOptions near = options;
-  near.set_distinct_px(4 * options.distinct_px());
-  near.set_distinct_deg(4 * options.distinct_deg());
+  // Hypotheses from other region pairs that propose roughly the same transform.
   size_t agreeing = 0;
   for (const auto& [id, score] : r.ranked) {
     if (score > 0 && SameCandidate(r.by_id.at(id)->transform, transform, probes, near)) {

@@ -13,8 +13,8 @@
 namespace mapalign {
 
 // Bias, then quality, score, runner_up, wall_forward, wall_reverse, inside, support, faces.
-constexpr double kConfidenceWeights[] = {0.8294, 0.673, 1.492,   -2.502, 0.08065,
-                                         0.987,  0.609, -0.2648, 0.05303};
+constexpr double kConfidenceWeights[] = {1.009, 0.6447, 1.243,   -2.971, 0.1912,
+                                         1.049, 0.5327, -0.1268, -0.047};
 
 proto::AlignOptions DefaultOptions() {
   proto::AlignOptions o;
@@ -81,7 +81,7 @@ proto::AlignOptions DefaultOptions() {
 
   // Fitted by bench/fit_confidence.py (README: Confidence).
   auto* co = o.mutable_confidence();
-  co->set_threshold(0.77);
+  co->set_threshold(0.74);
   for (double w : kConfidenceWeights) co->add_weights(w);
   return o;
 }
