@@ -239,17 +239,22 @@ std::string Report(const std::vector<Verdict>& rows, bool quiet, const std::stri
   // total; rows: the kinds present, sensor->layout first.
   const std::map<std::string, std::string> labels = {
       {"E5", "HH_E5"}, {"F5", "HH_F5"}, {"HIH", "HIH"}, {"KPT4A", "KPT"}};
-  std::vector<std::pair<std::string, std::string>> env_cols;
+  // With any Halmstad pair, all four Halmstad columns come first (as evaluate.py prints them,
+  // "-" when empty).
+  std::vector<std::pair<std::string, std::string>> env_cols, others;
   std::vector<std::string> kinds;
+  bool halmstad = false;
   for (const Verdict& r : rows) {
-    if (std::none_of(env_cols.begin(), env_cols.end(),
-                     [&](const auto& c) { return c.first == r.env; })) {
-      const auto label = labels.find(r.env);
-      env_cols.emplace_back(r.env, label == labels.end() ? r.env : label->second);
+    halmstad = halmstad || labels.count(r.env);
+    if (!labels.count(r.env) && std::none_of(others.begin(), others.end(),
+                                             [&](const auto& c) { return c.first == r.env; })) {
+      others.emplace_back(r.env, r.env);
     }
     if (std::find(kinds.begin(), kinds.end(), r.kind) == kinds.end()) kinds.push_back(r.kind);
   }
-  std::sort(env_cols.begin(), env_cols.end());
+  if (halmstad) env_cols.assign(labels.begin(), labels.end());
+  std::sort(others.begin(), others.end());
+  env_cols.insert(env_cols.end(), others.begin(), others.end());
   env_cols.emplace_back("total", "total");
   std::sort(kinds.begin(), kinds.end(), [](const std::string& a, const std::string& b) {
     return std::make_pair(a != "sensor->layout", a) < std::make_pair(b != "sensor->layout", b);

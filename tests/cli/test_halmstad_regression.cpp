@@ -24,12 +24,22 @@ namespace {
 // kernels round differently).
 constexpr int kMinSensorLayout = 22;
 constexpr int kMinSensorSensor = 90;
+// Confidence (measured: sensor->layout 21 right ok, none wrong; sensor->sensor 76 right ok, 1
+// wrong): what `ok` promises on the dev maps.
+constexpr int kMinConfidentSensorLayout = 21;
+constexpr int kMinConfidentSensorSensor = 72;
+constexpr int kMaxConfidentWrongSensorSensor = 2;
+
+struct Counts {
+  int successes = -1;  // strict successes of the estimates; -1 when the data is absent
+  int confident_right = 0, confident_wrong = 0;  // `ok` answers, right and wrong
+};
 
 // Aligns every pair of one kind, each map interpreted once, prints evaluate.py's report and
-// returns the number of strict successes (-1 when the data is absent).
-int CountSuccesses(const std::string& which, size_t expected_pairs) {
+// counts the successes.
+Counts CountSuccesses(const std::string& which, size_t expected_pairs) {
   const std::string gt_path = std::string(MAPALIGN_HALMSTAD_DIR) + "/gt.json";
-  if (!std::filesystem::exists(gt_path)) return -1;
+  if (!std::filesystem::exists(gt_path)) return {};
   const cli::GroundTruth gt = cli::LoadGroundTruth(gt_path);
   const std::vector<cli::GtPair> pairs = cli::SelectPairs(gt, which);
   EXPECT_EQ(pairs.size(), expected_pairs);
@@ -46,28 +56,35 @@ int CountSuccesses(const std::string& which, size_t expected_pairs) {
     return it->second;
   };
   std::vector<cli::Verdict> verdicts;
-  int successes = 0;
+  int successes = 0, confident_right = 0, confident_wrong = 0;
   for (const cli::GtPair& p : pairs) {
     const AlignmentResult r = AlignArrangements(arrangement(p.src), arrangement(p.dst), options);
+    // The method's answer, whatever its confidence (as `mapalign eval` judges it).
     std::optional<Transform> estimate;
-    if (r.aligned) estimate = r.transform;
+    if (r.has_estimate) estimate = r.transform;
     verdicts.push_back(cli::Judge(p, estimate));
     successes += verdicts.back().success;
+    confident_right += r.aligned && verdicts.back().success;
+    confident_wrong += r.aligned && !verdicts.back().success;
   }
   std::printf("%s", cli::Report(verdicts, false, "").c_str());
-  return successes;
+  return {successes, confident_right, confident_wrong};
 }
 
 TEST(HalmstadRegression, SensorToLayoutSuccessesDoNotDrop) {
-  const int successes = CountSuccesses("sensor-layout", 22);
-  if (successes < 0) GTEST_SKIP() << MAPALIGN_HALMSTAD_DIR << "/gt.json absent";
-  EXPECT_GE(successes, kMinSensorLayout);
+  const Counts c = CountSuccesses("sensor-layout", 22);
+  if (c.successes < 0) GTEST_SKIP() << MAPALIGN_HALMSTAD_DIR << "/gt.json absent";
+  EXPECT_GE(c.successes, kMinSensorLayout);
+  EXPECT_GE(c.confident_right, kMinConfidentSensorLayout);
+  EXPECT_EQ(c.confident_wrong, 0);
 }
 
 TEST(HalmstadRegression, SensorToSensorSuccessesDoNotDrop) {
-  const int successes = CountSuccesses("sensor-sensor", 103);
-  if (successes < 0) GTEST_SKIP() << MAPALIGN_HALMSTAD_DIR << "/gt.json absent";
-  EXPECT_GE(successes, kMinSensorSensor);
+  const Counts c = CountSuccesses("sensor-sensor", 103);
+  if (c.successes < 0) GTEST_SKIP() << MAPALIGN_HALMSTAD_DIR << "/gt.json absent";
+  EXPECT_GE(c.successes, kMinSensorSensor);
+  EXPECT_GE(c.confident_right, kMinConfidentSensorSensor);
+  EXPECT_LE(c.confident_wrong, kMaxConfidentWrongSensorSensor);
 }
 
 // Bit-identical winners whatever the thread count, on real maps (many hypotheses, refinement
@@ -120,13 +137,16 @@ TEST(HalmstadRegression, EvalAgreesWithEvaluatePy) {
       testing::RunCommand(python, {dir + "/evaluate.py", "--gt", dir + "/gt.json", results,
                                    "--pairs", "sensor-layout", "--quiet"});
   ASSERT_EQ(theirs.exit_code, 0) << theirs.err;
-  // Ours adds one line of timings before the last line; everything else is identical.
+  // Ours adds a line of timings and the confidence lines (the summary, its table header and
+  // the bins) before the last line; everything else is identical.
   std::string without_times;
   size_t begin = 0;
   while (begin < ours.out.size()) {
     const size_t end = ours.out.find('\n', begin);
     const std::string line = ours.out.substr(begin, end - begin + 1);
-    if (line.rfind("seconds per pair", 0) != 0) without_times += line;
+    const bool ours_only = line.rfind("seconds per pair", 0) == 0 ||
+                           line.rfind("confidence", 0) == 0 || line.rfind("  [", 0) == 0;
+    if (!ours_only) without_times += line;
     begin = end == std::string::npos ? ours.out.size() : end + 1;
   }
   EXPECT_EQ(without_times, theirs.out);
