@@ -65,7 +65,7 @@ def main():
         wrap = a.wrap_coordinator.split() if name == "coordinator" else []
         procs[name] = subprocess.Popen(
             wrap + [os.path.join(a.bin, exe), "--domain", str(domain), *args],
-            stdout=subprocess.DEVNULL, stderr=log, env=env)
+            stdout=subprocess.DEVNULL, stderr=log, env=env, start_new_session=True)
 
     try:
         start("coordinator", "mapalign-coordinator", "--journal",
@@ -99,8 +99,11 @@ def main():
                   " ".join("%12.3f" % (l / f) for l, f in zip(last[1], first[1])))
         return 0
     finally:
-        for p in procs.values():
-            p.send_signal(signal.SIGTERM)
+        for p in procs.values():  # the whole group: a --wrap-coordinator's child too
+            try:
+                os.killpg(p.pid, signal.SIGTERM)
+            except ProcessLookupError:
+                pass
         for p in procs.values():
             try:
                 p.wait(timeout=10)
