@@ -5,6 +5,7 @@
 #include <sqlite3.h>
 
 #include <cstring>
+#include <vector>
 
 #include "mapalign/journal.h"
 
@@ -80,7 +81,14 @@ class Reader {
   bool ok_ = true;
 };
 
-constexpr uint8_t kBodyVersion = 1;
+// 1: up to the identity; 2: + has_estimate, confidence and its features (appended: a field
+// added to results is appended under a new version, and older rows still read).
+constexpr uint8_t kBodyVersion = 2;
+
+std::vector<double*> Features(ConfidenceFeatures& f) {
+  return {&f.quality, &f.wall_forward, &f.wall_reverse, &f.inside,
+          &f.score,   &f.runner_up,    &f.support,      &f.faces};
+}
 
 std::string Encode(const wire::Result& r) {
   Writer w;
@@ -108,12 +116,17 @@ std::string Encode(const wire::Result& r) {
   w.U32(r.scorers_used);
   w.U64(r.src_version);
   w.U64(r.dst_version);
+  w.U8(a.has_estimate ? 1 : 0);
+  w.F64(a.confidence);
+  ConfidenceFeatures features = a.features;
+  for (double* v : Features(features)) w.F64(*v);
   return w.out();
 }
 
 bool Decode(const std::string& job_id, const void* data, size_t size, wire::Result* out) {
   Reader rd(data, size);
-  if (rd.U8() != kBodyVersion) return false;
+  const uint8_t version = rd.U8();
+  if (version < 1 || version > kBodyVersion) return false;
   wire::Result r;
   r.job_id = job_id;
   for (std::string* s :
@@ -141,6 +154,11 @@ bool Decode(const std::string& job_id, const void* data, size_t size, wire::Resu
   r.scorers_used = rd.U32();
   r.src_version = rd.U64();
   r.dst_version = rd.U64();
+  if (version >= 2) {
+    a.has_estimate = rd.U8() != 0;
+    a.confidence = rd.F64();
+    for (double* v : Features(a.features)) *v = rd.F64();
+  }
   if (!rd.ok()) return false;
   *out = std::move(r);
   return true;

@@ -44,6 +44,10 @@ TEST(SqliteJournal, JobsAndResultsSurviveReopening) {
   result.result.src_faces = 7;
   result.result.dst_faces = 8;
   result.result.times.total_ms = 133.25;
+  result.result.has_estimate = true;
+  result.result.confidence = 0.875;
+  result.result.features.runner_up = 0.125;
+  result.result.features.faces = 1.0 / 7;
   result.scorers_used = 2;
   {
     std::unique_ptr<Journal> j = OpenSqliteJournal(path);
@@ -85,6 +89,10 @@ TEST(SqliteJournal, JobsAndResultsSurviveReopening) {
   EXPECT_EQ(r.result.score, result.result.score);
   EXPECT_EQ(r.result.hypotheses_scored, 70u);
   EXPECT_EQ(r.result.times.total_ms, 133.25);
+  EXPECT_TRUE(r.result.has_estimate);
+  EXPECT_EQ(r.result.confidence, 0.875);
+  EXPECT_EQ(r.result.features.runner_up, 0.125);
+  EXPECT_EQ(r.result.features.faces, 1.0 / 7);
   EXPECT_EQ(r.scorers_used, 2u);
   // A second result for the same job never replaces the first.
   wire::Result other = result;

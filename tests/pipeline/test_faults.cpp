@@ -336,7 +336,9 @@ class ResultLog {
 bool SameResult(const wire::Result& a, const wire::Result& b) {
   return a.status == b.status && a.error == b.error && a.client == b.client &&
          a.result.transform.m == b.result.transform.m && a.result.score == b.result.score &&
-         a.result.times.total_ms == b.result.times.total_ms;
+         a.result.times.total_ms == b.result.times.total_ms &&
+         a.result.confidence == b.result.confidence &&
+         a.result.has_estimate == b.result.has_estimate;
 }
 
 TEST(Faults, CoordinatorKilledMidJobResumesFromItsJournal) {
