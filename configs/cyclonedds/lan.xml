@@ -23,6 +23,11 @@
     <Internal>
       <SocketReceiveBufferSize max="8MB"/>
       <Watermarks><WhcHigh>8MB</WhcHigh></Watermarks>
+      <!-- Samples whose serialized (CDR) size is beyond this are dropped with a warning as soon
+           as their first fragment arrives, before reassembly or deserialization (issue 11): a
+           rogue writer cannot make a node allocate GBs. Well above the largest real sample
+           (a 50 M pixel map is 50 MB); Cyclone's default is 2 GiB. -->
+      <MaxSampleSize>256MiB</MaxSampleSize>
     </Internal>
   </Domain>
 </CycloneDDS>

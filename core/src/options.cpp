@@ -139,34 +139,46 @@ proto::AlignOptions LoadOptions(const std::string& path) {
 
 void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
   const auto& in = o.interpreter();
-  Require(in.max_pixels() > 0, where, "interpreter.max_pixels", "must be > 0");
+  // Every option has an upper bound as well as a lower one: a request's options are network
+  // input, and the bounds keep allocations and float-to-int conversions in range.
+  Require(in.max_pixels() > 0 && in.max_pixels() <= 1000000000, where, "interpreter.max_pixels",
+          "must be in [1, 1000000000]");
   Require(in.occupied_below() >= 1 && in.occupied_below() <= 255, where,
           "interpreter.occupied_below", "must be in [1, 255]");
   Require(in.wall_below() >= 1 && in.wall_below() <= 255, where, "interpreter.wall_below",
           "must be in [1, 255]");
-  Require(Odd(in.free_erode_kernel()), where, "interpreter.free_erode_kernel", "must be odd");
-  Require(Odd(in.free_median_blur()), where, "interpreter.free_median_blur", "must be odd");
-  Require(in.orientation_box_blur() >= 1, where, "interpreter.orientation_box_blur",
-          "must be >= 1");
-  Require(Odd(in.orientation_gaussian_blur()), where, "interpreter.orientation_gaussian_blur",
-          "must be odd");
+  Require(Odd(in.free_erode_kernel()) && in.free_erode_kernel() <= 255, where,
+          "interpreter.free_erode_kernel", "must be odd and <= 255");
+  Require(Odd(in.free_median_blur()) && in.free_median_blur() <= 255, where,
+          "interpreter.free_median_blur", "must be odd and <= 255");
+  Require(in.orientation_box_blur() >= 1 && in.orientation_box_blur() <= 255, where,
+          "interpreter.orientation_box_blur", "must be in [1, 255]");
+  Require(Odd(in.orientation_gaussian_blur()) && in.orientation_gaussian_blur() <= 255, where,
+          "interpreter.orientation_gaussian_blur", "must be odd and <= 255");
   Require(Odd(in.orientation_sobel_kernel()) && in.orientation_sobel_kernel() <= 31, where,
           "interpreter.orientation_sobel_kernel", "must be odd and <= 31");
-  Require(in.orientation_bins() >= 4, where, "interpreter.orientation_bins", "must be >= 4");
-  Require(in.orientation_smoothing() >= 1, where, "interpreter.orientation_smoothing",
-          "must be >= 1");
-  Require(in.projection_smoothing() >= 1, where, "interpreter.projection_smoothing",
-          "must be >= 1");
-  Require(in.peak_window() >= 1, where, "interpreter.peak_window", "must be >= 1");
+  Require(in.orientation_bins() >= 4 && in.orientation_bins() <= 36000, where,
+          "interpreter.orientation_bins", "must be in [4, 36000]");
+  Require(in.orientation_smoothing() >= 1 && in.orientation_smoothing() <= 36000, where,
+          "interpreter.orientation_smoothing", "must be in [1, 36000]");
+  Require(in.projection_smoothing() >= 1 && in.projection_smoothing() <= 10000, where,
+          "interpreter.projection_smoothing", "must be in [1, 10000]");
+  Require(in.peak_window() >= 1 && in.peak_window() <= 10000, where, "interpreter.peak_window",
+          "must be in [1, 10000]");
   Require(in.peak_min_fraction() >= 0 && in.peak_min_fraction() < 1, where,
           "interpreter.peak_min_fraction", "must be in [0, 1)");
-  Require(in.line_clip_margin() >= 0, where, "interpreter.line_clip_margin", "must be >= 0");
-  Require(in.prune_edge_radius() > 0, where, "interpreter.prune_edge_radius", "must be > 0");
-  Require(in.prune_distance_threshold() >= 0, where, "interpreter.prune_distance_threshold",
-          "must be >= 0");
+  Require(in.line_clip_margin() >= 0 && in.line_clip_margin() <= 10000, where,
+          "interpreter.line_clip_margin", "must be in [0, 10000]");
+  Require(in.prune_edge_radius() > 0 && in.prune_edge_radius() <= 100, where,
+          "interpreter.prune_edge_radius", "must be in (0, 100]");
+  Require(in.prune_distance_threshold() >= 0 && in.prune_distance_threshold() <= 1e9, where,
+          "interpreter.prune_distance_threshold", "must be in [0, 1e9]");
   Require(in.max_face_occupancy() > 0 && in.max_face_occupancy() <= 1, where,
           "interpreter.max_face_occupancy", "must be in (0, 1]");
-  Require(in.wall_point_spacing() >= 1, where, "interpreter.wall_point_spacing", "must be >= 1");
+  Require(proto::InterpreterOptions::CenterKind_IsValid(in.center()), where, "interpreter.center",
+          "must be VERTEX_MEAN or INTERIOR_POINT");
+  Require(in.wall_point_spacing() >= 1 && in.wall_point_spacing() <= 1000, where,
+          "interpreter.wall_point_spacing", "must be in [1, 1000]");
   Require(in.orientation_downsample() >= 1 && in.orientation_downsample() <= 16, where,
           "interpreter.orientation_downsample", "must be in [1, 16]");
   Require(in.orientation_refine_deg() >= 0 && in.orientation_refine_deg() <= 45, where,
@@ -175,28 +187,39 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
           "interpreter.clutter_max_extent", "must be in [0, 0.5]");
 
   const auto& hy = o.hypothesizer();
-  Require(hy.max_axis_scale_mismatch() > 0, where, "hypothesizer.max_axis_scale_mismatch",
-          "must be > 0");
-  Require(hy.min_scale() > 0 && hy.min_scale() <= hy.max_scale(), where, "hypothesizer.min_scale",
-          "must be > 0 and <= max_scale");
+  Require(hy.max_axis_scale_mismatch() > 0 && hy.max_axis_scale_mismatch() <= 10, where,
+          "hypothesizer.max_axis_scale_mismatch", "must be in (0, 10]");
+  Require(hy.min_scale() >= 0.001 && hy.min_scale() <= hy.max_scale(), where,
+          "hypothesizer.min_scale", "must be >= 0.001 and <= max_scale");
+  Require(hy.max_scale() <= 1000, where, "hypothesizer.max_scale", "must be <= 1000");
+  Require(proto::HypothesizerOptions::Model_IsValid(hy.model()), where, "hypothesizer.model",
+          "must be AFFINE or SIMILARITY");
 
   Require(o.scorer().threads() <= 256, where, "scorer.threads", "must be <= 256");
 
   const auto& se = o.selection();
-  Require(se.dbscan_eps() > 0, where, "selection.dbscan_eps", "must be > 0");
-  Require(se.dbscan_min_samples() >= 1, where, "selection.dbscan_min_samples", "must be >= 1");
+  Require(se.cluster_threshold() <= 1000000000, where, "selection.cluster_threshold",
+          "must be <= 1000000000");
+  Require(se.dbscan_eps() > 0 && se.dbscan_eps() <= 100, where, "selection.dbscan_eps",
+          "must be in (0, 100]");
+  Require(se.dbscan_min_samples() >= 1 && se.dbscan_min_samples() <= 1000000, where,
+          "selection.dbscan_min_samples", "must be in [1, 1000000]");
 
   const auto& re = o.refinement();
-  // Upper bounds too: a request's options are network input, and a scorer runs them.
   Require(re.candidates() >= 1 && re.candidates() <= 1000, where, "refinement.candidates",
           "must be in [1, 1000]");
-  Require(re.gate_px() > 0 && re.gate_px() <= 10000, where, "refinement.gate_px",
-          "must be in (0, 10000]");
+  Require(re.gate_px() >= 0.01 && re.gate_px() <= 10000, where, "refinement.gate_px",
+          "must be in [0.01, 10000]");
   Require(re.iterations() <= 1000, where, "refinement.iterations", "must be <= 1000");
   Require(re.trim_fraction() > 0 && re.trim_fraction() <= 1, where, "refinement.trim_fraction",
           "must be in (0, 1]");
-  Require(re.distinct_px() >= 0, where, "refinement.distinct_px", "must be >= 0");
-  Require(re.distinct_deg() >= 0, where, "refinement.distinct_deg", "must be >= 0");
+  Require(re.distinct_px() >= 0 && re.distinct_px() <= 1e6, where, "refinement.distinct_px",
+          "must be in [0, 1e6]");
+  Require(re.distinct_deg() >= 0 && re.distinct_deg() <= 180, where, "refinement.distinct_deg",
+          "must be in [0, 180]");
+
+  Require(o.coordinator().journal().size() <= 4096, where, "coordinator.journal",
+          "must be at most 4096 characters");
 
   const auto& co = o.confidence();
   Require(co.threshold() >= 0 && co.threshold() <= 1, where, "confidence.threshold",

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <limits>
 #include <map>
 #include <memory>
 #include <set>
@@ -43,6 +44,18 @@ std::string RobotOfTopic(const std::string& topic, const std::string& pattern) {
 }
 
 double Seconds(RosTime t) { return t.sec + t.nanosec * 1e-9; }
+
+// The inverse of Seconds, range-checked before the casts: a robot's stamp is network input (a
+// nanosec field beyond 1e9 takes the seconds past INT32_MAX), clamped to what RosTime holds.
+RosTime StampOf(double s) {
+  constexpr double kMin = std::numeric_limits<int32_t>::min(),
+                   kMax = std::numeric_limits<int32_t>::max();
+  if (!(s >= kMin)) return {std::numeric_limits<int32_t>::min(), 0};
+  if (!(s < kMax)) return {std::numeric_limits<int32_t>::max(), 0};
+  const double whole = std::floor(s);
+  const double nanos = std::min(999999999.0, std::max(0.0, (s - whole) * 1e9));
+  return {static_cast<int32_t>(whole), static_cast<uint32_t>(nanos)};
+}
 
 struct HeldMap {
   MapImage image;
@@ -168,11 +181,14 @@ class FleetNode {
       throw Error(Error::Kind::kUsage, "--pairwise takes true or false, got '" + pairwise + "'");
     }
     o.pairwise = pairwise == "true";
-    if (!(o.min_interval_s >= 0) || !(o.min_change >= 0 && o.min_change <= 1) ||
-        !(o.job_timeout_s > 0) || o.max_in_flight < 1 || o.max_in_flight > 256) {
+    // Upper bounds too: the job timeout becomes a uint32 of milliseconds.
+    if (!(o.min_interval_s >= 0 && o.min_interval_s <= 86400) ||
+        !(o.min_change >= 0 && o.min_change <= 1) ||
+        !(o.job_timeout_s >= 0.001 && o.job_timeout_s <= 86400) || o.max_in_flight < 1 ||
+        o.max_in_flight > 256) {
       throw Error(Error::Kind::kUsage,
-                  "--min-interval >= 0, --min-change in [0, 1], --job-timeout > 0, "
-                  "--max-in-flight in [1, 256]");
+                  "--min-interval in [0, 86400], --min-change in [0, 1], --job-timeout in "
+                  "[0.001, 86400], --max-in-flight in [1, 256]");
     }
     return o;
   }
@@ -381,8 +397,7 @@ class FleetNode {
       PlacementRecord record;
       record.robot = p.robot;
       record.version = p.version;
-      record.stamp = {static_cast<int32_t>(std::floor(p.stamp_s)),
-                      static_cast<uint32_t>((p.stamp_s - std::floor(p.stamp_s)) * 1e9)};
+      record.stamp = StampOf(p.stamp_s);
       record.status = p.status;
       record.stale = p.stale;
       record.frame = p.frame;

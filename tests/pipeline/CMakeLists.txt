@@ -17,3 +17,6 @@ add_dependencies(watch_test watch_test_idl_generate mapalign mapalign-interprete
 target_include_directories(watch_test SYSTEM PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/watch_types.c PROPERTIES
                             COMPILE_OPTIONS -Wno-error)
+# Cyclone's Internal/MaxSampleSize in the shipped configs drops oversized samples (domain 80).
+mapalign_add_test(sample_size_test SOURCES test_sample_size.cpp LIBS mapalign_wire
+                  LABELS pipeline TIMEOUT 60)

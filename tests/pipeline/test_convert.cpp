@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 
 #include "floor_plan.h"
 #include "mapalign/wire/convert.h"
@@ -521,6 +522,79 @@ TEST(WireConvert, AnEmptyConfigIsTheDefaultsAndErrorsSayRequestConfigOnce) {
   EXPECT_FALSE(OptionsFromText("interpreter { max_pixels: 0 }", &options, &why));
   EXPECT_EQ(why.rfind("request config: ", 0), 0u) << why;
   EXPECT_EQ(why.find("request config", 1), std::string::npos) << why;
+}
+
+// Issue 11: a request's options are network input. A gate that would ask for a grid of 1e23
+// cells or an angle histogram of 4e9 bins is refused where the config is read, naming the field.
+TEST(WireConvert, ARequestConfigOutOfBoundsIsRefusedNamingTheField) {
+  struct Case {
+    const char* field;
+    void (*set)(proto::AlignOptions*);
+  };
+  const Case cases[] = {
+      {"refinement.gate_px",
+       [](proto::AlignOptions* o) { o->mutable_refinement()->set_gate_px(1e-9); }},
+      {"interpreter.orientation_bins",
+       [](proto::AlignOptions* o) { o->mutable_interpreter()->set_orientation_bins(4000000000u); }},
+      {"interpreter.max_pixels",
+       [](proto::AlignOptions* o) { o->mutable_interpreter()->set_max_pixels(uint64_t{1} << 40); }},
+  };
+  for (const Case& c : cases) {
+    proto::AlignOptions o = DefaultOptions();
+    c.set(&o);
+    proto::AlignOptions back;
+    std::string why;
+    EXPECT_FALSE(OptionsFromText(OptionsToText(o), &back, &why)) << c.field;
+    EXPECT_EQ(why.rfind(std::string("request config: ") + c.field + " must be", 0), 0u) << why;
+  }
+}
+
+// Every scalar option has an upper bound: its largest value (or an enum value that does not
+// exist, or a string too long to be a path) is refused, naming that field.
+TEST(WireConvert, EveryOptionHasAnUpperBound) {
+  using google::protobuf::FieldDescriptor;
+  const auto* top = proto::AlignOptions::descriptor();
+  int checked = 0;
+  for (int i = 0; i < top->field_count(); ++i) {
+    const FieldDescriptor* group = top->field(i);
+    const auto* d = group->message_type();
+    for (int j = 0; j < d->field_count(); ++j) {
+      const FieldDescriptor* f = d->field(j);
+      if (f->is_repeated() || f->type() == FieldDescriptor::TYPE_BOOL) continue;
+      proto::AlignOptions o = DefaultOptions();
+      auto* m = o.GetReflection()->MutableMessage(&o, group);
+      const auto* r = m->GetReflection();
+      switch (f->cpp_type()) {
+        case FieldDescriptor::CPPTYPE_UINT32:
+          r->SetUInt32(m, f, std::numeric_limits<uint32_t>::max());
+          break;
+        case FieldDescriptor::CPPTYPE_UINT64:
+          r->SetUInt64(m, f, std::numeric_limits<uint64_t>::max());
+          break;
+        case FieldDescriptor::CPPTYPE_DOUBLE:
+          r->SetDouble(m, f, 1e300);
+          break;
+        case FieldDescriptor::CPPTYPE_ENUM:
+          r->SetEnumValue(m, f, 99);
+          break;
+        case FieldDescriptor::CPPTYPE_STRING:
+          r->SetString(m, f, std::string(100000, 'x'));
+          break;
+        default:
+          ADD_FAILURE() << f->full_name() << ": a field type this test does not know";
+          continue;
+      }
+      const std::string name = group->name() + "." + f->name();
+      try {
+        ValidateOptions(o, "test");
+        ADD_FAILURE() << name << " has no upper bound";
+      } catch (const Error& e) {
+        EXPECT_EQ(std::string(e.what()).rfind("test: " + name + " ", 0), 0u) << e.what();
+      }
+      ++checked;
+    }
+  }
+  EXPECT_GE(checked, 50);
 }
 
 TEST(WireConvert, AMapWhoseVersionIsNotItsContentsSaysWhichItIs) {

@@ -86,10 +86,10 @@ TEST(Faults, PoisonSamplesOnEveryTopicLeaveEveryNodeAnswering) {
   char id[] = "poison", id2[] = "poison2", id3[] = "poison3", empty[] = "", s1[] = "s1";
   char bad_config[] = "this is { not a config";
   std::string src_id = pair.first, dst_id = pair.second;
-  // Valid text-format options a scorer's refinement could not take before (a grid of 1e23
-  // cells) and still accepts: the stage code must cope.
+  // The smallest gate ValidateOptions accepts (1e-9 is refused now): with points spread far
+  // apart it would still ask a scorer's refinement for a huge grid, and the stage code must cope.
   proto::AlignOptions tiny = defaults;
-  tiny.mutable_refinement()->set_gate_px(1e-9);
+  tiny.mutable_refinement()->set_gate_px(0.01);
   std::string tiny_gate = wire::OptionsToText(tiny);
   const double nan = std::nan("");
 
