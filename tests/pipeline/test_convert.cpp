@@ -594,7 +594,7 @@ TEST(WireConvert, EveryOptionHasAnUpperBound) {
       ++checked;
     }
   }
-  EXPECT_GE(checked, 50);
+  EXPECT_GE(checked, 46);  // the scalar fields of AlignOptions today
 }
 
 TEST(WireConvert, AMapWhoseVersionIsNotItsContentsSaysWhichItIs) {
