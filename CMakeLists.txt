@@ -11,8 +11,25 @@ endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
-# Warnings are errors for our own code; third-party headers are included as SYSTEM.
-add_compile_options(-Wall -Wextra -Werror)
+# Warnings are errors for our own code; third-party headers are included as SYSTEM. The
+# instrumented builds (sanitizers, fuzzing) turn -Werror off: the instrumentation makes
+# compilers warn about code that is fine (the Release build keeps every warning an error).
+option(MAPALIGN_WERROR "Treat warnings as errors" ON)
+add_compile_options(-Wall -Wextra)
+if(MAPALIGN_WERROR)
+  add_compile_options(-Werror)
+endif()
+
+# libFuzzer targets (fuzz/, README "Safety"): clang only, everything instrumented. Build only
+# them in their own build dir: cmake --build build-fuzz --target fuzz_all.
+option(MAPALIGN_FUZZ "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
+if(MAPALIGN_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "MAPALIGN_FUZZ needs clang: CC=clang CXX=clang++ cmake ...")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(Threads REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
@@ -40,3 +57,6 @@ add_subdirectory(fleet)
 add_subdirectory(tools)
 add_subdirectory(tests)
 add_subdirectory(bench)
+if(MAPALIGN_FUZZ)
+  add_subdirectory(fuzz)
+endif()
