@@ -8,7 +8,9 @@ Each line of an eval --out file carries the pair's ConfidenceFeatures ("features
 order) and whether its estimate passed the strict criterion ("success"). A logistic
 regression with a small L2 penalty (Newton's method; plain Python, no numpy on this machine)
 is fitted on the --fit files; the AUC and what the threshold keeps are printed for the fitted
-and for the --check files (pairs not used for fitting), then the weights as a config block.
+and for the --check files (pairs not used for fitting), then the weights and the calibration
+curve (isotonic regression of success on the model's output over the fitted pairs) as a
+config block.
 Pairs without an estimate (all-zero features) cannot be ok and are left out of the fit.
 """
 import argparse
@@ -109,6 +111,29 @@ def lowest_threshold(rows, w, precision):
     return 0.99
 
 
+def isotonic(points):
+    """Pool-adjacent-violators: (model output, success) -> ascending (output, probability)."""
+    blocks = []  # [sum of successes, count, lowest output, highest output]
+    for x, y in sorted(points):
+        blocks.append([float(y), 1, x, x])
+        while len(blocks) > 1 and blocks[-2][0] / blocks[-2][1] >= blocks[-1][0] / blocks[-1][1]:
+            b = blocks.pop()
+            blocks[-1][0] += b[0]
+            blocks[-1][1] += b[1]
+            blocks[-1][3] = b[3]
+    return [(round((b[2] + b[3]) / 2, 3), round(b[0] / b[1], 3)) for b in blocks]
+
+
+def calibrate(knots, p):
+    """As Calibrated() in coordinator.cpp: piecewise linear, flat beyond the ends."""
+    if p <= knots[0][0]:
+        return knots[0][1]
+    for (x0, y0), (x1, y1) in zip(knots, knots[1:]):
+        if p <= x1:
+            return y0 + (y1 - y0) * (p - x0) / (x1 - x0) if x1 > x0 else y1
+    return knots[-1][1]
+
+
 def report(label, rows, w, threshold):
     scored = [(predict(w, x) if any(x) else 0.0, y) for x, y, _ in rows]
     ok = [y for c, y in scored if c >= threshold]
@@ -134,9 +159,13 @@ def main():
     report("fitted on", rows, w, a.threshold)
     for path in a.check:
         report(f"check {path}", load([path]), w, a.threshold)
+    knots = isotonic([(predict(w, x), y) for x, y, _ in rows if any(x)])
+    # A knot at the threshold, so that the calibrated threshold keeps exactly the same answers.
+    knots = sorted(set(knots + [(a.threshold, calibrate(knots, a.threshold))]))
     print("confidence {")
-    print(f"  threshold: {a.threshold}")
+    print(f"  threshold: {calibrate(knots, a.threshold):.4g}  # the calibrated value of {a.threshold}")
     print("  weights: [" + ", ".join(f"{v:.4g}" for v in w) + "]")
+    print("  calibration: [" + ", ".join(f"{x:.4g}, {y:.4g}" for x, y in knots) + "]")
     print("}")
     print("# " + ", ".join(["bias"] + NAMES))
 

@@ -170,6 +170,19 @@ std::vector<MatchScore> DistinctCandidates(const Arrangement& src, const Ranking
 
 double Sigmoid(double x) { return 1.0 / (1.0 + std::exp(-x)); }
 
+// `p` through the piecewise-linear curve of (x, y) knots (x ascending), flat beyond its ends.
+double Calibrated(double p, const google::protobuf::RepeatedField<double>& knots) {
+  const int n = knots.size() / 2;
+  if (n == 0) return p;
+  if (p <= knots[0]) return knots[1];
+  for (int k = 1; k < n; ++k) {
+    const double x0 = knots[2 * k - 2], y0 = knots[2 * k - 1];
+    const double x1 = knots[2 * k], y1 = knots[2 * k + 1];
+    if (p <= x1) return x1 > x0 ? y0 + (y1 - y0) * (p - x0) / (x1 - x0) : y1;
+  }
+  return knots[2 * n - 1];
+}
+
 // log(1 + n) / log(1 + full), capped at 1: counts whose first few matter most.
 double LogScaled(double n, double full) {
   return std::min(1.0, std::log1p(std::max(n, 0.0)) / std::log1p(full));
@@ -434,7 +447,7 @@ double Confidence(const ConfidenceFeatures& f, const proto::ConfidenceOptions& o
   if (options.weights_size() != kFeatures + 1) return 0;
   double z = options.weights(0);
   for (int k = 0; k < kFeatures; ++k) z += options.weights(k + 1) * x[k];
-  return Sigmoid(z);
+  return Calibrated(Sigmoid(z), options.calibration());
 }
 
 AlignmentResult Select(const Arrangement& src, const Arrangement& dst,

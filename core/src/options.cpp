@@ -16,6 +16,11 @@ namespace mapalign {
 constexpr double kConfidenceWeights[] = {1.009, 0.6447, 1.243,   -2.971, 0.1912,
                                          1.049, 0.5327, -0.1268, -0.047};
 
+// (model output, probability) knots; the threshold 0.653 is the knot of output 0.74.
+constexpr double kConfidenceCalibration[] = {0.363, 0,     0.447, 0.056, 0.487, 0.2,   0.539,
+                                             0.328, 0.591, 0.455, 0.631, 0.6,   0.708, 0.619,
+                                             0.74,  0.653, 0.753, 0.667, 0.871, 1};
+
 proto::AlignOptions DefaultOptions() {
   proto::AlignOptions o;
   auto* in = o.mutable_interpreter();
@@ -81,8 +86,9 @@ proto::AlignOptions DefaultOptions() {
 
   // Fitted by bench/fit_confidence.py (README: Confidence).
   auto* co = o.mutable_confidence();
-  co->set_threshold(0.74);
+  co->set_threshold(0.653);
   for (double w : kConfidenceWeights) co->add_weights(w);
+  for (double k : kConfidenceCalibration) co->add_calibration(k);
   return o;
 }
 
@@ -132,6 +138,9 @@ proto::AlignOptions LoadOptions(const std::string& path) {
   google::protobuf::TextFormat::ParseFromString(text.str(), &own);
   if (own.confidence().weights_size() > 0) {
     *options.mutable_confidence()->mutable_weights() = own.confidence().weights();
+  }
+  if (own.confidence().calibration_size() > 0) {
+    *options.mutable_confidence()->mutable_calibration() = own.confidence().calibration();
   }
   ValidateOptions(options, path);
   return options;
@@ -230,6 +239,15 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
               " numbers (bias, then one per feature)");
   for (double w : co.weights()) {
     Require(std::isfinite(w), where, "confidence.weights", "must be finite");
+  }
+  const auto& knots = co.calibration();
+  Require(knots.size() % 2 == 0, where, "confidence.calibration",
+          "must be (model output, probability) pairs");
+  for (int k = 0; k < knots.size(); ++k) {
+    Require(knots[k] >= 0 && knots[k] <= 1, where, "confidence.calibration",
+            "values must be in [0, 1]");
+    Require(k < 2 || knots[k] >= knots[k - 2], where, "confidence.calibration",
+            "must ascend in both the model output and the probability");
   }
 
   const auto& fo = o.formats();

@@ -90,8 +90,11 @@ TEST(ConfigurationFiles, ConfidenceWeightsInAConfigReplaceTheDefaults) {
   EXPECT_EQ(o.confidence().weights(0), 1);
   EXPECT_EQ(o.confidence().weights(8), 9);
   EXPECT_EQ(o.confidence().threshold(), 0.8);
-  const std::string bad = WriteTemp("mapalign_bad_weights.textproto",
-                                    "confidence { weights: [1, 2] }\n");
+  const std::string curve =
+      WriteTemp("mapalign_curve.textproto", "confidence { calibration: [0.5, 0.9, 0.4, 1] }\n");
+  EXPECT_THROW(LoadOptions(curve), Error);  // not ascending
+  const std::string bad =
+      WriteTemp("mapalign_bad_weights.textproto", "confidence { weights: [1, 2] }\n");
   try {
     LoadOptions(bad);
     FAIL() << "no error";

@@ -69,6 +69,18 @@ TEST(Confidence, IsTheLogisticOfTheWeightedFeatures) {
   EXPECT_DOUBLE_EQ(Confidence(f, options), 1 / (1 + std::exp(-z)));
 }
 
+TEST(Confidence, TheCalibrationCurveMapsTheModelOutput) {
+  proto::ConfidenceOptions options;
+  for (double w : {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0}) options.add_weights(w);
+  ConfidenceFeatures f;  // the model gives sigmoid(0) = 0.5
+  for (double k : {0.2, 0.0, 0.6, 0.8, 0.9, 1.0}) options.add_calibration(k);
+  EXPECT_DOUBLE_EQ(Confidence(f, options), 0.6);  // (0.5 - 0.2) / 0.4 of the way to 0.8
+  options.set_weights(0, -10);                    // below the first knot: flat
+  EXPECT_DOUBLE_EQ(Confidence(f, options), 0.0);
+  options.set_weights(0, 10);  // beyond the last knot: flat
+  EXPECT_DOUBLE_EQ(Confidence(f, options), 1.0);
+}
+
 TEST(Confidence, OkAnswersOnGeneratedPairsAreRight) {
   const proto::AlignOptions options = DefaultOptions();
   int ok = 0;
