@@ -61,7 +61,7 @@ struct JobResult {
   Transform transform;   // source px -> destination px (when aligned)
   double score = 0;
   double confidence = 0;  // probability that transform is right (when aligned)
-  std::string reason;  // why not aligned
+  std::string reason;     // why not aligned
 };
 
 // Where a robot's map sits: the latest answer for it.
