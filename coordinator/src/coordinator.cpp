@@ -193,9 +193,8 @@ double LogScaled(double n, double full) {
 ConfidenceFeatures Assess(const Arrangement& src, const Arrangement& dst, const Ranking& r,
                           const Transform& transform, const RefinedCandidate* winner,
                           const std::vector<RefinedCandidate>& refined,
-                          const proto::RefinementOptions& options) {
+                          const RefinementContext& walls, const proto::RefinementOptions& options) {
   ConfidenceFeatures f;
-  const RefinementContext walls(src, dst, options);
   const RefinementContext::WallFit fit = walls.MeasureWalls(transform);
   f.wall_forward = fit.forward;
   f.wall_reverse = fit.reverse;
@@ -229,13 +228,21 @@ ConfidenceFeatures Assess(const Arrangement& src, const Arrangement& dst, const 
   return f;
 }
 
-// Fills in the confidence of an aligned result and withholds it below the threshold.
-void Judge(const Arrangement& src, const Arrangement& dst, const Ranking& r,
-           const RefinedCandidate* winner, const std::vector<RefinedCandidate>& refined,
-           const proto::AlignOptions& options, AlignmentResult* result) {
+// Fills in the confidence of an aligned result and withholds it below the threshold. `walls`:
+// the refinement's context when there is one (its wall grids), else null.
+void ApplyConfidence(const Arrangement& src, const Arrangement& dst, const Ranking& r,
+                     const RefinedCandidate* winner, const std::vector<RefinedCandidate>& refined,
+                     const RefinementContext* walls, const proto::AlignOptions& options,
+                     AlignmentResult* result) {
   if (!result->aligned) return;
   result->has_estimate = true;
-  result->features = Assess(src, dst, r, result->transform, winner, refined, options.refinement());
+  std::unique_ptr<RefinementContext> own;
+  if (walls == nullptr) {
+    own = std::make_unique<RefinementContext>(src, dst, options.refinement());
+    walls = own.get();
+  }
+  result->features =
+      Assess(src, dst, r, result->transform, winner, refined, *walls, options.refinement());
   result->confidence = Confidence(result->features, options.confidence());
   if (result->confidence < options.confidence().threshold()) {
     result->aligned = false;
@@ -251,7 +258,7 @@ void Judge(const Arrangement& src, const Arrangement& dst, const Ranking& r,
 AlignmentResult ApplyRefined(const Arrangement& src, const Arrangement& dst, Ranking r,
                              const std::vector<MatchScore>& candidates,
                              const std::vector<RefinedCandidate>& refined,
-                             const proto::AlignOptions& options) {
+                             const RefinementContext* walls, const proto::AlignOptions& options) {
   std::map<uint32_t, const RefinedCandidate*> refined_of;
   for (const RefinedCandidate& c : refined) refined_of.emplace(c.hypothesis_id, &c);
   const RefinedCandidate* best = nullptr;
@@ -268,18 +275,17 @@ AlignmentResult ApplyRefined(const Arrangement& src, const Arrangement& dst, Ran
     result.transform = best->transform;
     result.score = best->score;
   }
-  Judge(src, dst, r, best, considered, options, &result);
+  ApplyConfidence(src, dst, r, best, considered, walls, options, &result);
   return result;
 }
 
 // Refines every candidate, in parallel; the order of the output follows `candidates`.
-std::vector<RefinedCandidate> RefineAll(const Arrangement& src, const Arrangement& dst,
-                                        const ScoringContext& scoring, const Ranking& r,
+std::vector<RefinedCandidate> RefineAll(const ScoringContext& scoring, const Ranking& r,
                                         const std::vector<MatchScore>& candidates,
+                                        const RefinementContext& refinement,
                                         const proto::AlignOptions& options) {
   std::vector<RefinedCandidate> out(candidates.size());
   if (candidates.empty()) return out;
-  const RefinementContext refinement(src, dst, options.refinement());
   unsigned threads = options.scorer().threads();
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
   threads = std::min<unsigned>(threads, static_cast<unsigned>(candidates.size()));
@@ -315,15 +321,17 @@ AlignmentResult SelectWith(const Arrangement& src, const Arrangement& dst,
                            const proto::AlignOptions& options, const ScoringContext* context) {
   Ranking r = Rank(src, dst, hypotheses, scores);
   const std::vector<MatchScore> candidates = DistinctCandidates(src, r, options.refinement());
-  if (candidates.empty()) return ApplyRefined(src, dst, std::move(r), {}, {}, options);
+  if (candidates.empty()) return ApplyRefined(src, dst, std::move(r), {}, {}, nullptr, options);
   std::unique_ptr<ScoringContext> own;
   if (context == nullptr) {
     own = std::make_unique<ScoringContext>(src, dst);
     context = own.get();
   }
+  // One context (its wall grids) for refining and for the confidence of the winner.
+  const RefinementContext refinement(src, dst, options.refinement());
   const std::vector<RefinedCandidate> refined =
-      RefineAll(src, dst, *context, r, candidates, options);
-  return ApplyRefined(src, dst, std::move(r), candidates, refined, options);
+      RefineAll(*context, r, candidates, refinement, options);
+  return ApplyRefined(src, dst, std::move(r), candidates, refined, &refinement, options);
 }
 
 std::vector<Hypothesis> Subset(const std::vector<Hypothesis>& all,
@@ -470,7 +478,7 @@ AlignmentResult SelectRefined(const Arrangement& src, const Arrangement& dst,
                               const proto::AlignOptions& options) {
   Ranking r = Rank(src, dst, hypotheses, scores);
   const std::vector<MatchScore> candidates = DistinctCandidates(src, r, options.refinement());
-  return ApplyRefined(src, dst, std::move(r), candidates, refined, options);
+  return ApplyRefined(src, dst, std::move(r), candidates, refined, nullptr, options);
 }
 
 AlignmentResult AlignArrangements(const Arrangement& src, const Arrangement& dst,
