@@ -13,3 +13,8 @@ target_link_libraries(score_bench PRIVATE mapalign_hypothesizer mapalign_scorer 
 # directory for `mapalign eval` (tests/support/pair_generator.h).
 add_executable(make_pairs make_pairs.cpp)
 target_link_libraries(make_pairs PRIVATE mapalign_formats mapalign_test_support)
+
+# make_grown: the sensor maps of a ground-truth set revealed part of the way (as `replay --grow`
+# does), with the same truth, as a gt.json directory for `mapalign eval`.
+add_executable(make_grown make_grown.cpp)
+target_link_libraries(make_grown PRIVATE mapalign_cli)

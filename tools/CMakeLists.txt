@@ -3,7 +3,7 @@
 find_package(CLI11 QUIET CONFIG)
 
 add_library(mapalign_cli STATIC subcommand.cpp result_json.cpp overlay.cpp evaluation.cpp
-                               calibration.cpp)
+                               calibration.cpp exploration.cpp)
 target_include_directories(mapalign_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mapalign_cli PUBLIC mapalign_core mapalign_formats opencv_core opencv_imgproc)
 if(TARGET CLI11::CLI11)

@@ -1,13 +1,12 @@
 // `mapalign replay DIR --robots N --period S`: N robots taking turns publishing the maps of a
 // directory, for demos and load tests. With --grow each map is revealed in steps, the way a
 // robot exploring from one spot would see it (a breadth-first walk through free space).
-#include <algorithm>
 #include <cstdio>
-#include <deque>
 #include <filesystem>
 #include <memory>
 #include <thread>
 
+#include "exploration.h"
 #include "mapalign/wire/convert.h"
 #include "mapalign/wire/node.h"
 #include "robot_publisher.h"
@@ -22,58 +21,6 @@ struct ReplayFlags {
   double period_s = 2, hold_s = 2;
   bool grow = false, ros = false;
 };
-
-// Steps of the walk from the free pixel nearest the free pixels' centroid to every known pixel
-// (walls are reached but not walked through); -1 for unknown or unreachable pixels.
-std::vector<int> ExplorationOrder(const MapImage& map) {
-  const int w = map.width, h = map.height;
-  std::vector<int> steps(map.pixels.size(), -1);
-  double sx = 0, sy = 0;
-  long n = 0;
-  for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) {
-      if (map.at(x, y) >= 200) sx += x, sy += y, ++n;
-    }
-  }
-  if (n == 0) return steps;
-  long best = -1;
-  double best_d = 1e300;
-  for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) {
-      const double d = (x - sx / n) * (x - sx / n) + (y - sy / n) * (y - sy / n);
-      if (map.at(x, y) >= 200 && d < best_d) best_d = d, best = long(y) * w + x;
-    }
-  }
-  std::deque<long> queue{best};
-  steps[best] = 0;
-  while (!queue.empty()) {
-    const long p = queue.front();
-    queue.pop_front();
-    if (map.pixels[p] < 200) continue;  // a wall: seen, not walked through
-    const int x = p % w, y = p / w;
-    for (auto [dx, dy] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
-      const int qx = x + dx, qy = y + dy;
-      if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
-      const long q = long(qy) * w + qx;
-      const uint8_t v = map.pixels[q];
-      if (steps[q] >= 0 || (v >= 100 && v < 200)) continue;  // seen, or unknown
-      steps[q] = steps[p] + 1;
-      queue.push_back(q);
-    }
-  }
-  return steps;
-}
-
-// The part of `map` seen after `fraction` of the walk; the rest unknown.
-MapImage Revealed(const MapImage& map, const std::vector<int>& order, double fraction) {
-  const int last = *std::max_element(order.begin(), order.end());
-  const int limit = static_cast<int>(last * fraction);
-  MapImage out = map;
-  for (size_t p = 0; p < out.pixels.size(); ++p) {
-    if (order[p] < 0 || order[p] > limit) out.pixels[p] = kUnknownGray;
-  }
-  return out;
-}
 
 int RunReplay(const ReplayFlags& f) {
   wire::InstallStopHandler();
