@@ -18,3 +18,8 @@ target_link_libraries(make_pairs PRIVATE mapalign_formats mapalign_test_support)
 # does), with the same truth, as a gt.json directory for `mapalign eval`.
 add_executable(make_grown make_grown.cpp)
 target_link_libraries(make_grown PRIVATE mapalign_cli)
+
+# diagnose_pairs: for each wrong pair of a ground-truth set, whether the hypothesizer, scoring
+# or selection lost the right transform.
+add_executable(diagnose_pairs diagnose_pairs.cpp)
+target_link_libraries(diagnose_pairs PRIVATE mapalign_cli mapalign_coordinator mapalign_interpreter)

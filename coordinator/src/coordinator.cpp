@@ -147,23 +147,43 @@ Ranking Rank(const Arrangement& src, const Arrangement& dst,
   return r;
 }
 
-// The best `candidates` distinct hypotheses with a positive score, best first.
+// The best `candidates` distinct hypotheses with a positive score, best first; then (with
+// `walls`) those of the best `wall_pool` distinct ones whose walls agree best, up to
+// `wall_candidates` more, best agreement first (ties -> the better ranked).
 std::vector<MatchScore> DistinctCandidates(const Arrangement& src, const Ranking& r,
-                                           const proto::RefinementOptions& re) {
+                                           const proto::RefinementOptions& re,
+                                           const RefinementContext* walls) {
   std::vector<MatchScore> out;
   if (!re.enabled() || !r.result.aligned) return out;
   const std::array<Point, 4> probes = ProbePoints(src);
+  const size_t pool_size = walls != nullptr && re.wall_candidates() > 0
+                               ? std::max<size_t>(re.candidates(), re.wall_pool())
+                               : re.candidates();
+  std::vector<MatchScore> pool;
   for (const auto& [id, score] : r.ranked) {
-    if (out.size() >= re.candidates() || !(score > 0)) break;
+    if (pool.size() >= pool_size || !(score > 0)) break;
     const Transform& t = r.by_id.at(id)->transform;
     bool distinct = true;
-    for (const MatchScore& c : out) {
+    for (const MatchScore& c : pool) {
       if (SameCandidate(r.by_id.at(c.hypothesis_id)->transform, t, probes, re)) {
         distinct = false;
         break;
       }
     }
-    if (distinct) out.push_back({id, score});
+    if (distinct) pool.push_back({id, score});
+  }
+  const size_t by_score = std::min<size_t>(re.candidates(), pool.size());
+  out.assign(pool.begin(), pool.begin() + by_score);
+  if (pool.size() == by_score) return out;
+  std::vector<std::pair<double, size_t>> agreement;  // (-(forward x reverse), pool index)
+  for (size_t k = by_score; k < pool.size(); ++k) {
+    const RefinementContext::WallFit fit =
+        walls->MeasureWalls(r.by_id.at(pool[k].hypothesis_id)->transform);
+    agreement.emplace_back(-(re.reverse_check() ? fit.forward * fit.reverse : fit.forward), k);
+  }
+  std::sort(agreement.begin(), agreement.end());
+  for (size_t k = 0; k < agreement.size() && k < re.wall_candidates(); ++k) {
+    out.push_back(pool[agreement[k].second]);
   }
   return out;
 }
@@ -320,15 +340,19 @@ AlignmentResult SelectWith(const Arrangement& src, const Arrangement& dst,
                            const std::vector<MatchScore>& scores,
                            const proto::AlignOptions& options, const ScoringContext* context) {
   Ranking r = Rank(src, dst, hypotheses, scores);
-  const std::vector<MatchScore> candidates = DistinctCandidates(src, r, options.refinement());
-  if (candidates.empty()) return ApplyRefined(src, dst, std::move(r), {}, {}, nullptr, options);
+  // One context (its wall grids) for choosing the candidates, refining them and the confidence
+  // of the winner.
+  const RefinementContext refinement(src, dst, options.refinement());
+  const std::vector<MatchScore> candidates =
+      DistinctCandidates(src, r, options.refinement(), &refinement);
+  if (candidates.empty()) {
+    return ApplyRefined(src, dst, std::move(r), {}, {}, &refinement, options);
+  }
   std::unique_ptr<ScoringContext> own;
   if (context == nullptr) {
     own = std::make_unique<ScoringContext>(src, dst);
     context = own.get();
   }
-  // One context (its wall grids) for refining and for the confidence of the winner.
-  const RefinementContext refinement(src, dst, options.refinement());
   const std::vector<RefinedCandidate> refined =
       RefineAll(*context, r, candidates, refinement, options);
   return ApplyRefined(src, dst, std::move(r), candidates, refined, &refinement, options);
@@ -468,7 +492,8 @@ std::vector<MatchScore> RefinementCandidates(const Arrangement& src, const Arran
                                              const std::vector<Hypothesis>& hypotheses,
                                              const std::vector<MatchScore>& scores,
                                              const proto::AlignOptions& options) {
-  return DistinctCandidates(src, Rank(src, dst, hypotheses, scores), options.refinement());
+  const RefinementContext walls(src, dst, options.refinement());
+  return DistinctCandidates(src, Rank(src, dst, hypotheses, scores), options.refinement(), &walls);
 }
 
 AlignmentResult SelectRefined(const Arrangement& src, const Arrangement& dst,
@@ -477,8 +502,10 @@ AlignmentResult SelectRefined(const Arrangement& src, const Arrangement& dst,
                               const std::vector<RefinedCandidate>& refined,
                               const proto::AlignOptions& options) {
   Ranking r = Rank(src, dst, hypotheses, scores);
-  const std::vector<MatchScore> candidates = DistinctCandidates(src, r, options.refinement());
-  return ApplyRefined(src, dst, std::move(r), candidates, refined, nullptr, options);
+  const RefinementContext walls(src, dst, options.refinement());
+  const std::vector<MatchScore> candidates =
+      DistinctCandidates(src, r, options.refinement(), &walls);
+  return ApplyRefined(src, dst, std::move(r), candidates, refined, &walls, options);
 }
 
 AlignmentResult AlignArrangements(const Arrangement& src, const Arrangement& dst,

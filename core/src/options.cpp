@@ -70,6 +70,8 @@ proto::AlignOptions DefaultOptions() {
   re->set_distinct_px(8);
   re->set_distinct_deg(1.5);
   re->set_reverse_check(true);
+  re->set_wall_pool(48);
+  re->set_wall_candidates(4);
 
   auto* fo = o.mutable_formats();
   fo->set_min_side_px(8);
@@ -226,6 +228,8 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
           "must be in [0, 1e6]");
   Require(re.distinct_deg() >= 0 && re.distinct_deg() <= 180, where, "refinement.distinct_deg",
           "must be in [0, 180]");
+  Require(re.wall_pool() <= 10000, where, "refinement.wall_pool", "must be <= 10000");
+  Require(re.wall_candidates() <= 1000, where, "refinement.wall_candidates", "must be <= 1000");
 
   Require(o.coordinator().journal().size() <= 4096, where, "coordinator.journal",
           "must be at most 4096 characters");

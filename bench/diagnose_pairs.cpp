@@ -1,0 +1,144 @@
+// Where an alignment goes wrong, pair by pair: for every pair of a ground-truth set that
+// `mapalign align` gets wrong, whether a right hypothesis was generated at all, how the best
+// right one ranks by match score among all hypotheses, its score against the winner's, and the
+// ground truth's own match score and wall fit. Tells apart the hypothesizer's failures (no
+// right hypothesis), scoring's (a wrong one outscores every right one, even the truth) and
+// selection's (a right one scored best but refinement or the rounds lost it).
+//
+// usage: diagnose_pairs --gt GT_JSON [--pairs all|sensor-layout|sensor-sensor] [--env E]
+//                       [--config FILE] [--all]   (--all: right pairs too)
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <string>
+
+#include "evaluation.h"
+#include "mapalign/coordinator.h"
+#include "mapalign/formats.h"
+#include "mapalign/hypothesizer.h"
+#include "mapalign/interpreter.h"
+#include "mapalign/options.h"
+#include "mapalign/scorer.h"
+
+namespace {
+
+using namespace mapalign;
+
+[[noreturn]] void Usage(const std::string& why) {
+  std::fprintf(stderr,
+               "diagnose_pairs: %s\nusage: diagnose_pairs --gt GT_JSON [--pairs WHICH] "
+               "[--env E] [--config FILE] [--all]\n",
+               why.c_str());
+  std::exit(2);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string gt_path, which = "all", env, config;
+  bool all = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string flag = argv[i];
+    if (flag == "--all") {
+      all = true;
+      continue;
+    }
+    if (i + 1 >= argc) Usage(flag + " needs a value");
+    const std::string value = argv[++i];
+    if (flag == "--gt") {
+      gt_path = value;
+    } else if (flag == "--pairs") {
+      which = value;
+    } else if (flag == "--env") {
+      env = value;
+    } else if (flag == "--config") {
+      config = value;
+    } else {
+      Usage("unknown flag " + flag);
+    }
+  }
+  if (gt_path.empty()) Usage("--gt is required");
+  try {
+    const proto::AlignOptions options = config.empty() ? DefaultOptions() : LoadOptions(config);
+    const cli::GroundTruth gt = cli::LoadGroundTruth(gt_path);
+    std::map<std::string, Arrangement> arrangements;
+    auto interpreted = [&](const std::string& name) -> const Arrangement& {
+      auto it = arrangements.find(name);
+      if (it == arrangements.end()) {
+        const MapImage image = LoadMapFile(gt.MapPath(name), options).image;
+        it = arrangements.emplace(name, Interpret(image, options.interpreter())).first;
+      }
+      return it->second;
+    };
+    std::map<std::string, int> verdicts;
+    int pairs = 0;
+    std::printf("%-34s %-9s %5s %5s %6s %6s %6s %6s %6s %6s %6s %6s %6s %s\n", "pair", "verdict",
+                "hyps", "right", "rank", "best", "right", "truth", "t.fwd", "t.rev", "w.fwd",
+                "t.qual", "w.qual", "faces");
+    for (const cli::GtPair& pair : cli::SelectPairs(gt, which)) {
+      if (!env.empty() && pair.env != env) continue;
+      const Arrangement& src = interpreted(pair.src);
+      const Arrangement& dst = interpreted(pair.dst);
+      const AlignmentResult result = AlignArrangements(src, dst, options);
+      const bool right = result.has_estimate && cli::Judge(pair, result.transform).success;
+      ++pairs;
+      if (right && !all) {
+        ++verdicts["right"];
+        continue;
+      }
+      const HypothesisSet set = Hypothesize(src, dst, options.hypothesizer());
+      const ScoringContext scoring(src, dst);
+      const std::vector<MatchScore> scores = ScoreAll(scoring, set.hypotheses, 0);
+      std::vector<std::pair<double, bool>> ranked;  // (score, right)
+      for (size_t i = 0; i < set.hypotheses.size(); ++i) {
+        ranked.emplace_back(scores[i].score, cli::Judge(pair, set.hypotheses[i].transform).success);
+      }
+      std::sort(ranked.begin(), ranked.end(),
+                [](const auto& a, const auto& b) { return a.first > b.first; });
+      int right_count = 0, rank = -1;
+      double best_right = 0;
+      for (size_t i = 0; i < ranked.size(); ++i) {
+        if (!ranked[i].second) continue;
+        if (rank < 0) rank = static_cast<int>(i) + 1, best_right = ranked[i].first;
+        ++right_count;
+      }
+      // The truth: the least-squares similarity of the keypoints.
+      Transform truth;
+      FitSimilarity(pair.src_keypoints, pair.dst_keypoints, &truth);
+      const RefinementContext walls(src, dst, options.refinement());
+      const auto truth_fit = walls.MeasureWalls(truth);
+      const auto winner_fit = walls.MeasureWalls(result.transform);
+      // What refinement would make of the truth: does it outrank the winner's quality?
+      const RefinedCandidate truth_refined =
+          walls.Refine(scoring, 0, truth, scoring.MatchScore(truth));
+      std::string verdict;
+      if (right) {
+        verdict = "right";
+      } else if (right_count == 0) {
+        verdict = "no_hyp";  // the hypothesizer never proposed a right transform
+      } else if (rank == 1) {
+        verdict = "lost";  // a right one scored best: selection (rounds, refinement) lost it
+      } else {
+        verdict = "outscored";  // a wrong hypothesis scored above every right one
+      }
+      ++verdicts[verdict];
+      char name[64];
+      std::snprintf(name, sizeof(name), "%.34s", (pair.src + ">" + pair.dst).c_str());
+      std::printf(
+          "%-34s %-9s %5zu %5d %6d %6.3f %6.3f %6.3f %6.3f %6.3f %6.3f %6.3f %6.3f %zu/%zu\n", name,
+          verdict.c_str(), set.hypotheses.size(), right_count, rank,
+          ranked.empty() ? 0.0 : ranked[0].first, best_right, scoring.MatchScore(truth),
+          truth_fit.forward, truth_fit.reverse, winner_fit.forward, truth_refined.quality,
+          result.features.quality, src.faces.size(), dst.faces.size());
+      std::fflush(stdout);
+    }
+    std::printf("%d pairs:", pairs);
+    for (const auto& [verdict, n] : verdicts) std::printf(" %s %d", verdict.c_str(), n);
+    std::printf("\n");
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "diagnose_pairs: %s\n", e.what());
+    return 3;
+  }
+  return 0;
+}
