@@ -147,16 +147,16 @@ Ranking Rank(const Arrangement& src, const Arrangement& dst,
   return r;
 }
 
-// The best `candidates` distinct hypotheses with a positive score, best first; then (with
-// `walls`) those of the best `wall_pool` distinct ones whose walls agree best, up to
-// `wall_candidates` more, best agreement first (ties -> the better ranked).
+// The best `candidates` distinct hypotheses with a positive score, best first; then those of
+// the best `wall_pool` distinct ones whose walls agree best, up to `wall_candidates` more,
+// best agreement first (ties -> the better ranked).
 std::vector<MatchScore> DistinctCandidates(const Arrangement& src, const Ranking& r,
                                            const proto::RefinementOptions& re,
-                                           const RefinementContext* walls) {
+                                           const RefinementContext& walls) {
   std::vector<MatchScore> out;
   if (!re.enabled() || !r.result.aligned) return out;
   const std::array<Point, 4> probes = ProbePoints(src);
-  const size_t pool_size = walls != nullptr && re.wall_candidates() > 0
+  const size_t pool_size = re.wall_candidates() > 0
                                ? std::max<size_t>(re.candidates(), re.wall_pool())
                                : re.candidates();
   std::vector<MatchScore> pool;
@@ -178,7 +178,7 @@ std::vector<MatchScore> DistinctCandidates(const Arrangement& src, const Ranking
   std::vector<std::pair<double, size_t>> agreement;  // (-(forward x reverse), pool index)
   for (size_t k = by_score; k < pool.size(); ++k) {
     const RefinementContext::WallFit fit =
-        walls->MeasureWalls(r.by_id.at(pool[k].hypothesis_id)->transform);
+        walls.MeasureWalls(r.by_id.at(pool[k].hypothesis_id)->transform);
     agreement.emplace_back(-(re.reverse_check() ? fit.forward * fit.reverse : fit.forward), k);
   }
   std::sort(agreement.begin(), agreement.end());
@@ -344,7 +344,7 @@ AlignmentResult SelectWith(const Arrangement& src, const Arrangement& dst,
   // of the winner.
   const RefinementContext refinement(src, dst, options.refinement());
   const std::vector<MatchScore> candidates =
-      DistinctCandidates(src, r, options.refinement(), &refinement);
+      DistinctCandidates(src, r, options.refinement(), refinement);
   if (candidates.empty()) {
     return ApplyRefined(src, dst, std::move(r), {}, {}, &refinement, options);
   }
@@ -493,7 +493,7 @@ std::vector<MatchScore> RefinementCandidates(const Arrangement& src, const Arran
                                              const std::vector<MatchScore>& scores,
                                              const proto::AlignOptions& options) {
   const RefinementContext walls(src, dst, options.refinement());
-  return DistinctCandidates(src, Rank(src, dst, hypotheses, scores), options.refinement(), &walls);
+  return DistinctCandidates(src, Rank(src, dst, hypotheses, scores), options.refinement(), walls);
 }
 
 AlignmentResult SelectRefined(const Arrangement& src, const Arrangement& dst,
@@ -504,7 +504,7 @@ AlignmentResult SelectRefined(const Arrangement& src, const Arrangement& dst,
   Ranking r = Rank(src, dst, hypotheses, scores);
   const RefinementContext walls(src, dst, options.refinement());
   const std::vector<MatchScore> candidates =
-      DistinctCandidates(src, r, options.refinement(), &walls);
+      DistinctCandidates(src, r, options.refinement(), walls);
   return ApplyRefined(src, dst, std::move(r), candidates, refined, &walls, options);
 }
 

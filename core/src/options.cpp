@@ -13,13 +13,14 @@
 namespace mapalign {
 
 // Bias, then quality, score, runner_up, wall_forward, wall_reverse, inside, support, faces.
-constexpr double kConfidenceWeights[] = {1.009, 0.6447, 1.243,   -2.971, 0.1912,
-                                         1.049, 0.5327, -0.1268, -0.047};
+constexpr double kConfidenceWeights[] = {0.9523, 0.5556, 1.14,    -2.709, 0.5033,
+                                         1.128,  0.2515, 0.09939, 0.2244};
 
-// (model output, probability) knots; the threshold 0.653 is the knot of output 0.74.
-constexpr double kConfidenceCalibration[] = {0.363, 0,     0.447, 0.056, 0.487, 0.2,   0.539,
-                                             0.328, 0.591, 0.455, 0.631, 0.6,   0.708, 0.619,
-                                             0.74,  0.653, 0.753, 0.667, 0.871, 1};
+// (model output, probability) knots; the threshold 0.8379 is the knot of output 0.78.
+constexpr double kConfidenceCalibration[] = {
+    0.398, 0,      0.463, 0.111, 0.506, 0.132, 0.571, 0.327, 0.639, 0.483, 0.67,
+    0.5,   0.683,  0.55,  0.707, 0.654, 0.725, 0.769, 0.754, 0.8,   0.778, 0.833,
+    0.78,  0.8379, 0.836, 0.976, 0.893, 0.983, 0.921, 0.99,  0.961, 1};
 
 proto::AlignOptions DefaultOptions() {
   proto::AlignOptions o;
@@ -88,7 +89,7 @@ proto::AlignOptions DefaultOptions() {
 
   // Fitted by bench/fit_confidence.py (README: Confidence).
   auto* co = o.mutable_confidence();
-  co->set_threshold(0.653);
+  co->set_threshold(0.8379);
   for (double w : kConfidenceWeights) co->add_weights(w);
   for (double k : kConfidenceCalibration) co->add_calibration(k);
   return o;

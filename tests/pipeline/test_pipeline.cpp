@@ -49,10 +49,11 @@ TEST(Pipeline, SubmitPrintsTheSameResultAsAlign) {
   ASSERT_EQ(got.exit_code, 0) << got.err << c.Log("coordinator");
   EXPECT_EQ(WithoutTimes(got.out), want);
   EXPECT_NE(got.out.find("\"times_ms\""), std::string::npos);
-  // Refinement ran on the scorer, not in the coordinator.
-  EXPECT_EQ(Count(c.Log("coordinator"), "refinement: 8 candidates in 8 batches"), 1)
+  // Refinement ran on the scorer, not in the coordinator: the 8 best by match score and the 4
+  // of the next ones whose walls agree best (this pair has more than 12 distinct hypotheses).
+  EXPECT_EQ(Count(c.Log("coordinator"), "refinement: 12 candidates in 12 batches"), 1)
       << c.Log("coordinator");
-  EXPECT_EQ(Count(c.Log("scorer1"), " refined in "), 8) << c.Log("scorer1");
+  EXPECT_EQ(Count(c.Log("scorer1"), " refined in "), 12) << c.Log("scorer1");
   // Again, warm: the arrangements are cached, so the hypotheses often reach the coordinator
   // before the request does; they must wait for it, not be lost.
   for (int i = 0; i < 3; ++i) {
