@@ -18,6 +18,7 @@ PACKAGES=(
   libsqlite3-dev
   python3-numpy python3-opencv
   libfastrtps-dev libfastcdr-dev
+  iproute2
 )
 
 if [[ "${SKIP_APT:-0}" != 1 ]]; then

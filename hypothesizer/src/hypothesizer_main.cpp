@@ -18,6 +18,9 @@ namespace {
 constexpr size_t kArrangementCache = 64;
 constexpr size_t kHypothesesPerBatch = 20000;  // ~1.2 MB per sample
 constexpr size_t kJobsRemembered = 4096;       // finished job ids, so a repeat is ignored
+// Jobs whose round-0 batches stay published while their result has not been seen (a result
+// lost with its coordinator): beyond this the oldest are withdrawn, so the set stays bounded.
+constexpr size_t kPublishedJobs = 4096;
 // Every face pair makes 4 hypotheses: arrangements of hostile (or absurd) size are refused
 // before the set is allocated (an office has tens of faces, a large floor hundreds).
 constexpr uint64_t kMaxFacePairs = 4000000;
@@ -54,6 +57,14 @@ int Run(const Args& args) {
   std::set<std::string> done;
   std::deque<std::string> done_order;
   std::map<std::string, Published> published;  // by job id
+  std::deque<std::string> published_order;     // job ids, oldest first (some already erased)
+  auto withdraw = [&](std::map<std::string, Published>::iterator it) {
+    for (const Batch& b : it->second.keys) {
+      BatchOut key(b);
+      hypotheses.Unregister(key.sample());
+    }
+    published.erase(it);
+  };
   Log("ready on domain " + std::to_string(domain));
 
   auto remember_done = [&](const std::string& job_id) {
@@ -97,12 +108,7 @@ int Run(const Args& args) {
       // The job is over: late joiners need its hypotheses no more.
       remember_done(r.job_id);
       jobs.erase(r.job_id);
-      if (it == published.end()) return;
-      for (const Batch& b : it->second.keys) {
-        BatchOut key(b);
-        hypotheses.Unregister(key.sample());
-      }
-      published.erase(it);
+      if (it != published.end()) withdraw(it);
     });
 
     for (auto it = jobs.begin(); it != jobs.end() && !StopRequested();) {
@@ -167,6 +173,22 @@ int Run(const Args& args) {
             std::to_string(set.generated) + " generated, " +
             std::to_string(static_cast<int>(head.hypothesize_ms)) + " ms, " +
             std::to_string(count) + " batches");
+      }
+      if (!published.count(head.job_id)) {
+        while (published.size() >= kPublishedJobs && !published_order.empty()) {
+          const auto oldest = published.find(published_order.front());
+          if (oldest != published.end()) withdraw(oldest);
+          published_order.pop_front();
+        }
+        // Ids whose result came are erased from `published` only: compact now and then.
+        if (published_order.size() > 2 * kPublishedJobs) {
+          std::deque<std::string> live;
+          for (const std::string& id : published_order) {
+            if (published.count(id)) live.push_back(id);
+          }
+          published_order.swap(live);
+        }
+        published_order.push_back(head.job_id);
       }
       Published& sent = published[head.job_id];
       sent.client = job.request.client;

@@ -20,3 +20,8 @@ set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/watch_types.c PROPERTIES
 # Cyclone's Internal/MaxSampleSize in the shipped configs drops oversized samples (domain 80).
 mapalign_add_test(sample_size_test SOURCES test_sample_size.cpp LIBS mapalign_wire
                   LABELS pipeline TIMEOUT 60)
+# Hosts as network namespaces (root only, skipped elsewhere), domains 73..74.
+mapalign_add_test(hosts_test SOURCES cluster.cpp test_hosts.cpp LIBS mapalign_wire
+                  LABELS pipeline TIMEOUT 90)
+add_dependencies(hosts_test mapalign mapalign-interpreter mapalign-hypothesizer
+                 mapalign-scorer mapalign-coordinator)

@@ -1,6 +1,7 @@
 #include "cluster.h"
 
 #include <fcntl.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -64,6 +65,12 @@ Cluster::~Cluster() {
 
 pid_t Cluster::Start(const std::string& exe, const std::vector<std::string>& args,
                      const std::string& log) {
+  return StartIn("", {}, exe, args, log);
+}
+
+pid_t Cluster::StartIn(const std::string& netns, const std::vector<std::string>& env,
+                       const std::string& exe, const std::vector<std::string>& args,
+                       const std::string& log) {
   std::vector<std::string> argv{std::string(MAPALIGN_BIN_DIR) + "/" + exe};
   if (exe != "mapalign") argv.insert(argv.end(), {"--domain", std::to_string(domain_)});
   argv.insert(argv.end(), args.begin(), args.end());
@@ -75,13 +82,34 @@ pid_t Cluster::Start(const std::string& exe, const std::vector<std::string>& arg
   std::vector<char*> cargv;
   for (auto& a : argv) cargv.push_back(const_cast<char*>(a.c_str()));
   cargv.push_back(nullptr);
+  // The environment, with `env` replacing variables of the same name.
+  std::vector<std::string> environment;
+  for (char** e = environ; *e != nullptr; ++e) {
+    const std::string entry = *e;
+    bool replaced = false;
+    for (const std::string& v : env) {
+      replaced = replaced || entry.compare(0, v.find('=') + 1, v, 0, v.find('=') + 1) == 0;
+    }
+    if (!replaced) environment.push_back(entry);
+  }
+  environment.insert(environment.end(), env.begin(), env.end());
+  std::vector<char*> cenv;
+  for (auto& e : environment) cenv.push_back(const_cast<char*>(e.c_str()));
+  cenv.push_back(nullptr);
+  int ns = -1;
+  if (!netns.empty()) {
+    ns = open(("/var/run/netns/" + netns).c_str(), O_RDONLY | O_CLOEXEC);
+    if (ns < 0) throw std::runtime_error("no network namespace " + netns);
+  }
   const pid_t pid = fork();
   if (pid == 0) {
+    if (ns >= 0 && setns(ns, CLONE_NEWNET) != 0) _exit(126);
     dup2(out, STDOUT_FILENO);
     dup2(err, STDERR_FILENO);
-    execv(cargv[0], cargv.data());
+    execve(cargv[0], cargv.data(), cenv.data());
     _exit(127);
   }
+  if (ns >= 0) close(ns);
   close(err);
   close(out);
   if (pid < 0) throw std::runtime_error("fork failed");

@@ -31,6 +31,11 @@ class Cluster {
 
   // Starts build/bin/<exe> --domain N <args>; its stderr goes to dir/<log>.log.
   pid_t Start(const std::string& exe, const std::vector<std::string>& args, const std::string& log);
+  // The same inside the network namespace `netns` (/var/run/netns/NAME, `ip netns add`), with
+  // `env` ("NAME=value") added to the environment.
+  pid_t StartIn(const std::string& netns, const std::vector<std::string>& env,
+                const std::string& exe, const std::vector<std::string>& args,
+                const std::string& log);
   // The usual four: interpreter, hypothesizer, coordinator and `scorers` scorers (extra args).
   void StartPipeline(int scorers, const std::vector<std::string>& scorer_args = {});
   // Runs build/bin/mapalign <args> (in the background until Wait).

@@ -33,11 +33,17 @@ void Apply(const TopicQos& q, bool reader, dds_qos_t* qos) {
                                : DDS_DURABILITY_VOLATILE);
   if (reader ? q.reader_keep_all : q.keep_all) {
     dds_qset_history(qos, DDS_HISTORY_KEEP_ALL, 0);
+    // What a late joiner gets: still the last sample per instance.
+    dds_qset_durability_service(qos, 0, DDS_HISTORY_KEEP_LAST, 1, -1, -1, -1);
   } else {
     dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 1);
   }
   if (q.liveliness_lease_ms > 0) {
     dds_qset_liveliness(qos, DDS_LIVELINESS_AUTOMATIC, DDS_MSECS(q.liveliness_lease_ms));
+  }
+  if (reader && (q.reader_max_samples > 0 || q.reader_max_instances > 0)) {
+    dds_qset_resource_limits(qos, q.reader_max_samples > 0 ? q.reader_max_samples : -1,
+                             q.reader_max_instances > 0 ? q.reader_max_instances : -1, -1);
   }
 }
 
@@ -124,6 +130,7 @@ TopicQos QosOf(const std::string& topic) {
       t == kHypothesesTopic || t == kWorkTopic) {
     // Late joiners (a restarted node, a scorer started mid-job) get the last sample per key.
     q.durability = Durability::kTransientLocal;
+    q.keep_all = true;
   } else if (t == kScorersTopic) {
     q.durability = Durability::kTransientLocal;
     q.liveliness_lease_ms = kScorerLeaseMs;
@@ -141,6 +148,21 @@ TopicQos QosOf(const std::string& topic) {
     q.reader_keep_all = false;
   }
   // kScoresTopic: volatile; a score batch only matters to the coordinator that asked for it.
+  if (t == kScoresTopic) q.keep_all = true;
+
+  // Every reader is bounded (issue 8): what a node may hold at once, far above what it holds
+  // between two takes (a restarted coordinator gets every live round-0 batch and 1024 results,
+  // a late scorer every live work batch at once; a map sample is up to 256 MiB).
+  if (t == kMapsTopic) {
+    q.reader_max_samples = 256;
+  } else if (t == kArrangementsTopic) {
+    q.reader_max_samples = 1024;
+  } else if (t == kHypothesesTopic || t == kWorkTopic || t == kScoresTopic) {
+    q.reader_max_samples = 16384;
+  } else {
+    q.reader_max_samples = 8192;  // requests, results, scorers, status, fleet, ROS 2 maps
+  }
+  q.reader_max_instances = q.reader_max_samples;
   return q;
 }
 

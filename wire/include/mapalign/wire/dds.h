@@ -54,6 +54,11 @@ struct TopicQos {
   bool keep_all = false;            // else KEEP_LAST 1 per instance
   bool reader_keep_all = true;      // readers buffer every sample until taken
   int64_t liveliness_lease_ms = 0;  // 0 = infinite (AUTOMATIC kind otherwise)
+  // Readers' resource limits: samples held (taken or not yet) and instances known at once; -1 =
+  // unlimited. Beyond them a reader refuses a reliable sample, which its writer then sends again
+  // later (back-pressure, nothing lost). Well above what a node holds between two takes.
+  int32_t reader_max_samples = -1;
+  int32_t reader_max_instances = -1;
 };
 // The QoS of each pipeline topic (see README "Distributed pipeline").
 TopicQos QosOf(const std::string& topic);
