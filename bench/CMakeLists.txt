@@ -23,3 +23,9 @@ target_link_libraries(make_grown PRIVATE mapalign_cli)
 # or selection lost the right transform.
 add_executable(diagnose_pairs diagnose_pairs.cpp)
 target_link_libraries(diagnose_pairs PRIVATE mapalign_cli mapalign_coordinator mapalign_interpreter)
+
+# instance_memory_bench: what Cyclone DDS keeps in a writer's process per instance key, with
+# the pipeline's QoS (README "Distributed pipeline", memory).
+add_executable(instance_memory_bench instance_memory_bench.cpp)
+target_link_libraries(instance_memory_bench PRIVATE mapalign_dds_types)
+target_compile_definitions(instance_memory_bench PRIVATE MAPALIGN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
