@@ -148,8 +148,8 @@ Ranking Rank(const Arrangement& src, const Arrangement& dst,
 }
 
 // The best `candidates` distinct hypotheses with a positive score, best first; then those of
-// the best `wall_pool` distinct ones whose walls agree best, up to `wall_candidates` more,
-// best agreement first (ties -> the better ranked).
+// the best `wall_pool` distinct ones whose walls agree better than any of these, up to
+// `wall_candidates` more, best agreement first (ties -> the better ranked).
 std::vector<MatchScore> DistinctCandidates(const Arrangement& src, const Ranking& r,
                                            const proto::RefinementOptions& re,
                                            const RefinementContext& walls) {
@@ -175,15 +175,23 @@ std::vector<MatchScore> DistinctCandidates(const Arrangement& src, const Ranking
   const size_t by_score = std::min<size_t>(re.candidates(), pool.size());
   out.assign(pool.begin(), pool.begin() + by_score);
   if (pool.size() == by_score) return out;
-  std::vector<std::pair<double, size_t>> agreement;  // (-(forward x reverse), pool index)
-  for (size_t k = by_score; k < pool.size(); ++k) {
+  auto agreement = [&](const MatchScore& c) {
     const RefinementContext::WallFit fit =
-        walls.MeasureWalls(r.by_id.at(pool[k].hypothesis_id)->transform);
-    agreement.emplace_back(-(re.reverse_check() ? fit.forward * fit.reverse : fit.forward), k);
+        walls.MeasureWalls(r.by_id.at(c.hypothesis_id)->transform);
+    return re.reverse_check() ? fit.forward * fit.reverse : fit.forward;
+  };
+  // Only walls that agree better than every candidate's by score are worth refining: where the
+  // best by score already fit the walls best, region overlap and walls agree.
+  double best_by_score = 0;
+  for (const MatchScore& c : out) best_by_score = std::max(best_by_score, agreement(c));
+  std::vector<std::pair<double, size_t>> better;  // (-agreement, pool index)
+  for (size_t k = by_score; k < pool.size(); ++k) {
+    const double a = agreement(pool[k]);
+    if (a > best_by_score) better.emplace_back(-a, k);
   }
-  std::sort(agreement.begin(), agreement.end());
-  for (size_t k = 0; k < agreement.size() && k < re.wall_candidates(); ++k) {
-    out.push_back(pool[agreement[k].second]);
+  std::sort(better.begin(), better.end());
+  for (size_t k = 0; k < better.size() && k < re.wall_candidates(); ++k) {
+    out.push_back(pool[better[k].second]);
   }
   return out;
 }

@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <set>
@@ -49,11 +50,18 @@ TEST(Pipeline, SubmitPrintsTheSameResultAsAlign) {
   ASSERT_EQ(got.exit_code, 0) << got.err << c.Log("coordinator");
   EXPECT_EQ(WithoutTimes(got.out), want);
   EXPECT_NE(got.out.find("\"times_ms\""), std::string::npos);
-  // Refinement ran on the scorer, not in the coordinator: the 8 best by match score and the 4
-  // of the next ones whose walls agree best (this pair has more than 12 distinct hypotheses).
-  EXPECT_EQ(Count(c.Log("coordinator"), "refinement: 12 candidates in 12 batches"), 1)
-      << c.Log("coordinator");
-  EXPECT_EQ(Count(c.Log("scorer1"), " refined in "), 12) << c.Log("scorer1");
+  // Refinement ran on the scorer, not in the coordinator: the 8 best by match score and those
+  // of the next ones whose walls agree better, one batch each.
+  const std::string log = c.Log("coordinator");
+  const size_t at = log.find("refinement: ");
+  ASSERT_NE(at, std::string::npos) << log;
+  const int candidates = std::atoi(log.c_str() + at + 12);
+  EXPECT_GE(candidates, 8) << log;
+  EXPECT_EQ(Count(log, "refinement: " + std::to_string(candidates) + " candidates in " +
+                           std::to_string(candidates) + " batches"),
+            1)
+      << log;
+  EXPECT_EQ(Count(c.Log("scorer1"), " refined in "), candidates) << c.Log("scorer1");
   // Again, warm: the arrangements are cached, so the hypotheses often reach the coordinator
   // before the request does; they must wait for it, not be lost.
   for (int i = 0; i < 3; ++i) {
