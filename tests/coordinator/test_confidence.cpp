@@ -131,5 +131,24 @@ TEST(Confidence, TheThresholdDecidesWhatIsOk) {
   EXPECT_EQ(none.confidence, all.confidence);
 }
 
+// Furnished, cropped rooms that region overlap misranks (bench/make_pairs seed 1, rooms 2, 21,
+// 25, 27, 28, 32 and 34): the right transform ranked 11th to 154th by match score, its walls
+// agreeing better than the winner's. Refining the hypotheses whose walls agree best places most.
+TEST(Selection, WallScreenedCandidatesPlaceRoomsCutUpByFurnitureAndCrops) {
+  proto::AlignOptions screened = DefaultOptions();
+  proto::AlignOptions plain = screened;
+  plain.mutable_refinement()->set_wall_candidates(0);
+  int right_screened = 0, right_plain = 0;
+  for (unsigned seed : {101013u, 103502u, 104026u, 104288u, 104419u, 104943u, 105205u}) {
+    const GeneratedPair pair = Pair(PlanStyle::kRooms, seed);
+    const Arrangement src = Interpret(pair.src, screened.interpreter());
+    const Arrangement dst = Interpret(pair.dst, screened.interpreter());
+    right_screened += Right(pair, AlignArrangements(src, dst, screened));
+    right_plain += Right(pair, AlignArrangements(src, dst, plain));
+  }
+  EXPECT_EQ(right_plain, 0);
+  EXPECT_GE(right_screened, 5);
+}
+
 }  // namespace
 }  // namespace mapalign
