@@ -15,6 +15,12 @@
 3. kill -9 of a scorer holding a batch -> the coordinator reassigns it: time from the kill to
    the "lost" and "reassigned" log lines.
 Runs on loopback (configs/cyclonedds/loopback.xml); needs nothing but the built binaries.
+
+--secure runs instead the cost of DDS Security (README "Security"): test credentials from
+configs/secure/make-test-credentials.sh, then, alternated plain / secure --repeats times, a
+fresh pipeline of 2 scorers (--threads 1) with the maps interpreted, the batch of section 2
+(one `submit --pairs` client) and the warm submit latency of section 1 (new maps each time);
+medians and the secure / plain ratios.
 """
 import argparse
 import datetime
@@ -32,11 +38,13 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 class Pipeline:
-    def __init__(self, bindir, domain, workdir, config, scorers, scorer_args=()):
+    def __init__(self, bindir, domain, workdir, config, scorers, scorer_args=(), secure=None):
         self.bindir, self.domain, self.workdir = bindir, domain, workdir
         self.procs = []
         self.logs = {}
         common = ["--domain", str(domain), "--config", config]
+        if secure:
+            common += ["--secure", secure]
         self.start("coordinator", ["mapalign-coordinator"] + common)
         self.start("interpreter", ["mapalign-interpreter"] + common)
         self.start("hypothesizer", ["mapalign-hypothesizer"] + common)
@@ -119,6 +127,8 @@ def main():
     ap.add_argument("--pairs", type=int, default=91, help="pairs in the throughput batch")
     ap.add_argument("--maps", type=int, default=14, help="sensor maps the batch's pairs use")
     ap.add_argument("--skip", default="", help="sections to skip, e.g. 1,3")
+    ap.add_argument("--secure", action="store_true",
+                    help="measure the cost of DDS Security instead (batch and submit latency)")
     args = ap.parse_args()
     os.environ["CYCLONEDDS_URI"] = "file://" + os.path.join(ROOT, "configs/cyclonedds/loopback.xml")
     maps = os.path.join(args.halmstad, "maps", "F5")
@@ -130,6 +140,9 @@ def main():
     default_cfg = os.path.join(ROOT, "configs", "default.textproto")
     domain = args.domain
 
+    if args.secure:
+        security_cost(args, maps, mapalign, work, default_cfg, domain)
+        return 0
     skip = set(args.skip.split(","))
     if "1" not in skip:
         submit_vs_align(args, maps, mapalign, work, default_cfg, domain)
@@ -255,6 +268,66 @@ def throughput(args, maps, mapalign, work, cfg, domain):
     s1, s2 = statistics.median(spans[1]), statistics.median(spans[2])
     print("throughput 2 scorers / 1 scorer, pipeline span (coordinator log): %.2fx (per run: %s)"
           % (s1 / s2, ", ".join("%.2fx" % (a / b) for a, b in zip(spans[1], spans[2]))))
+
+
+def security_cost(args, maps, mapalign, work, cfg, domain):
+    keys = os.path.join(work, "keys")
+    subprocess.run([os.path.join(ROOT, "configs", "secure", "make-test-credentials.sh"), keys],
+                   check=True, stdout=subprocess.DEVNULL)
+    names = sorted(n for n in os.listdir(maps) if re.match(r"F5_\d+\.png$", n))[:args.maps]
+    paths = [os.path.join(maps, n) for n in names]
+    batch = list(itertools.combinations(paths, 2))[:args.pairs]
+    pairs_file = os.path.join(work, "pairs.txt")
+    with open(pairs_file, "w") as f:
+        f.write("".join("%s %s\n" % p for p in batch))
+    src, dst = os.path.join(maps, "F5_01.png"), os.path.join(maps, "F5_layout.png")
+    walls, latency = {False: [], True: []}, {False: [], True: []}
+    for rep in range(args.repeats):
+        for secure in (False, True):
+            domain += 1
+            sec = ["--secure", keys] if secure else []
+            capacity = parallel_capacity()
+            pipe = Pipeline(args.bin, domain, work, cfg, 2, ["--threads", "1"],
+                            secure=keys if secure else None)
+            try:
+                for i in range(len(paths)):  # the interpreter caches every map's arrangement
+                    run([mapalign, "submit", paths[i], paths[(i + 1) % len(paths)], "--domain",
+                         str(domain), "--config", cfg, "--timeout", "120"] + sec)
+                took, r = run([mapalign, "submit", "--pairs", pairs_file, "--domain", str(domain),
+                               "--config", cfg, "--timeout", "600"] + sec, check=False)
+                if r.returncode not in (0, 4) or r.stdout.count("\n") != len(batch):
+                    print("submit --pairs (%s): exit %d, %d results: %s"
+                          % ("secure" if secure else "plain", r.returncode,
+                             r.stdout.count("\n"), r.stderr))
+                walls[secure].append(took)
+                # Submit latency, warm processes, maps new to them (fresh copies).
+                lat = []
+                for k in range(3):
+                    copy = os.path.join(work, "sec%d_%d_%d.png" % (secure, rep, k))
+                    copy_dst = os.path.join(work, "sec%d_%d_%d_layout.png" % (secure, rep, k))
+                    for a, b in ((src, copy), (dst, copy_dst)):
+                        with open(a, "rb") as fa, open(b, "wb") as fb:
+                            fb.write(fa.read())
+                    t, r2 = run([mapalign, "submit", copy, copy_dst, "--domain", str(domain),
+                                 "--config", cfg] + sec)
+                    lat.append(t)
+                latency[secure].append(statistics.median(lat))
+                print("  run %d, %s: %d pairs in %.2f s = %.2f pairs/s; submit F5_01->F5_layout "
+                      "%.3f s (median of 3); parallel capacity before: %.2f"
+                      % (rep + 1, "secure" if secure else "plain ", len(batch), took,
+                         len(batch) / took, statistics.median(lat), capacity), flush=True)
+            finally:
+                pipe.stop()
+    wp, ws = statistics.median(walls[False]), statistics.median(walls[True])
+    lp, ls = statistics.median(latency[False]), statistics.median(latency[True])
+    print("security cost, %d F5 sensor pairs, 2 scorers: plain %.2f pairs/s, secure %.2f pairs/s:"
+          " %.2fx the time (per run: %s)" % (
+              len(batch), len(batch) / wp, len(batch) / ws, ws / wp,
+              ", ".join("%.2fx" % (b / a) for a, b in zip(walls[False], walls[True]))))
+    print("security cost, submit F5_01->F5_layout (warm, new maps): plain %.3f s, secure %.3f s:"
+          " %.2fx (per run: %s)" % (
+              lp, ls, ls / lp,
+              ", ".join("%.2fx" % (b / a) for a, b in zip(latency[False], latency[True]))))
 
 
 def kill_reassign(args, maps, mapalign, work, default_cfg, domain):

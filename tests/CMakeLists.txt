@@ -20,7 +20,7 @@ endfunction()
 
 add_subdirectory(support)
 foreach(dir core configs formats interpreter hypothesizer scorer coordinator fleet cli pipeline
-            interop)
+            interop security)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

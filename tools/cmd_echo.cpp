@@ -13,6 +13,7 @@
 
 #include "discovery.h"
 #include "mapalign/wire/node.h"
+#include "mapalign/wire/security.h"
 #include "result_json.h"
 #include "subcommand.h"
 #include "wire_json.h"
@@ -23,6 +24,7 @@ namespace {
 constexpr int kExitNoTopic = 5;
 
 struct EchoFlags {
+  std::string secure;  // --secure DIR: DDS Security credentials (the client role)
   std::string topic;
   int domain = 0;
   bool json = false;
@@ -58,6 +60,7 @@ std::string NotShownNote(const std::string& type) {
 
 int RunEcho(const EchoFlags& f) {
   wire::InstallStopHandler();
+  wire::EnableSecurity(f.secure, "client");
   wire::Participant participant(f.domain);
   Discovery discovery(participant);
   const double start = wire::NowMs();
@@ -187,6 +190,7 @@ Runner SetupEcho(CLI::App* cmd) {
   cmd->add_option("TOPIC", f->topic, "topic name (mapalign/results, rt/robot1/map, ...)")
       ->required();
   cmd->add_option("--domain", f->domain, "DDS domain id")->check(CLI::Range(0, 232));
+  cmd->add_option("--secure", f->secure, kSecureHelp);
   cmd->add_flag("--json", f->json, "one JSON object per line (default: indented)");
   cmd->add_flag("--full", f->full,
                 "print large fields (pixels, faces, hypotheses, configs) in full");

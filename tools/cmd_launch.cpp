@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "mapalign/wire/node.h"
+#include "mapalign/wire/security.h"
 #include "subcommand.h"
 
 namespace mapalign::cli {
@@ -25,6 +26,7 @@ namespace {
 struct LaunchFlags {
   std::string config;
   std::string journal;  // the coordinator's; "none": in memory
+  std::string secure;   // DDS Security credentials: every node gets DIR/<its role>/
   int domain = 0;
   int scorers = 2;
   int capacity = 2;
@@ -85,7 +87,8 @@ int RunLaunch(LaunchFlags f) {
     f.journal = std::string(tmp && *tmp ? tmp : "/tmp") + "/mapalign-journal-" +
                 std::to_string(getuid()) + "-domain" + std::to_string(f.domain) + ".sqlite";
   }
-  if (!f.config.empty()) (void)LoadConfig(f.config, -1);  // fail now, not in four children
+  const proto::AlignOptions options = LoadConfig(f.config, -1);  // fail now, not in children
+  const std::string secure = f.secure.empty() ? options.security().dir() : f.secure;
   const std::string bin = BinDir();
   std::vector<Child> children;
   auto add = [&](const std::string& name, const std::string& exe, std::vector<std::string> extra) {
@@ -93,6 +96,12 @@ int RunLaunch(LaunchFlags f) {
     c.name = name;
     c.argv = {bin + "/" + exe, "--domain", std::to_string(f.domain)};
     if (!f.config.empty()) c.argv.insert(c.argv.end(), {"--config", f.config});
+    if (!secure.empty()) {
+      // Its own identity (DIR/<role>/), checked now: a missing file is one error here
+      // instead of a node that exits 3 later.
+      (void)wire::ResolveSecurity(secure, exe.substr(exe.find('-') + 1));
+      c.argv.insert(c.argv.end(), {"--secure", secure});
+    }
     c.argv.insert(c.argv.end(), extra.begin(), extra.end());
     if (access(c.argv[0].c_str(), X_OK) != 0) {
       throw Error(Error::Kind::kInput, c.argv[0] + ": not found beside mapalign (build it)");
@@ -132,7 +141,9 @@ int RunLaunch(LaunchFlags f) {
     Log("started " + c.name + " (pid " + std::to_string(c.pid) + ")");
   }
   Log("pipeline running on domain " + std::to_string(f.domain) + " with " +
-      std::to_string(f.scorers) + " scorers; Ctrl-C stops it");
+      std::to_string(f.scorers) + " scorers" +
+      (secure.empty() ? std::string() : ", DDS Security with the credentials of " + secure) +
+      "; Ctrl-C stops it");
 
   while (!wire::StopRequested()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
@@ -215,6 +226,10 @@ Runner SetupLaunch(CLI::App* cmd) {
   cmd->add_option("--journal", f->journal,
                   "the coordinator's SQLite journal (default: $TMPDIR/mapalign-journal-<uid>-"
                   "domain<N>.sqlite; \"none\": in memory)");
+  cmd->add_option("--secure", f->secure,
+                  "DDS Security: the credentials directory (configs/secure/make-test-"
+                  "credentials.sh); each node uses DIR/<its role>/. Default: the config's "
+                  "security.dir, else off");
   cmd->add_option("--reference", f->reference,
                   "also run the fleet: keep every robot's latest map aligned to this map");
   cmd->add_flag("--pairwise", f->pairwise,

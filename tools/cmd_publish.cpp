@@ -4,6 +4,7 @@
 #include <memory>
 #include <thread>
 
+#include "mapalign/wire/security.h"
 #include "result_json.h"
 #include "robot_publisher.h"
 #include "subcommand.h"
@@ -12,6 +13,7 @@ namespace mapalign::cli {
 namespace {
 
 struct PublishFlags {
+  std::string secure;  // --secure DIR: DDS Security credentials (the client role)
   std::string robot, map, config;
   int domain = 0;
   bool ros = false;
@@ -24,6 +26,7 @@ int RunPublish(const PublishFlags& f) {
   }
   const proto::AlignOptions options = LoadConfig(f.config, -1);
   const LoadedMap map = LoadMapFile(f.map, options);
+  wire::EnableSecurity(f.secure.empty() ? options.security().dir() : f.secure, "client");
   wire::Participant participant(f.domain);
   RobotPublisher publisher(participant, f.ros);
   // A sample written before the fleet matches still reaches it (TRANSIENT_LOCAL) as long as
@@ -47,6 +50,7 @@ Runner SetupPublish(CLI::App* cmd) {
   cmd->add_option("--robot", f->robot, "the robot's id")->required();
   cmd->add_option("MAP", f->map, "its map (PNG/PGM, ROS map YAML, SVG)")->required();
   cmd->add_option("--domain", f->domain, "DDS domain id")->check(CLI::Range(0, 232));
+  cmd->add_option("--secure", f->secure, kSecureHelp);
   cmd->add_flag("--ros", f->ros, "publish as a ROS 2 OccupancyGrid on rt/ROBOT/map");
   cmd->add_option("--config", f->config, "text-format options (limits for reading the map)");
   cmd->add_option("--wait", f->wait_s, "seconds to wait for a reader before writing (3)");

@@ -9,6 +9,7 @@
 #include "exploration.h"
 #include "mapalign/wire/convert.h"
 #include "mapalign/wire/node.h"
+#include "mapalign/wire/security.h"
 #include "robot_publisher.h"
 #include "subcommand.h"
 
@@ -16,6 +17,7 @@ namespace mapalign::cli {
 namespace {
 
 struct ReplayFlags {
+  std::string secure;  // --secure DIR: DDS Security credentials (the client role)
   std::string dir, config, skip = "layout", prefix = "robot";
   int robots = 3, domain = 0, steps = 5, rounds = 1;
   double period_s = 2, hold_s = 2;
@@ -73,6 +75,8 @@ int RunReplay(const ReplayFlags& f) {
   }
   auto robot_name = [&](int k) { return f.prefix + std::to_string(k + 1); };
 
+  wire::EnableSecurity(f.secure.empty() ? options.security().dir() : f.secure, "client");
+
   wire::Participant participant(f.domain);
   RobotPublisher publisher(participant, f.ros);
   for (int k = 0; k < robots; ++k) publisher.WaitForReader(robot_name(k), 3000);
@@ -117,6 +121,7 @@ Runner SetupReplay(CLI::App* cmd) {
   cmd->add_option("--skip", f->skip, "leave out files whose name contains this (layout)");
   cmd->add_option("--prefix", f->prefix, "robot ids are PREFIX1, PREFIX2, ... (robot)");
   cmd->add_option("--domain", f->domain, "DDS domain id")->check(CLI::Range(0, 232));
+  cmd->add_option("--secure", f->secure, kSecureHelp);
   cmd->add_option("--config", f->config, "text-format options (limits for reading maps)");
   cmd->add_option("--hold", f->hold_s, "seconds to stay after the last map (2)");
   return [f] { return RunReplay(*f); };

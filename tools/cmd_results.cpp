@@ -7,6 +7,7 @@
 
 #include "mapalign/wire/convert.h"
 #include "mapalign/wire/node.h"
+#include "mapalign/wire/security.h"
 #include "result_json.h"
 #include "subcommand.h"
 #include "wire_json.h"
@@ -15,6 +16,7 @@ namespace mapalign::cli {
 namespace {
 
 struct ResultsFlags {
+  std::string secure;  // --secure DIR: DDS Security credentials (the client role)
   int domain = 0;
   bool follow = false;
   double wait_s = 2;
@@ -23,6 +25,7 @@ struct ResultsFlags {
 
 int RunResults(const ResultsFlags& f) {
   wire::InstallStopHandler();
+  wire::EnableSecurity(f.secure, "client");
   wire::Participant participant(f.domain);
   wire::Topic topic(participant, &mapalign_wire_PlacementSample_desc, wire::kPlacementsTopic);
   wire::Reader reader(topic);
@@ -57,6 +60,7 @@ int RunResults(const ResultsFlags& f) {
 Runner SetupResults(CLI::App* cmd) {
   auto f = std::make_shared<ResultsFlags>();
   cmd->add_option("--domain", f->domain, "DDS domain id")->check(CLI::Range(0, 232));
+  cmd->add_option("--secure", f->secure, kSecureHelp);
   cmd->add_flag("--follow", f->follow, "print every placement as it changes, until Ctrl-C");
   cmd->add_option("--wait", f->wait_s, "without --follow: seconds to collect (2)");
   cmd->add_option("--count", f->count, "with --follow: stop after this many lines");

@@ -13,6 +13,7 @@
 #include "mapalign/wire/convert.h"
 #include "mapalign/wire/dds_node.h"
 #include "mapalign/wire/node.h"
+#include "mapalign/wire/security.h"
 #include "result_json.h"
 #include "subcommand.h"
 #include "wire_json.h"
@@ -23,6 +24,7 @@ namespace {
 constexpr int kExitNoNode = 5;
 
 struct StatusFlags {
+  std::string secure;  // --secure DIR: DDS Security credentials (the client role)
   int domain = 0;
   bool json = false;
   bool follow = false;
@@ -132,6 +134,7 @@ std::string StatusTable(const std::map<std::string, wire::NodeStatusRecord>& nod
 
 int RunStatus(const StatusFlags& f) {
   wire::InstallStopHandler();
+  wire::EnableSecurity(f.secure, "client");
   wire::Participant participant(f.domain);
   wire::Topic topic(participant, &mapalign_wire_NodeStatus_desc, wire::kStatusTopic);
   wire::Reader reader(topic);
@@ -183,6 +186,7 @@ int RunStatus(const StatusFlags& f) {
 Runner SetupStatus(CLI::App* cmd) {
   auto f = std::make_shared<StatusFlags>();
   cmd->add_option("--domain", f->domain, "DDS domain id")->check(CLI::Range(0, 232));
+  cmd->add_option("--secure", f->secure, kSecureHelp);
   cmd->add_flag("--json", f->json, "one JSON object (per refresh with --follow)");
   cmd->add_flag("--follow", f->follow,
                 "keep a live table (JSON lines when stdout is not a terminal), until Ctrl-C");

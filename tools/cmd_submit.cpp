@@ -19,6 +19,7 @@
 #include "mapalign/formats.h"
 #include "mapalign/wire/convert.h"
 #include "mapalign/wire/node.h"
+#include "mapalign/wire/security.h"
 #include "result_json.h"
 #include "subcommand.h"
 
@@ -28,6 +29,7 @@ namespace {
 constexpr int kExitTimeout = 5;
 
 struct SubmitFlags {
+  std::string secure;  // --secure DIR: DDS Security credentials (the client role)
   std::string src, dst, config, json, pairs, frames;
   int domain = 0;
   double timeout_s = 120;
@@ -74,6 +76,7 @@ int RunSubmit(const SubmitFlags& f) {
     throw Error(Error::Kind::kUsage, "submit takes SRC DST or --pairs FILE");
   }
   const proto::AlignOptions options = LoadConfig(f.config, -1);
+  wire::EnableSecurity(f.secure.empty() ? options.security().dir() : f.secure, "client");
   const FrameNames frames = ParseFrames(f.frames);
   const auto start = std::chrono::steady_clock::now();
   auto elapsed_ms = [&start] {
@@ -130,7 +133,10 @@ int RunSubmit(const SubmitFlags& f) {
     MapOut out(path, image.second, image.first.image);
     maps.Write(out.sample());
   }
-  const std::string config = OptionsToText(options);
+  // The job's options travel with it; this client's credentials directory is nobody's business.
+  proto::AlignOptions job_options = options;
+  job_options.clear_security();
+  const std::string config = OptionsToText(job_options);
   const std::string client = "mapalign submit " + ClientId();
   const std::string job_base = ClientId();
   std::map<std::string, size_t> index_of_job;
@@ -235,6 +241,7 @@ Runner SetupSubmit(CLI::App* cmd) {
   cmd->add_option("--config", f->config, "text-format options (configs/default.textproto)");
   cmd->add_option("--domain", f->domain, "DDS domain id of the pipeline")
       ->check(CLI::Range(0, 232));
+  cmd->add_option("--secure", f->secure, kSecureHelp);
   cmd->add_option("--timeout", f->timeout_s, "seconds to wait for the result (exit 5 after)")
       ->check(CLI::Range(0.1, 86400.0));
   cmd->add_option("--json", f->json, "also write the JSON result(s) to this file");

@@ -14,6 +14,7 @@
 
 #include "discovery.h"
 #include "mapalign/wire/node.h"
+#include "mapalign/wire/security.h"
 #include "result_json.h"
 #include "subcommand.h"
 
@@ -21,6 +22,7 @@ namespace mapalign::cli {
 namespace {
 
 struct TopicsFlags {
+  std::string secure;  // --secure DIR: DDS Security credentials (the client role)
   int domain = 0;
   bool follow = false;
   bool json = false;
@@ -195,6 +197,7 @@ std::string ViewsTable(const Discovery& d, const std::vector<TopicView>& views, 
 
 int RunTopics(const TopicsFlags& f) {
   wire::InstallStopHandler();
+  wire::EnableSecurity(f.secure, "client");
   wire::Participant participant(f.domain);
   Discovery discovery(participant);
   std::map<std::string, Traffic> traffic;
@@ -255,6 +258,7 @@ int RunTopics(const TopicsFlags& f) {
 Runner SetupTopics(CLI::App* cmd) {
   auto f = std::make_shared<TopicsFlags>();
   cmd->add_option("--domain", f->domain, "DDS domain id")->check(CLI::Range(0, 232));
+  cmd->add_option("--secure", f->secure, kSecureHelp);
   cmd->add_flag("--follow", f->follow,
                 "keep a live table (JSON lines when stdout is not a terminal), until Ctrl-C");
   cmd->add_flag("--json", f->json, "one JSON object (per refresh with --follow)");

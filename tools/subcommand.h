@@ -33,6 +33,12 @@ constexpr int kExitNoAlignment = 4;
 
 int ExitCodeFor(Error::Kind kind);
 
+// The help of --secure DIR, taken by every command that talks DDS (README "Security").
+constexpr const char* kSecureHelp =
+    "DDS Security: the credentials directory (configs/secure/make-test-credentials.sh); this "
+    "command uses DIR/client/ (or DIR itself when it holds cert.pem). Default: the config's "
+    "security.dir, else off";
+
 using Runner = std::function<int()>;
 using Setup = Runner (*)(CLI::App* cmd);
 

@@ -10,7 +10,7 @@ target_link_libraries(mapalign_messages PUBLIC mapalign_core mapalign_scorer)
 # status sample every node publishes (status.h).
 # The nodes themselves are <stage>/src/*_main.cpp.
 add_library(mapalign_wire STATIC src/convert.cpp src/dds.cpp src/log.cpp src/dds_node.cpp
-            src/status.cpp)
+            src/status.cpp src/security.cpp)
 target_include_directories(mapalign_wire PUBLIC include)
 # status.cpp: every node's status sample carries the version.
 set_source_files_properties(src/status.cpp PROPERTIES

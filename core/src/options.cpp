@@ -86,6 +86,7 @@ proto::AlignOptions DefaultOptions() {
   fo->set_svg_y_up(false);
 
   o.mutable_coordinator()->set_journal("");  // in memory
+  o.mutable_security()->set_dir("");         // security off
 
   // Fitted by bench/fit_confidence.py (README: Confidence).
   auto* co = o.mutable_confidence();
@@ -233,6 +234,8 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
   Require(re.wall_candidates() <= 1000, where, "refinement.wall_candidates", "must be <= 1000");
 
   Require(o.coordinator().journal().size() <= 4096, where, "coordinator.journal",
+          "must be at most 4096 characters");
+  Require(o.security().dir().size() <= 4096, where, "security.dir",
           "must be at most 4096 characters");
 
   const auto& co = o.confidence();

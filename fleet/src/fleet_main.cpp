@@ -103,11 +103,17 @@ struct RosRobot {
   std::set<std::vector<unsigned char>> writers;  // publication GUIDs alive
 };
 
+// The options its jobs carry: its own, without its credentials directory.
+std::string JobConfig(proto::AlignOptions options) {
+  options.clear_security();
+  return OptionsToText(options);
+}
+
 class FleetNode {
  public:
   FleetNode(const Args& args)
       : options_(NodeOptions(args)),
-        config_(OptionsToText(options_)),
+        config_(JobConfig(options_)),
         pattern_(args.Get("pattern", "rt/*/map")),
         participant_(args.GetInt("domain", 0)),
         maps_topic_(participant_, &mapalign_wire_MapSample_desc, kMapsTopic),

@@ -2,11 +2,13 @@
 
 #include <chrono>
 #include <cstdlib>
+#include <map>
 #include <mutex>
 #include <sstream>
 #include <thread>
 
 #include "mapalign/core.h"
+#include "mapalign/wire/security.h"
 
 namespace mapalign::wire {
 namespace {
@@ -105,7 +107,28 @@ void ApplyNetworkEnvironment() {
   setenv("CYCLONEDDS_URI", combined.c_str(), 1);
 }
 
+// With security on, the domain is created explicitly from CYCLONEDDS_URI's configuration plus
+// the <Security> section (the environment is left as it is: `launch` gives each child its own
+// identity). Returns the domain when this call created it (the caller deletes it), 0 when it
+// exists already (another participant of this process on the same domain).
+dds_entity_t CreateSecureDomain(int domain, const SecurityFiles& files) {
+  const char* uri = std::getenv("CYCLONEDDS_URI");
+  const std::string config =
+      (uri && *uri ? std::string(uri) + "," : std::string()) + SecurityConfig(files);
+  const dds_entity_t d = dds_create_domain(static_cast<dds_domainid_t>(domain), config.c_str());
+  if (d == DDS_RETCODE_PRECONDITION_NOT_MET) return 0;
+  if (d < 0) {
+    throw Error(Error::Kind::kInput,
+                "DDS Security: creating domain " + std::to_string(domain) + " with the " +
+                    "credentials of " + files.dir + " failed: " + dds_strretcode(d) +
+                    " (the DDS log line before this says which file or check failed)");
+  }
+  return d;
+}
+
 }  // namespace
+
+void NoteParticipantCreated();
 
 void Entity::Reset() {
   if (handle_ > 0) dds_delete(handle_);
@@ -113,6 +136,13 @@ void Entity::Reset() {
 }
 
 dds_entity_t Check(dds_entity_t rc, const std::string& what) {
+  if (rc == DDS_RETCODE_NOT_ALLOWED_BY_SECURITY) {
+    const SecurityFiles* security = ActiveSecurity();
+    throw Error(Error::Kind::kInput,
+                "DDS Security: " + what + " is not allowed by the permissions of " +
+                    (security ? security->dir : std::string("this identity")) +
+                    " (configs/secure/permissions/<role>.xml: what each role may read and write)");
+  }
   if (rc < 0) {
     // Creating entities fails on a bad DDS configuration (an unknown element, a receive
     // buffer above the kernel's limit, no free participant index): a configuration error.
@@ -169,9 +199,30 @@ TopicQos QosOf(const std::string& topic) {
 Participant::Participant(int domain) {
   static std::once_flag network_environment;
   std::call_once(network_environment, ApplyNetworkEnvironment);
-  entity_ =
-      Entity(Check(dds_create_participant(static_cast<dds_domainid_t>(domain), nullptr, nullptr),
-                   "creating the participant on domain " + std::to_string(domain)));
+  NoteParticipantCreated();
+  const SecurityFiles* security = ActiveSecurity();
+  if (!security) {
+    entity_ =
+        Entity(Check(dds_create_participant(static_cast<dds_domainid_t>(domain), nullptr, nullptr),
+                     "creating the participant on domain " + std::to_string(domain)));
+    return;
+  }
+  // Deleted after the participant (members go in reverse order): a secure domain left to the
+  // end of the process crashed in its threads' cipher calls once OpenSSL had been cleaned up
+  // at exit.
+  domain_ = Entity(CreateSecureDomain(domain, *security));
+  const dds_entity_t p =
+      dds_create_participant(static_cast<dds_domainid_t>(domain), nullptr, nullptr);
+  if (p < 0) {
+    // The plugins check the files when the participant is made: a certificate not signed by
+    // the identity CA, expired or not yet valid, a document with a bad signature, a grant
+    // that does not name the certificate's subject or this domain.
+    throw Error(Error::Kind::kInput,
+                "DDS Security: creating the participant on domain " + std::to_string(domain) +
+                    " with the credentials of " + security->dir + " failed: " + dds_strretcode(p) +
+                    " (the DDS log line before this says which file or check failed)");
+  }
+  entity_ = Entity(p);
 }
 
 Topic::Topic(const Participant& participant, const dds_topic_descriptor_t* descriptor,

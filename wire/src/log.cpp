@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "mapalign/wire/node.h"
+#include "mapalign/wire/security.h"
 
 namespace mapalign::wire {
 namespace {
@@ -40,6 +41,7 @@ std::string DefaultOf(const std::string& node, const std::string& key) {
       {"max-in-flight", "4"},
       {"merge-period", "2"},
       {"pairwise", "false"},
+      {"secure", "off (the config's security.dir); DIR: credentials, DIR/<role>/ used"},
   };
   auto it = defaults.find(node + ":" + key);
   if (it == defaults.end()) it = defaults.find(key);
@@ -228,7 +230,9 @@ proto::AlignOptions NodeOptions(const Args& args) {
 }
 
 int RunNode(const std::string& name, int argc, char** argv, int (*body)(const Args&),
-            const std::vector<std::string>& known_keys) {
+            std::vector<std::string> known_keys) {
+  // Every node takes --secure DIR: its role is its kind (mapalign-scorer: scorer).
+  known_keys.push_back("secure");
   SetProcessName(name);
   RouteDdsLog();
   ReuseFreedMemory();  // nodes handle map after map
@@ -248,6 +252,9 @@ int RunNode(const std::string& name, int argc, char** argv, int (*body)(const Ar
       }
     }
     const Args args = ParseArgs(v, known_keys, false);
+    const std::string role = name.rfind("mapalign-", 0) == 0 ? name.substr(9) : name;
+    EnableSecurity(args.Get("secure", NodeOptions(args).security().dir()), role);
+    if (ActiveSecurity()) Log("DDS Security on: identity " + ActiveSecurity()->dir);
     InstallStopHandler();
     return body(args);
   } catch (const Error& e) {

@@ -69,6 +69,7 @@ class Participant {
   dds_entity_t get() const { return entity_.get(); }
 
  private:
+  Entity domain_;  // with security on: the domain it created (wire/security.h)
   Entity entity_;
 };
 

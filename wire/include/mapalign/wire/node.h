@@ -47,7 +47,9 @@ Args ParseArgs(const std::vector<std::string>& argv, const std::vector<std::stri
 proto::AlignOptions NodeOptions(const Args& args);
 
 // The body of a node main(): runs `body`, turns Error into a log line and exit code 2/3.
+// Every node also takes --secure DIR (DDS Security, security.h; default: the config's
+// security.dir) with the role named by `name` without "mapalign-".
 int RunNode(const std::string& name, int argc, char** argv, int (*body)(const Args&),
-            const std::vector<std::string>& known_keys);
+            std::vector<std::string> known_keys);
 
 }  // namespace mapalign::wire
