@@ -18,7 +18,7 @@ PACKAGES=(
   libsqlite3-dev
   python3-numpy python3-opencv
   libfastrtps-dev libfastcdr-dev
-  iproute2
+  iproute2 openssl
 )
 
 if [[ "${SKIP_APT:-0}" != 1 ]]; then
