@@ -1,0 +1,92 @@
+// Writes fuzz/corpus/fuzz_samples/: one valid serialized sample per input topic (the layout
+// fuzz_samples reads: topic index, CDR version, payload), built with the wire layer's own *Out
+// classes from a small synthetic map and its arrangement. Run once; the files are committed.
+#include <dds/dds.h>
+#include <dds/ddsi/ddsi_cdrstream.h>
+
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+#include "mapalign/wire/convert.h"
+#include "mapalign/wire/messages.h"
+
+using namespace mapalign;
+
+namespace {
+std::string dir;
+
+void Save(int topic, const dds_topic_descriptor_t* desc, const void* sample, const char* name) {
+  dds_ostream_t os;
+  dds_ostream_init(&os, 0, 1);
+  dds_stream_write(&os, static_cast<const char*>(sample), desc->m_ops);
+  std::ofstream f(dir + "/" + name, std::ios::binary);
+  f.put(static_cast<char>(topic));
+  f.put(0);  // XCDR1
+  f.write(reinterpret_cast<const char*>(os.m_buffer), os.m_index);
+  dds_ostream_fini(&os);
+}
+
+Arrangement Square() {
+  Arrangement a;
+  a.image_width = a.image_height = 32;
+  const Polygon room{{4, 4}, {28, 4}, {28, 28}, {4, 28}};
+  Face f;
+  f.polygon = room;
+  f.center = {16, 16};
+  f.area = 24 * 24;
+  f.area_weight = 1;
+  f.ombb = {room[0], room[1], room[2], room[3]};
+  a.faces.push_back(f);
+  for (size_t i = 0; i < room.size(); ++i) a.walls.push_back({room[i], room[(i + 1) % 4]});
+  a.lines = a.walls;
+  for (int k = 4; k <= 28; k += 4) a.wall_points.push_back({double(k), 4});
+  a.orientations_deg = {0, 90};
+  return a;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  dir = argc > 1 ? argv[1] : "fuzz/corpus/fuzz_samples";
+  MapImage map;
+  map.width = map.height = 16;
+  map.pixels.assign(256, 255);
+  for (int i = 0; i < 16; ++i) map.pixels[i] = map.pixels[15 * 16 + i] = 0;
+  wire::MapOut m("m", 1, map);
+  Save(0, &mapalign_wire_MapSample_desc, m.sample(), "map");
+  wire::ArrangementOut a({"m", 1, 7}, Square(), 1.0);
+  Save(1, &mapalign_wire_ArrangementSample_desc, a.sample(), "arrangement");
+  wire::Request r;
+  r.job_id = "j";
+  r.src_map_id = r.dst_map_id = "m";
+  r.timeout_ms = 1000;
+  r.config = "refinement { gate_px: 15 }";
+  wire::RequestOut ro(r);
+  Save(2, &mapalign_wire_AlignmentRequest_desc, ro.sample(), "request");
+  wire::Batch b;
+  b.job_id = "j";
+  b.src_map_id = b.dst_map_id = "m";
+  Hypothesis h;
+  h.id = 1;
+  b.hypotheses = {h};
+  wire::BatchOut bo(b);
+  Save(3, &mapalign_wire_HypothesisBatch_desc, bo.sample(), "batch");
+  wire::Scores sc;
+  sc.job_id = "j";
+  sc.scorer_id = "s";
+  wire::ScoresOut so(sc);
+  Save(4, &mapalign_wire_ScoreBatch_desc, so.sample(), "scores");
+  wire::Result res;
+  res.job_id = "j";
+  res.status = "error";
+  wire::ResultOut reo(res);
+  Save(5, &mapalign_wire_AlignmentResultSample_desc, reo.sample(), "result");
+  OccupancyGrid grid;
+  grid.width = grid.height = 8;
+  grid.frame.resolution = 0.05;
+  grid.cells.assign(64, 0);
+  wire::OccupancyGridOut go(grid, {1, 2});
+  Save(8, &nav_msgs_msg_dds__OccupancyGrid__desc, go.sample(), "occupancy_grid");
+  std::printf("seeds written to %s\n", dir.c_str());
+  return 0;
+}
