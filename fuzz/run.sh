@@ -13,7 +13,7 @@ BUILD="${FUZZ_BUILD_DIR:-build-fuzz}"
 JOBS="${JOBS:-2}"
 TARGETS=("$@")
 if [[ ${#TARGETS[@]} -eq 0 ]]; then
-  TARGETS=(fuzz_image fuzz_ros_yaml fuzz_svg fuzz_options)
+  TARGETS=(fuzz_image fuzz_ros_yaml fuzz_svg fuzz_options fuzz_samples)
 fi
 if [[ ! -f "${BUILD}/CMakeCache.txt" ]]; then
   CC=clang CXX=clang++ cmake -S . -B "${BUILD}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \

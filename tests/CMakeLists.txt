@@ -1,14 +1,16 @@
 # One GoogleTest executable per stage folder; tests sit in folders mirroring the stages.
 # LABELS tags every test of the executable (e.g. `ctest -L halmstad`, `ctest -LE halmstad`);
-# TIMEOUT is per test in seconds (default 120), times MAPALIGN_TEST_TIMEOUT_SCALE when set.
+# TIMEOUT is per test in seconds (default 120), times MAPALIGN_TEST_TIMEOUT_SCALE (default 1;
+# scripts/test-sanitizers.sh: 4), which also scales the multi-process tests' own waits for
+# processes and logs (tests/pipeline/CMakeLists.txt, cluster.cpp).
+set(MAPALIGN_TEST_TIMEOUT_SCALE 1 CACHE STRING
+    "Factor on every test timeout (slower instrumented builds)")
 function(mapalign_add_test name)
   cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 120)
   endif()
-  if(MAPALIGN_TEST_TIMEOUT_SCALE)  # slower builds (scripts/test-sanitizers.sh: 4)
-    math(EXPR T_TIMEOUT "${T_TIMEOUT} * ${MAPALIGN_TEST_TIMEOUT_SCALE}")
-  endif()
+  math(EXPR T_TIMEOUT "${T_TIMEOUT} * ${MAPALIGN_TEST_TIMEOUT_SCALE}")
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} mapalign_test_support GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE MAPALIGN_HALMSTAD_DIR="${MAPALIGN_HALMSTAD_DIR}"

@@ -133,7 +133,7 @@ pid_t Cluster::StartCli(const std::vector<std::string>& args, const std::string&
 
 Finished Cluster::Wait(pid_t pid, double timeout_s) {
   Finished f;
-  const double deadline = Now() + timeout_s;
+  const double deadline = Now() + timeout_s * MAPALIGN_TEST_TIMEOUT_SCALE;
   int status = 0;
   for (;;) {
     const pid_t r = waitpid(pid, &status, WNOHANG);
@@ -170,7 +170,7 @@ std::string Cluster::Log(const std::string& log) const { return Slurp(dir_ + "/"
 
 bool Cluster::WaitForLog(const std::string& log, const std::string& text, int count,
                          double timeout_s) const {
-  const double deadline = Now() + timeout_s;
+  const double deadline = Now() + timeout_s * MAPALIGN_TEST_TIMEOUT_SCALE;
   while (Count(Log(log), text) < count) {
     if (Now() > deadline) return false;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));

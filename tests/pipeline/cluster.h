@@ -40,6 +40,8 @@ class Cluster {
   void StartPipeline(int scorers, const std::vector<std::string>& scorer_args = {});
   // Runs build/bin/mapalign <args> (in the background until Wait).
   pid_t StartCli(const std::vector<std::string>& args, const std::string& log);
+  // Timeouts here and in WaitForLog are scaled by MAPALIGN_TEST_TIMEOUT_SCALE
+  // (tests/CMakeLists.txt).
   Finished Wait(pid_t pid, double timeout_s);
   Finished RunCli(const std::vector<std::string>& args, double timeout_s = 60);
   bool Alive(pid_t pid);
