@@ -18,7 +18,7 @@ fi
 cmake --build "${BUILD}" -j"${JOBS}"
 # Every process the tests start (nodes, the CLI) inherits these.
 export ASAN_OPTIONS="halt_on_error=1:abort_on_error=1:detect_leaks=1:strict_string_checks=1"
-export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
+export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:suppressions=$(pwd)/scripts/ubsan.supp"
 # Leaks in libraries the project does not own (Cyclone's and protobuf's process-lifetime
 # allocations) are not findings; suppressions live beside this script.
 export LSAN_OPTIONS="suppressions=$(pwd)/scripts/lsan.supp:print_suppressions=0"

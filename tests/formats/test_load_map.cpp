@@ -74,7 +74,11 @@ TEST_F(LoadMapTest, RejectsBadFilesNamingThem) {
 TEST_F(LoadMapTest, RejectsHugeHeaderBeforeDecoding) {
   // The header declares 100000 x 100000 pixels; the file is a few bytes, so an attempt to
   // decode or allocate would fail differently. The message names the limit.
-  std::string png("\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR\0\x01\x86\xa0\0\x01\x86\xa0\x08\0\0\0\0", 33);
+  // 8 signature + 8 chunk header + 13 IHDR data + 4 CRC (zeros) = 33 bytes.
+  std::string png(
+      "\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR\0\x01\x86\xa0\0\x01\x86\xa0\x08\0\0\0\0"
+      "\0\0\0\0",
+      33);
   const std::string message = InputError(Write("huge.png", png));
   EXPECT_NE(message.find("max_pixels"), std::string::npos) << message;
   const std::string pgm = Write("huge.pgm", "P5 70000 70000 255\n");

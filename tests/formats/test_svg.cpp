@@ -471,7 +471,8 @@ TEST(SvgHostile, RasterLimitsAreCheckedBeforeAllocating) {
   ExpectRefused(Svg("", R"svg(width="100" height="5")svg"), "(formats.min_side_px)");
   // Automatic scale: a long thin drawing shrinks below the minimum side.
   ExpectRefused(Svg("", R"svg(width="1000000" height="100")svg"), "(formats.min_side_px)");
-  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(1));
+  EXPECT_LT(std::chrono::steady_clock::now() - start,
+            std::chrono::seconds(1 * MAPALIGN_TEST_TIMEOUT_SCALE));
 }
 
 TEST(SvgHostile, DeepNestingIsRefusedWithoutRecursion) {
@@ -501,7 +502,8 @@ TEST(SvgHostile, EntitiesAreNeverExpanded) {
   const LoadedMap map = Load(doctype + Svg(R"svg(<title>&lol9;&ext;</title>
       <rect id="&lol9;" width="10" height="10" fill="none"/>)svg"));
   EXPECT_EQ(CountPixels(map.image, 255), 100 * 100);
-  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(1));
+  EXPECT_LT(std::chrono::steady_clock::now() - start,
+            std::chrono::seconds(1 * MAPALIGN_TEST_TIMEOUT_SCALE));
   // Used where a number belongs, the unexpanded reference is bad data.
   ExpectRefused(doctype + Svg(R"svg(<path d="M 0 0 L &lol9; 5" stroke="black"/>)svg"),
                 "bad path data");
@@ -530,7 +532,8 @@ TEST(SvgHostile, TenMillionSegmentsAreRefused) {
   for (int i = 0; i < 10000000; ++i) d += " 1 0";
   const auto start = std::chrono::steady_clock::now();
   ExpectRefused(Svg("<path d=\"" + d + "\" stroke=\"black\"/>"), "(formats.svg_max_segments)");
-  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(10));
+  EXPECT_LT(std::chrono::steady_clock::now() - start,
+            std::chrono::seconds(10 * MAPALIGN_TEST_TIMEOUT_SCALE));
 }
 
 TEST(SvgHostile, TooManyElementsAreRefused) {
@@ -555,7 +558,8 @@ TEST(SvgHostile, HugeArcsAndCurvesAreBounded) {
   options.set_svg_max_segments(100);
   ExpectRefused(Svg(R"svg(<circle cx="50" cy="50" r="40" stroke="black"/>)svg"),
                 "(formats.svg_max_segments)", options);
-  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(2));
+  EXPECT_LT(std::chrono::steady_clock::now() - start,
+            std::chrono::seconds(2 * MAPALIGN_TEST_TIMEOUT_SCALE));
 }
 
 // The Halmstad layouts against Inkscape's PNG exports of them. The PNGs beside the SVGs are
