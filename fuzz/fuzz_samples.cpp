@@ -52,6 +52,9 @@ void Consume(const mapalign_wire_ArrangementSample& s) {
   wire::ArrangementIn a;
   std::string why;
   if (!wire::FromWire(s, kLimits, &a, &why) || !a.error.empty()) return;
+  // Hypotheses grow with the square of the faces: the stage code runs on small arrangements
+  // (FromWire above has checked the whole sample against kLimits).
+  if (a.arrangement.faces.size() > 32 || a.arrangement.wall_points.size() > 2000) return;
   // What a hypothesizer and a scorer do with it: hypotheses, match scores, refinement.
   fuzz::ExpectRefusalOrSuccess([&] {
     const HypothesisSet hs = Hypothesize(a.arrangement, a.arrangement, kOptions.hypothesizer());
@@ -70,10 +73,52 @@ void Consume(const mapalign_wire_AlignmentRequest& s) {
   if (wire::FromWire(s, kLimits, &r, &why)) Options(r.config);
 }
 
+// The arrangement a scorer holds while it scores a batch: one square room (make_sample_seeds
+// builds the same).
+Arrangement Square() {
+  Arrangement a;
+  a.image_width = a.image_height = 32;
+  const Polygon room{{4, 4}, {28, 4}, {28, 28}, {4, 28}};
+  Face f;
+  f.polygon = room;
+  f.center = {16, 16};
+  f.area = 24 * 24;
+  f.area_weight = 1;
+  f.ombb = {room[0], room[1], room[2], room[3]};
+  a.faces.push_back(f);
+  for (size_t i = 0; i < room.size(); ++i) a.walls.push_back({room[i], room[(i + 1) % 4]});
+  a.lines = a.walls;
+  for (int k = 4; k <= 28; k += 4) a.wall_points.push_back({double(k), 4});
+  a.orientations_deg = {0, 90};
+  return a;
+}
+const Arrangement kSquare = Square();
+
 void Consume(const mapalign_wire_HypothesisBatch& s) {
   wire::Batch b;
   std::string why;
-  if (wire::FromWire(s, kLimits, &b, &why) && !b.options.empty()) Options(b.options);
+  if (!wire::FromWire(s, kLimits, &b, &why)) return;
+  // What a scorer does with work: score the hypotheses' transforms (rounds 1, 2) or refine them
+  // from their start scores with the batch's options (round 3). The first 16 only: speed.
+  if (b.hypotheses.size() > 16) b.hypotheses.resize(16);
+  static const ScoringContext scoring(kSquare, kSquare);
+  // The batch's own options are parsed and validated (a refused text ends the batch, as in
+  // the scorer), but refinement runs with the small ones: valid options may legitimately ask
+  // for seconds of work per candidate, which the fuzzer would report as a timeout.
+  if (!b.options.empty()) {
+    proto::AlignOptions parsed;
+    if (!wire::OptionsFromText(b.options, &parsed, &why)) return;
+  }
+  fuzz::ExpectRefusalOrSuccess([&] {
+    if (b.round != wire::kRefineRound) {
+      (void)ScoreAll(scoring, b.hypotheses, 1);
+      return;
+    }
+    const RefinementContext refine(kSquare, kSquare, kOptions.refinement());
+    for (size_t i = 0; i < b.hypotheses.size() && i < b.start_scores.size(); ++i)
+      (void)refine.Refine(scoring, b.hypotheses[i].id, b.hypotheses[i].transform,
+                          b.start_scores[i]);
+  });
 }
 
 void Consume(const mapalign_wire_ScoreBatch& s) {
