@@ -500,4 +500,11 @@ int Run(const Flags& f) {
 
 }  // namespace
 
+// Under AddressSanitizer (scripts/test-sanitizers.sh): Debian's Fast DDS 2.9 allocates a
+// statistics reader (StatisticsReaderImpl, 64 bytes) and deletes it through RTPSReader's sized
+// delete (56 bytes) in delete_contained_entities(), a new-delete-type-mismatch inside
+// libfastrtps, not in this program. That one check is off for this helper only (ASan reads
+// these defaults before ASAN_OPTIONS); mapalign's own processes keep it.
+extern "C" const char* __asan_default_options() { return "new_delete_type_mismatch=0"; }
+
 int main(int argc, char** argv) { return Run(Parse(argc, argv)); }
