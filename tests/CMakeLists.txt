@@ -1,8 +1,8 @@
 # One GoogleTest executable per stage folder; tests sit in folders mirroring the stages.
 # LABELS tags every test of the executable (e.g. `ctest -L halmstad`, `ctest -LE halmstad`);
 # TIMEOUT is per test in seconds (default 120), times MAPALIGN_TEST_TIMEOUT_SCALE (default 1;
-# scripts/test-sanitizers.sh: 4), which also scales the multi-process tests' own waits for
-# processes and logs (tests/pipeline/CMakeLists.txt, cluster.cpp).
+# scripts/test-sanitizers.sh: 4). Every test also gets it as a macro for its own waits
+# (tests/pipeline/cluster.cpp, the hostile-SVG time limits).
 set(MAPALIGN_TEST_TIMEOUT_SCALE 1 CACHE STRING
     "Factor on every test timeout (slower instrumented builds)")
 function(mapalign_add_test name)
@@ -15,7 +15,8 @@ function(mapalign_add_test name)
   target_link_libraries(${name} PRIVATE ${T_LIBS} mapalign_test_support GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE MAPALIGN_HALMSTAD_DIR="${MAPALIGN_HALMSTAD_DIR}"
                              MAPALIGN_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
-                             MAPALIGN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+                             MAPALIGN_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                             MAPALIGN_TEST_TIMEOUT_SCALE=${MAPALIGN_TEST_TIMEOUT_SCALE})
   set(props TIMEOUT ${T_TIMEOUT})
   if(T_LABELS)
     list(APPEND props LABELS "${T_LABELS}")

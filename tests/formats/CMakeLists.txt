@@ -2,6 +2,3 @@ mapalign_add_test(formats_test
   SOURCES test_svg.cpp test_load_map.cpp test_ros_yaml.cpp test_occupancy_grid.cpp
   LIBS mapalign_formats mapalign_interpreter)
 target_include_directories(formats_test PRIVATE ${CMAKE_SOURCE_DIR}/formats/src)
-# The hostile-SVG tests' time limits scale with the ctest timeouts (tests/CMakeLists.txt).
-target_compile_definitions(formats_test PRIVATE
-                           MAPALIGN_TEST_TIMEOUT_SCALE=${MAPALIGN_TEST_TIMEOUT_SCALE})

@@ -16,6 +16,3 @@ mapalign_add_test(interop_test SOURCES ${CMAKE_SOURCE_DIR}/tests/pipeline/cluste
 target_include_directories(interop_test PRIVATE ${CMAKE_SOURCE_DIR}/tests/pipeline)
 add_dependencies(interop_test fastdds_ros_reader mapalign mapalign-fleet mapalign-interpreter
                  mapalign-hypothesizer mapalign-scorer mapalign-coordinator)
-# cluster.cpp's waits scale with the ctest timeouts (tests/pipeline/CMakeLists.txt).
-target_compile_definitions(interop_test PRIVATE
-                           MAPALIGN_TEST_TIMEOUT_SCALE=${MAPALIGN_TEST_TIMEOUT_SCALE})

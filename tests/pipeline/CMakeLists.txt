@@ -17,11 +17,6 @@ add_dependencies(watch_test watch_test_idl_generate mapalign mapalign-interprete
 target_include_directories(watch_test SYSTEM PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/watch_types.c PROPERTIES
                             COMPILE_OPTIONS -Wno-error)
-# Their waits for processes and logs (cluster.cpp) scale with the ctest timeouts (interop_test
-# too, tests/interop/CMakeLists.txt).
-foreach(t pipeline_test watch_test)
-  target_compile_definitions(${t} PRIVATE MAPALIGN_TEST_TIMEOUT_SCALE=${MAPALIGN_TEST_TIMEOUT_SCALE})
-endforeach()
 # Cyclone's Internal/MaxSampleSize in the shipped configs drops oversized samples (domain 80).
 mapalign_add_test(sample_size_test SOURCES test_sample_size.cpp LIBS mapalign_wire
                   LABELS pipeline TIMEOUT 60)
