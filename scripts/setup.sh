@@ -7,8 +7,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-# Every Debian package the build, the tests and the shipped tools need (clang and its
-# runtime libraries: the libFuzzer targets, fuzz/run.sh).
+# Every Debian package the build, the tests and the shipped tools need.
 PACKAGES=(
   build-essential cmake
   cyclonedds-dev cyclonedds-tools
@@ -20,7 +19,6 @@ PACKAGES=(
   python3-numpy python3-opencv
   libfastrtps-dev libfastcdr-dev
   iproute2 openssl
-  clang libclang-rt-14-dev
 )
 
 if [[ "${SKIP_APT:-0}" != 1 ]]; then
