@@ -15,7 +15,11 @@
 namespace mapalign::wire {
 namespace {
 
-constexpr size_t kArrangementCache = 64;
+// As many as the interpreter keeps published (its kPublishedKept) and the scorers and the
+// coordinator cache: the interpreter sends an arrangement once, so one evicted here while the
+// interpreter deems it sent stalls every later job on that map version until its timeout (a
+// fleet whose robots revisit 160 versions did, at 64).
+constexpr size_t kArrangementCache = 256;
 constexpr size_t kHypothesesPerBatch = 20000;  // ~1.2 MB per sample
 constexpr size_t kJobsRemembered = 4096;       // finished job ids, so a repeat is ignored
 // Jobs whose round-0 batches stay published while their result has not been seen (a result
