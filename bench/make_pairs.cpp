@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "floor_plan.h"
+#include "gt_json.h"
 #include "mapalign/formats.h"
 #include "mapalign/options.h"
 #include "pair_generator.h"
@@ -22,6 +23,7 @@
 namespace {
 
 using namespace mapalign;
+using bench::Points;
 using namespace mapalign::testing;
 
 [[noreturn]] void Usage(const std::string& why) {
@@ -30,17 +32,6 @@ using namespace mapalign::testing;
                "[--styles rooms,identical,two_angles] [--layout NAME=FILE]...\n",
                why.c_str());
   std::exit(2);
-}
-
-std::string Points(const std::vector<Point>& points) {
-  std::string out = "[";
-  char buffer[96];
-  for (size_t i = 0; i < points.size(); ++i) {
-    std::snprintf(buffer, sizeof(buffer), "%s[%.17g, %.17g]", i ? ", " : "", points[i].x,
-                  points[i].y);
-    out += buffer;
-  }
-  return out + "]";
 }
 
 std::string Matrix(const Transform& t) {
