@@ -16,6 +16,7 @@
 
 #include "evaluation.h"
 #include "exploration.h"
+#include "gt_json.h"
 #include "mapalign/formats.h"
 #include "mapalign/image_io.h"
 #include "mapalign/options.h"
@@ -23,6 +24,9 @@
 namespace {
 
 using namespace mapalign;
+using bench::Number;
+using bench::Points;
+using bench::Quoted;
 
 [[noreturn]] void Usage(const std::string& why) {
   std::fprintf(stderr,
@@ -30,25 +34,6 @@ using namespace mapalign;
                "[--kinds sensor->layout,sensor->sensor]\n",
                why.c_str());
   std::exit(2);
-}
-
-std::string Points(const std::vector<Point>& points) {
-  std::string out = "[";
-  char buffer[96];
-  for (size_t i = 0; i < points.size(); ++i) {
-    std::snprintf(buffer, sizeof(buffer), "%s[%.17g, %.17g]", i ? ", " : "", points[i].x,
-                  points[i].y);
-    out += buffer;
-  }
-  return out + "]";
-}
-
-std::string Quoted(const std::string& s) { return "\"" + s + "\""; }
-
-std::string Number(double v) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof(buffer), "%.17g", v);
-  return buffer;
 }
 
 }  // namespace
@@ -84,9 +69,9 @@ int main(int argc, char** argv) {
     std::map<std::string, std::string> maps;  // name -> relative path
     std::string pairs;
     std::map<std::string, std::pair<MapImage, std::vector<int>>> walks;  // by source map
-    for (const cli::GtPair& pair : gt.pairs) {
+    // evaluate.py's pairs, in its order (gt.json's own order is not kept by the parser).
+    for (const cli::GtPair& pair : cli::SelectPairs(gt, "all")) {
       if (("," + kinds + ",").find("," + pair.kind + ",") == std::string::npos) continue;
-      if (pair.kind == "sensor->sensor" && !(pair.src < pair.dst)) continue;  // as evaluate.py
       if (!maps.count(pair.dst)) {
         const std::filesystem::path dst_file = gt.MapPath(pair.dst);
         const std::string copy = "maps/" + pair.dst + dst_file.extension().string();
