@@ -159,6 +159,12 @@ class FleetNode {
       for (const fleet::Job& job : tracker_.ExpireJobs(now)) {
         Log("job " + job.job_id + " timed out: " + job.src + " will be aligned again");
         Forget(job_prefix_ + job.job_id);
+        Unsent(job);
+      }
+      for (const fleet::Job& job : tracker_.PresumeLost(now)) {
+        Log("job " + job.job_id + " presumed lost (unanswered far longer than the recent jobs): " +
+            job.src + " will be aligned again; its result still counts if it comes");
+        Unsent(job);
       }
       for (const fleet::Job& job : tracker_.JobsToStart(now)) Start(job);
       PublishPlacements(now);
@@ -182,6 +188,7 @@ class FleetNode {
     o.min_change = std::stod(args.Get("min-change", "0.002"));
     o.job_timeout_s = std::stod(args.Get("job-timeout", "30"));
     o.max_in_flight = static_cast<uint32_t>(args.GetInt("max-in-flight", 4));
+    o.lost_factor = std::stod(args.Get("lost-factor", "4"));
     const std::string pairwise = args.Get("pairwise", "false");
     if (pairwise != "true" && pairwise != "false") {
       throw Error(Error::Kind::kUsage, "--pairwise takes true or false, got '" + pairwise + "'");
@@ -191,10 +198,10 @@ class FleetNode {
     if (!(o.min_interval_s >= 0 && o.min_interval_s <= 86400) ||
         !(o.min_change >= 0 && o.min_change <= 1) ||
         !(o.job_timeout_s >= 0.001 && o.job_timeout_s <= 86400) || o.max_in_flight < 1 ||
-        o.max_in_flight > 256) {
+        o.max_in_flight > 256 || !(o.lost_factor >= 0 && o.lost_factor <= 1e6)) {
       throw Error(Error::Kind::kUsage,
                   "--min-interval in [0, 86400], --min-change in [0, 1], --job-timeout in "
-                  "[0.001, 86400], --max-in-flight in [1, 256]");
+                  "[0.001, 86400], --max-in-flight in [1, 256], --lost-factor in [0, 1e6]");
     }
     return o;
   }
@@ -329,6 +336,18 @@ class FleetNode {
     held->published_version = version;
   }
 
+  // A lost job may be one whose map the pipeline no longer holds (the interpreter keeps a few
+  // dozen maps): its versions go out again with the next job that needs them, else retrying
+  // the same version waited for a map that was never sent again, timeout after timeout.
+  void Unsent(const fleet::Job& job) {
+    for (const auto& [name, version] :
+         {std::pair{job.src, job.src_version}, {job.dst, job.dst_version}}) {
+      HeldMap* held =
+          name == fleet::kReference ? (reference_ ? &*reference_ : nullptr) : &robots_.at(name);
+      if (held != nullptr && held->published_version == version) held->published_version = 0;
+    }
+  }
+
   void Start(const fleet::Job& job) {
     EnsurePublished(job.src, job.src_version);
     EnsurePublished(job.dst, job.dst_version);
@@ -350,7 +369,7 @@ class FleetNode {
     r.client = "mapalign-fleet " + job_prefix_;  // unique per fleet process
     RequestOut out(r);
     requests_.Write(out.sample());
-    jobs_[r.job_id] = job.job_id;
+    jobs_[r.job_id] = job;
     job_start_ms_[r.job_id] = NowMs();
   }
 
@@ -374,7 +393,7 @@ class FleetNode {
       std::string why;
       if (!FromWire(s, limits_, &result, &why)) return Drop(kResultsTopic, why);
       fleet::JobResult r;
-      r.job_id = it->second;
+      r.job_id = it->second.job_id;
       r.aligned = result.status == "ok" && result.result.aligned;
       r.transform = result.result.transform;
       r.score = result.result.score;
@@ -382,6 +401,8 @@ class FleetNode {
       r.reason = result.status == "ok" || result.status == "no_alignment"
                      ? result.result.reason
                      : result.status + ": " + result.error;
+      r.timed_out = result.status == "timeout";
+      if (r.timed_out) Unsent(it->second);
       Forget(it->first);
       tracker_.OnResult(r, now);
     });
@@ -525,7 +546,7 @@ class FleetNode {
   std::optional<HeldMap> reference_;
   std::map<std::string, HeldMap> robots_;
   std::map<std::string, RosRobot> ros_robots_;
-  std::map<std::string, std::string> jobs_;        // pipeline job id -> tracker job id
+  std::map<std::string, fleet::Job> jobs_;         // by pipeline job id
   std::map<std::string, PlacementRecord> latest_;  // what was last published per robot
   fleet::FleetTracker tracker_;
   std::map<std::string, double> job_start_ms_;  // pipeline job id -> when it was requested
@@ -545,5 +566,5 @@ int main(int argc, char** argv) {
   return mapalign::wire::RunNode(
       "mapalign-fleet", argc, argv, mapalign::wire::Run,
       {"config", "domain", "reference", "pattern", "merged-topic", "min-interval", "min-change",
-       "job-timeout", "max-in-flight", "merge-period", "pairwise"});
+       "job-timeout", "max-in-flight", "lost-factor", "merge-period", "pairwise"});
 }

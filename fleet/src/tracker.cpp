@@ -149,7 +149,8 @@ bool FleetTracker::Eligible(const Unit& unit, double now_s) const {
 
 std::vector<Job> FleetTracker::JobsToStart(double now_s) {
   std::vector<Job> started;
-  if (jobs_.size() >= options_.max_in_flight) return started;
+  size_t active = jobs_.size() - jobs_presumed_lost();
+  if (active >= options_.max_in_flight) return started;
   // Longest waiting first (never started before all), then by name: under overload every unit
   // comes round within ceil(units / max_in_flight) rounds.
   std::vector<std::tuple<bool, double, const UnitKey*>> eligible;
@@ -162,7 +163,7 @@ std::vector<Job> FleetTracker::JobsToStart(double now_s) {
     return *std::get<2>(a) < *std::get<2>(b);
   });
   for (const auto& candidate : eligible) {
-    if (jobs_.size() >= options_.max_in_flight) break;
+    if (active >= options_.max_in_flight) break;
     Unit& unit = units_.at(*std::get<2>(candidate));
     const uint64_t seq = next_seq_++;
     InFlight f;
@@ -184,22 +185,41 @@ std::vector<Job> FleetTracker::JobsToStart(double now_s) {
     started.push_back(f.job);
     job_seq_[f.job.job_id] = seq;
     jobs_.emplace(seq, std::move(f));
+    ++active;
   }
   return started;
 }
 
-void FleetTracker::OnResult(const JobResult& result, double /*now_s*/) {
+void FleetTracker::OnResult(const JobResult& result, double now_s) {
   const auto id = job_seq_.find(result.job_id);
   if (id == job_seq_.end()) return;  // expired, or answered already
-  const auto job = jobs_.find(id->second);
+  const uint64_t seq = id->second;
+  const auto job = jobs_.find(seq);
   const InFlight f = std::move(job->second);
   jobs_.erase(job);
   job_seq_.erase(id);
+  if (result.timed_out) {
+    if (!f.lost) {
+      Unit& unit = units_.at(f.unit);
+      unit.in_flight = false;
+      unit.change = std::max(unit.change, f.change);
+    }
+    return;
+  }
+  // A late answer of a presumed-lost job counts too: it says how long jobs take now.
+  recent_durations_.push_back(now_s - f.started_s);
+  while (recent_durations_.size() > kRecentPerPlace * options_.max_in_flight) {
+    recent_durations_.pop_front();
+  }
   // A job is never cancelled by a newer version of its maps: it finishes and answers the
   // versions it was started with. A robot publishing faster than the pipeline aligns must still
   // get placed; its newest version waits for the next job.
   Unit& unit = units_.at(f.unit);
-  unit.in_flight = false;
+  if (!f.lost) unit.in_flight = false;
+  // A presumed-lost job answering after a later job of its alignment would put an older
+  // answer back.
+  if (seq < unit.answered_seq) return;
+  unit.answered_seq = seq;
   unit.answered = true;
   unit.done_src = f.src;
   unit.done_dst = f.dst;
@@ -246,10 +266,12 @@ std::vector<Job> FleetTracker::ExpireJobs(double now_s) {
       ++it;
       continue;
     }
-    Unit& unit = units_.at(f.unit);
-    unit.in_flight = false;
-    // The change it was to catch up on is still to be caught up on.
-    unit.change = std::max(unit.change, f.change);
+    if (!f.lost) {  // a presumed-lost one gave its unit back already
+      Unit& unit = units_.at(f.unit);
+      unit.in_flight = false;
+      // The change it was to catch up on is still to be caught up on.
+      unit.change = std::max(unit.change, f.change);
+    }
     expired.push_back(f.job);
     job_seq_.erase(f.job.job_id);
     it = jobs_.erase(it);
@@ -257,7 +279,34 @@ std::vector<Job> FleetTracker::ExpireJobs(double now_s) {
   return expired;
 }
 
+std::vector<Job> FleetTracker::PresumeLost(double now_s) {
+  std::vector<Job> lost;
+  // Without an answer yet there is nothing to compare with: only the timeout applies.
+  if (!(options_.lost_factor > 0) || recent_durations_.empty()) return lost;
+  const double longest = *std::max_element(recent_durations_.begin(), recent_durations_.end());
+  // Sooner than min_interval_s would re-align the robot sooner than it may be anyway.
+  const double after = std::max(options_.min_interval_s, options_.lost_factor * longest);
+  size_t presumed = jobs_presumed_lost();
+  for (auto& [seq, f] : jobs_) {  // oldest first
+    if (presumed >= kLostPerPlace * options_.max_in_flight) break;
+    if (f.lost || now_s - f.started_s < after) continue;
+    f.lost = true;
+    ++presumed;
+    Unit& unit = units_.at(f.unit);
+    unit.in_flight = false;
+    unit.change = std::max(unit.change, f.change);
+    lost.push_back(f.job);
+  }
+  return lost;
+}
+
 size_t FleetTracker::jobs_in_flight() const { return jobs_.size(); }
+
+size_t FleetTracker::jobs_presumed_lost() const {
+  size_t n = 0;
+  for (const auto& [seq, f] : jobs_) n += f.lost;
+  return n;
+}
 
 std::vector<Placement> FleetTracker::Placements() const {
   std::vector<Placement> out;

@@ -221,6 +221,191 @@ TEST(FleetTracker, ExpiredJobsAreRetriedAndTheirResultsIgnored) {
   EXPECT_EQ(PlacementOf(tracker, "a").status, "ok");
 }
 
+TEST(FleetTracker, LostJobFreesItsRobotAndItsPlace) {
+  FleetOptions o = Options();
+  o.max_in_flight = 1;
+  FleetTracker tracker(o, Reference());
+  tracker.OnMap(Map("a", 1), 1, 0);
+  tracker.OnMap(Map("b", 2), 1, 0);
+  std::vector<Job> jobs = tracker.JobsToStart(0);
+  ASSERT_EQ(jobs.size(), 1u);
+  EXPECT_EQ(jobs[0].src, "a");
+  tracker.OnResult(Ok(jobs[0], Transform{}), 0.5);  // jobs take 0.5 s
+  const std::vector<Job> b = tracker.JobsToStart(1);
+  ASSERT_EQ(b.size(), 1u);
+  EXPECT_EQ(b[0].src, "b");
+  // b's job never answers. Presumed lost after max(min_interval 2, 4 x 0.5) s, not after the
+  // 30 s timeout.
+  tracker.OnMap(Map("a", 3), 0.5, 2);
+  EXPECT_TRUE(tracker.PresumeLost(2.9).empty());
+  EXPECT_TRUE(tracker.JobsToStart(2.9).empty());  // its one place is b's
+  const std::vector<Job> lost = tracker.PresumeLost(3);
+  ASSERT_EQ(lost.size(), 1u);
+  EXPECT_EQ(lost[0].job_id, b[0].job_id);
+  EXPECT_TRUE(tracker.PresumeLost(3.1).empty());  // once
+  EXPECT_EQ(tracker.jobs_in_flight(), 1u);
+  EXPECT_EQ(tracker.jobs_presumed_lost(), 1u);
+  // The place is free again: a (waited longest) goes, then b's version again.
+  jobs = tracker.JobsToStart(3);
+  ASSERT_EQ(jobs.size(), 1u);
+  EXPECT_EQ(jobs[0].src, "a");
+  tracker.OnResult(Ok(jobs[0], Transform{}), 3.5);
+  const std::vector<Job> retry = tracker.JobsToStart(3.5);
+  ASSERT_EQ(retry.size(), 1u);
+  EXPECT_EQ(retry[0].src, "b");
+  EXPECT_EQ(retry[0].src_version, 2u);
+  EXPECT_NE(retry[0].job_id, b[0].job_id);
+  EXPECT_EQ(tracker.jobs_in_flight(), 2u);
+  // Still one job holding b, whatever its versions.
+  tracker.OnMap(Map("b", 4), 1, 6);
+  EXPECT_TRUE(tracker.JobsToStart(6).empty());
+  // The lost job's late answer still places b; the retry timing out changes nothing.
+  const Transform t = Similar(1, 3, 2, 1);
+  tracker.OnResult(Ok(b[0], t), 7);
+  EXPECT_EQ(PlacementOf(tracker, "b").status, "ok");
+  EXPECT_EQ(PlacementOf(tracker, "b").version, 2u);
+  EXPECT_EQ(PlacementOf(tracker, "b").to_frame.m, t.m);
+  const std::vector<Job> expired = tracker.ExpireJobs(40);
+  ASSERT_EQ(expired.size(), 1u);
+  EXPECT_EQ(expired[0].job_id, retry[0].job_id);
+  EXPECT_EQ(PlacementOf(tracker, "b").to_frame.m, t.m);
+}
+
+TEST(FleetTracker, PipelineTimeoutIsRetriedNotAnAnswer) {
+  FleetTracker tracker(Options(), Reference());
+  tracker.OnMap(Map("a", 1), 1, 0);
+  std::vector<Job> jobs = tracker.JobsToStart(0);
+  tracker.OnResult(Ok(jobs[0], Similar(1, 4, 0, 0)), 1);
+  tracker.OnMap(Map("a", 2), 1, 2);
+  jobs = tracker.JobsToStart(2);
+  ASSERT_EQ(jobs.size(), 1u);
+  JobResult timeout = Failed(jobs[0], "timeout: timed out after 30000 ms");
+  timeout.timed_out = true;
+  tracker.OnResult(timeout, 32);
+  const Placement p = PlacementOf(tracker, "a");
+  EXPECT_EQ(p.version, 1u);
+  EXPECT_EQ(p.reason, "");
+  const std::vector<Job> retry = tracker.JobsToStart(32);
+  ASSERT_EQ(retry.size(), 1u);
+  EXPECT_EQ(retry[0].src_version, 2u);
+  // Not a duration to compare with: the next job is not presumed lost after 4 x 30 s only.
+  tracker.OnResult(Ok(retry[0], Transform{}), 33);
+  tracker.OnMap(Map("a", 3), 1, 35);
+  const std::vector<Job> third = tracker.JobsToStart(35);
+  ASSERT_EQ(third.size(), 1u);
+  EXPECT_EQ(tracker.PresumeLost(39).size(), 1u);
+}
+
+TEST(FleetTracker, LateAnswerOfALostJobDoesNotReplaceANewerOne) {
+  for (const bool newer_first : {true, false}) {
+    FleetTracker tracker(Options(), Reference());
+    tracker.OnMap(Map("a", 1), 1, 0);
+    std::vector<Job> jobs = tracker.JobsToStart(0);
+    tracker.OnResult(Ok(jobs[0], Transform{}), 1);
+    tracker.OnMap(Map("a", 2), 1, 2);
+    const std::vector<Job> old = tracker.JobsToStart(2);
+    ASSERT_EQ(old.size(), 1u);
+    ASSERT_EQ(tracker.PresumeLost(6).size(), 1u);
+    tracker.OnMap(Map("a", 3), 1, 6);
+    const std::vector<Job> newer = tracker.JobsToStart(6);
+    ASSERT_EQ(newer.size(), 1u);
+    EXPECT_EQ(newer[0].src_version, 3u);
+    const Transform t_old = Similar(1, 1, 0, 0), t_new = Similar(1, 2, 0, 0);
+    if (newer_first) {
+      tracker.OnResult(Ok(newer[0], t_new), 7);
+      tracker.OnResult(Ok(old[0], t_old), 8);
+    } else {
+      tracker.OnResult(Ok(old[0], t_old), 7);
+      EXPECT_EQ(PlacementOf(tracker, "a").version, 2u);
+      tracker.OnResult(Ok(newer[0], t_new), 8);
+    }
+    const Placement p = PlacementOf(tracker, "a");
+    EXPECT_EQ(p.version, 3u) << newer_first;
+    EXPECT_EQ(p.to_frame.m, t_new.m) << newer_first;
+    EXPECT_EQ(tracker.jobs_in_flight(), 0u);
+  }
+}
+
+TEST(FleetTracker, AtMostTwiceMaxInFlightJobsArePresumedLost) {
+  FleetOptions o = Options();
+  o.max_in_flight = 2;
+  FleetTracker tracker(o, Reference());
+  for (const char* r : {"a", "b", "c", "d", "e", "f", "g", "h"}) tracker.OnMap(Map(r, 1), 1, 0);
+  std::vector<Job> jobs = tracker.JobsToStart(0);
+  ASSERT_EQ(jobs.size(), 2u);
+  tracker.OnResult(Ok(jobs[0], Transform{}), 0.5);
+  tracker.OnResult(Ok(jobs[1], Transform{}), 0.5);
+  // From now on nothing answers.
+  ASSERT_EQ(tracker.JobsToStart(1).size(), 2u);
+  EXPECT_EQ(tracker.PresumeLost(3).size(), 2u);
+  ASSERT_EQ(tracker.JobsToStart(3).size(), 2u);
+  EXPECT_EQ(tracker.PresumeLost(5).size(), 2u);
+  ASSERT_EQ(tracker.JobsToStart(5).size(), 2u);
+  // Four presumed lost already: the next two wait for their timeout and keep their places.
+  EXPECT_TRUE(tracker.PresumeLost(10).empty());
+  EXPECT_TRUE(tracker.JobsToStart(10).empty());
+  EXPECT_EQ(tracker.jobs_in_flight(), 6u);
+  EXPECT_EQ(tracker.jobs_presumed_lost(), 4u);
+  // The first lost ones time out (started at 1): room to presume others lost.
+  EXPECT_EQ(tracker.ExpireJobs(31).size(), 2u);
+  EXPECT_EQ(tracker.PresumeLost(31).size(), 2u);
+  EXPECT_EQ(tracker.JobsToStart(31).size(), 2u);
+  EXPECT_EQ(tracker.jobs_in_flight(), 6u);
+}
+
+// A pipeline that answers every job in 0.5 s but loses one job in 300 and, once, four in a
+// row and a fifth soon after (what a 64-robot run saw): the longest time a robot goes without
+// a job started for it, over 300 s of 16 robots publishing every second (as many jobs as the
+// four places take).
+double LongestWaitWithLostJobs(double lost_factor, size_t* most_outstanding) {
+  FleetOptions o = Options();
+  o.lost_factor = lost_factor;
+  FleetTracker tracker(o, Reference());
+  std::map<std::string, std::vector<double>> starts;
+  std::map<double, std::vector<Job>> answers;  // due time -> jobs
+  uint64_t version = 1, started = 0;
+  *most_outstanding = 0;
+  for (int tick = 0; tick <= 3000; ++tick) {
+    const double now = tick / 10.0;
+    if (tick % 10 == 0) {
+      for (int r = 0; r < 16; ++r)
+        tracker.OnMap(Map("robot" + std::to_string(r), version++), 1, now);
+    }
+    while (!answers.empty() && answers.begin()->first <= now + 1e-9) {
+      for (const Job& job : answers.begin()->second) tracker.OnResult(Ok(job, Transform{}), now);
+      answers.erase(answers.begin());
+    }
+    tracker.ExpireJobs(now);
+    tracker.PresumeLost(now);
+    for (const Job& job : tracker.JobsToStart(now)) {
+      starts[job.src].push_back(now);
+      const bool lost =
+          started % 300 == 7 || (started >= 1000 && started < 1004) || started == 1050;
+      ++started;
+      if (!lost) answers[now + 0.5].push_back(job);
+    }
+    *most_outstanding = std::max(*most_outstanding, tracker.jobs_in_flight());
+    EXPECT_LE(tracker.jobs_in_flight() - tracker.jobs_presumed_lost(), o.max_in_flight);
+  }
+  EXPECT_EQ(starts.size(), 16u);
+  double longest = 0;
+  for (const auto& [robot, at] : starts) {
+    for (size_t i = 1; i < at.size(); ++i) longest = std::max(longest, at[i] - at[i - 1]);
+  }
+  return longest;
+}
+
+TEST(FleetTracker, NoRobotWaitsForTheTimeoutOfALostJob) {
+  size_t outstanding = 0;
+  // Presumed lost after 2 s (min_interval; 4 x 0.5 s): a robot whose job was lost goes again
+  // within a few seconds, and four lost at once do not stall the fleet.
+  EXPECT_LT(LongestWaitWithLostJobs(4, &outstanding), 10);
+  EXPECT_LE(outstanding, 3 * Options().max_in_flight);
+  // Without it, a robot whose job was lost waits for the 30 s timeout (and four lost at once
+  // hold every place: the whole fleet waits).
+  EXPECT_GE(LongestWaitWithLostJobs(0, &outstanding), 30);
+}
+
 TEST(FleetTracker, UnknownAndDuplicateResultsAreIgnored) {
   FleetTracker tracker(Options(), Reference());
   tracker.OnMap(Map("a", 1), 1, 0);

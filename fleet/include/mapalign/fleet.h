@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <deque>
 #include <map>
 #include <memory>
 #include <optional>
@@ -29,7 +30,17 @@ struct FleetOptions {
   double job_timeout_s = 30;   // a job without result after this is given up (retried)
   double stale_after_s = 10;   // a robot whose writer vanished this long ago is stale
   uint32_t max_in_flight = 4;  // jobs outstanding at once over the whole fleet
-  bool pairwise = false;       // also align robots to each other (needed without reference)
+  // A job still unanswered after lost_factor times the longest duration of the recent answered
+  // jobs (and at least min_interval_s) is presumed lost: the pipeline can drop a job (a stage
+  // waiting for an arrangement nobody sends again), and a lost job held its robot, and one of
+  // the max_in_flight places, for the whole job_timeout_s; a few lost at once stalled the
+  // fleet. A presumed-lost job holds neither; its result, should it still come, counts unless
+  // a later job of the same alignment answered first. Relative to what jobs take, because that
+  // depends on the machine and its load. At most 2 x max_in_flight jobs are presumed lost at a
+  // time, so the pipeline holds at most 3 x max_in_flight of the fleet's jobs (no queue grows
+  // even when slow jobs are taken for lost); beyond that they wait for their timeout. 0: never.
+  double lost_factor = 4;
+  bool pairwise = false;  // also align robots to each other (needed without reference)
   // Pairwise: two paths between the same maps agree when their transforms move the corners of
   // the source map by at most this RMS (destination pixels); an edge on a cycle that does not
   // agree is rejected (the least confident edge of the cycle).
@@ -62,6 +73,9 @@ struct JobResult {
   double score = 0;
   double confidence = 0;  // probability that transform is right (when aligned)
   std::string reason;     // why not aligned
+  // The pipeline gave up at the job's deadline: nothing learnt about the maps, so the job is
+  // treated as one that timed out here (retried), not as an answer.
+  bool timed_out = false;
 };
 
 // Where a robot's map sits: the latest answer for it.
@@ -101,19 +115,27 @@ class FleetTracker {
   // The robot's writer vanished (or came back: OnMap clears it).
   void OnRobotGone(const std::string& robot, double now_s);
 
-  // The jobs to send now, at most max_in_flight outstanding, at most one per robot (pairwise:
-  // per pair), robots that waited longest first (no robot starves under load).
+  // The jobs to send now, at most max_in_flight outstanding (not counting those presumed lost),
+  // at most one per robot (pairwise: per pair), robots that waited longest first (no robot
+  // starves under load).
   std::vector<Job> JobsToStart(double now_s);
   // A result; one for a job the tracker no longer knows (timed out, or a duplicate) is ignored.
   void OnResult(const JobResult& result, double now_s);
-  // Gives up on jobs past their timeout (their robots become eligible again); returns them.
+  // Gives up on jobs past their timeout (their robots become eligible again, unless the job was
+  // presumed lost already); returns them.
   std::vector<Job> ExpireJobs(double now_s);
+  // Presumes lost the jobs unanswered for too long (FleetOptions::lost_factor): their robots
+  // become eligible again; returns the jobs newly presumed lost (they stay outstanding until
+  // they answer or time out).
+  std::vector<Job> PresumeLost(double now_s);
 
   // The latest placement of every robot known, sorted by robot id.
   std::vector<Placement> Placements() const;
   // The placements that changed since the last call (what to publish).
   std::vector<Placement> TakeChangedPlacements();
+  // Jobs outstanding, presumed lost or not; of them, presumed lost.
   size_t jobs_in_flight() const;
+  size_t jobs_presumed_lost() const;
 
  private:
   // One alignment the tracker keeps up to date: a robot against the reference (src = robot,
@@ -122,9 +144,10 @@ class FleetTracker {
     std::string src, dst;
     bool started = false;  // a job was ever started (last_start_s is meaningful)
     double last_start_s = 0;
-    double change = 0;  // the largest changed_fraction of src or dst since the last start
-    bool in_flight = false;
+    double change = 0;            // the largest changed_fraction of src or dst since the last start
+    bool in_flight = false;       // a job not presumed lost is outstanding
     bool answered = false;        // a result came back (done_*, ok, ... are meaningful)
+    uint64_t answered_seq = 0;    // the sequence number of the job that answered last
     RobotMap done_src, done_dst;  // the versions the latest answer aligned
     bool ok = false;
     Transform transform;  // src px -> dst px
@@ -139,6 +162,7 @@ class FleetTracker {
     double started_s = 0;
     double change = 0;  // the unit's change when started (given back when the job expires)
     RobotMap src, dst;
+    bool lost = false;  // presumed lost: no longer holds its unit or a place
   };
   struct Robot {
     RobotMap map;  // the newest version
@@ -148,6 +172,13 @@ class FleetTracker {
     Placement placement;
     std::optional<Placement> last_ok;
   };
+
+  // The answered jobs whose durations lost_factor compares with: a few rounds of max_in_flight
+  // jobs, so that the bar follows the machine's load within seconds.
+  static constexpr size_t kRecentPerPlace = 4;
+  // Presumed-lost jobs outstanding per place (FleetOptions::lost_factor): a pipeline that drops
+  // jobs drops them in bursts (four at once seen, and a fifth within the 30 s timeout).
+  static constexpr size_t kLostPerPlace = 2;
 
   static Unit NewUnit(const std::string& src, const std::string& dst);
   const RobotMap& MapOf(const std::string& id) const;
@@ -162,6 +193,7 @@ class FleetTracker {
   std::map<std::string, uint64_t> job_seq_;  // job id -> sequence number
   uint64_t next_seq_ = 1;
   std::map<std::string, Placement> taken_;  // what TakeChangedPlacements returned last
+  std::deque<double> recent_durations_;     // of the latest answered jobs, seconds
 };
 
 // Fraction of pixels that differ between two versions of a map (1 when the sizes differ).
