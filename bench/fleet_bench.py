@@ -4,10 +4,17 @@
 Runs the pipeline and the fleet on one machine (loopback), `mapalign replay` as the robots
 (the F5 sensor maps of ../shared/halmstad, each revealed in --steps growing versions) and
 `mapalign results --follow` as the observer, then prints:
-  - latency from a version's publication to its placement: median, p95, max;
-  - how often each robot was placed (the longest gap between two placements of one robot);
+  - latency, keyed by publication (replay loops, so a version is published again and again):
+    from each publication to the first placement answering that version after it (median,
+    p95, max, and how many publications got one), and to the first placement answering that
+    version or a later publication of the robot (what a robot waits under overload, where most
+    versions are superseded before their turn);
+  - how often each robot was placed (the longest gap between two placements of one robot) and
+    aligned (the longest wait between two jobs of one robot), jobs timed out or presumed lost;
   - resident memory of every process at minute 1 and at the end;
-  - placements that are wrong by the strict criterion of evaluate.py, or of another robot's map;
+  - placements (status ok: at or above the confidence threshold, what the merged map uses) that
+    are wrong by the strict criterion of evaluate.py, or of another robot's map, with their
+    confidence; answers below the threshold are counted apart (never placed, not judged);
   - loopback bytes per re-alignment over the run (all DDS traffic, discovery included).
 
     bench/fleet_bench.py --bin build/bin --robots 16 --period 2 --duration 300
@@ -35,6 +42,16 @@ def rss_mb(pid):
     except OSError:
         return None
     return None
+
+
+def cpu_seconds(pid):
+    """User + system CPU time of a process so far."""
+    try:
+        with open("/proc/%d/stat" % pid) as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / float(os.sysconf("SC_CLK_TCK"))
+    except (OSError, IndexError, ValueError):
+        return None
 
 
 def children_of(pid):
@@ -111,6 +128,9 @@ def main():
     ap.add_argument("--scorers", type=int, default=2)
     ap.add_argument("--domain", type=int, default=61)
     ap.add_argument("--fleet-arg", action="append", default=[])
+    ap.add_argument("--journal", default=None,
+                    help="the coordinator's journal (default: a new one in the work dir, so an "
+                         "earlier run on the same domain is not recovered)")
     ap.add_argument("--bytes", action="store_true", help="measure one re-alignment's bytes")
     a = ap.parse_args()
     mapalign = os.path.join(a.bin, "mapalign")
@@ -124,7 +144,8 @@ def main():
     work = tempfile.mkdtemp(prefix="fleet_bench_")
     log = open(os.path.join(work, "launch.log"), "w")
     launch_args = [mapalign, "launch", "--domain", str(a.domain), "--scorers", str(a.scorers),
-                   "--reference", reference]
+                   "--reference", reference, "--journal",
+                   a.journal or os.path.join(work, "journal.sqlite")]
     for kv in a.fleet_arg:
         launch_args += ["--fleet-arg", kv]
     if a.bytes:  # the merged map (a few MB every merge period) is not re-alignment traffic
@@ -195,7 +216,58 @@ def measure_bytes(a, mapalign, env, maps_dir, observer):
     return 0
 
 
+def log_seconds(line):
+    hms = line.split()[0].split(":")
+    return int(hms[0]) * 3600 + int(hms[1]) * 60 + float(hms[2])
+
+
+def latencies_by_publication(publications, placements):
+    """publications: (t_ms, robot, version) in time order; placements: (t_ms, placement) of
+    status ok answering a version anew (not a kept placement republished). Returns, per
+    publication, the latency (ms) to the first placement answering its version after it, and
+    the latency to the first placement answering its version or a later publication of its
+    robot (None: none by the end)."""
+    exact, fresh = [None] * len(publications), [None] * len(publications)
+    events = sorted([(t, 0, i) for i, (t, _, _) in enumerate(publications)] +
+                    [(t, 1, i) for i, (t, _) in enumerate(placements)])
+    waiting_exact, waiting_fresh = {}, {}  # robot -> {version: [pub]}, robot -> [pub]
+    last_published = {}  # (robot, version) -> its latest publication index so far
+    for t, kind, i in events:
+        if kind == 0:
+            _, robot, version = publications[i]
+            waiting_exact.setdefault(robot, {}).setdefault(version, []).append(i)
+            waiting_fresh.setdefault(robot, []).append(i)
+            last_published[(robot, version)] = i
+            continue
+        p = placements[i][1]
+        robot, version = p["robot"], p["version"]
+        for k in waiting_exact.get(robot, {}).pop(version, []):
+            exact[k] = t - publications[k][0]
+        # The placement is as new as the latest publication of its version before it.
+        newest = last_published.get((robot, version))
+        if newest is None:
+            continue
+        still = []
+        for k in waiting_fresh.get(robot, []):
+            if k <= newest:
+                fresh[k] = t - publications[k][0]
+            else:
+                still.append(k)
+        waiting_fresh[robot] = still
+    return exact, fresh
+
+
+def summary(values_ms):
+    values = [v for v in values_ms if v is not None]
+    if not values:
+        return "none"
+    return "median %.2f s, p95 %.2f s, max %.2f s" % (
+        percentile(values, 50) / 1000, percentile(values, 95) / 1000,
+        percentile(values, 100) / 1000)
+
+
 def run_load(a, mapalign, env, maps_dir, gt, launch, observer, work):
+    load_start = os.getloadavg()
     replay = subprocess.Popen(
         [mapalign, "replay", maps_dir, "--robots", str(a.robots), "--period", str(a.period),
          "--grow", "--steps", str(a.steps), "--rounds", "0", "--domain", str(a.domain)],
@@ -204,76 +276,111 @@ def run_load(a, mapalign, env, maps_dir, gt, launch, observer, work):
     publisher.start()
     start = time.monotonic()
     bytes_start = lo_bytes()
-    memory = {}  # minute -> {name: rss}
+    memory, cpu = {}, {}  # minute -> {name: rss}; name -> CPU seconds at the last sample
     while time.monotonic() - start < a.duration:
         time.sleep(5)
         minute = int((time.monotonic() - start) // 60)
         procs = children_of(launch.pid) + [(replay.pid, "replay")]
         memory[minute] = {"%s[%d]" % (name, pid): rss_mb(pid) for pid, name in procs}
+        cpu.update({"%s[%d]" % (name, pid): cpu_seconds(pid) for pid, name in procs})
     bytes_total = lo_bytes() - bytes_start
+    load_end = os.getloadavg()
+    end_ms = time.monotonic() * 1000
     replay.send_signal(signal.SIGINT)
     replay.wait(timeout=30)
+    time.sleep(1)  # the placements of the last jobs
 
-    published = {}  # (robot, version) -> (first publication time (ms), file, step, steps)
+    # Every publication, in order (a looping replay publishes each version many times).
+    publications, info = [], {}  # info: (robot, version) -> (file, step, steps)
     for _, line in publisher.lines:
-        published.setdefault((line["robot"], line["version"]),
-                             (line["t_ms"], os.path.splitext(os.path.basename(line["map"]))[0],
-                              line["step"], line["steps"]))
-    latencies, placements_by_robot, wrong, judged, seen, bands = [], {}, [], 0, set(), {}
+        publications.append((line["t_ms"], line["robot"], line["version"]))
+        info.setdefault((line["robot"], line["version"]),
+                        (os.path.splitext(os.path.basename(line["map"]))[0], line["step"],
+                         line["steps"]))
+    # New answers only: a placement kept when a newer version failed is republished with the
+    # failure as its reason, and one is republished when its robot goes stale.
+    answers = [(t, p) for t, p in observer.lines
+               if p.get("status") == "ok" and not p.get("reason") and not p.get("stale")
+               and (p.get("robot"), p.get("version")) in info]
+    exact, fresh = latencies_by_publication(publications, answers)
+    # Publications in the last 10 s may not have had their turn yet.
+    settled = [k for k, (t, _, _) in enumerate(publications) if t < end_ms - 10000]
+
+    placements_by_robot, wrong, judged, seen, bands = {}, [], 0, set(), {}
     pairs = gt["pairs"]
-    for t, p in observer.lines:
-        key = (p.get("robot"), p.get("version"))
-        if p.get("status") != "ok" or key in seen or key not in published:
-            continue  # a placement republished (stale flag, reason) is not a new one
-        seen.add(key)
-        t_pub, name, step, steps = published[key]
-        latencies.append(t - t_pub)
+    for t, p in answers:
+        key = (p["robot"], p["version"])
         placements_by_robot.setdefault(p["robot"], []).append(t)
+        if key in seen:
+            continue  # the same version placed again (replayed): judged once
+        seen.add(key)
+        name, step, steps = info[key]
         # A growing map's first steps may show too little of the building to align: judged
         # from half revealed on.
         if 2 * step >= steps:
             judged += 1
             right = success(pairs[name + "->F5_layout"], p["matrix"])
             if not right:
-                wrong.append((p["robot"], name, step))
+                wrong.append((p["robot"], name, step, round(p.get("confidence", -1), 3)))
             band = min(4, int(5 * step / steps))  # 50-60 %, ..., 80-100 % revealed
             bands.setdefault(band, [0, 0])[0 if right else 1] += 1
     gaps = []
     for robot, times in placements_by_robot.items():
         times = [start * 1000] + sorted(times) + [(start + a.duration) * 1000]
         gaps.append(max(b - c for c, b in zip(times, times[1:])) / 1000.0)
-    print("robots %d publishing every %.1f s, %d growing versions per map, %.0f s, %d scorers; "
-          "load average at the end %.2f" % (a.robots, a.period, a.steps, a.duration, a.scorers,
-                                            os.getloadavg()[0]))
-    print("versions published %d, placements %d (robots placed: %d of %d)"
-          % (len(published), len(latencies), len(placements_by_robot), a.robots))
-    print("latency publish -> placement: median %.2f s, p95 %.2f s, max %.2f s"
-          % (percentile(latencies, 50) / 1000, percentile(latencies, 95) / 1000,
-             percentile(latencies, 100) / 1000))
-    print("longest time a robot went without a new ok placement: %.1f s (a map too small to "
-          "align is not placed)" % (max(gaps) if gaps else -1))
-    # Starvation: how long a robot waited between two alignments started for it (the
-    # coordinator logs every job it receives, with the robot in the job id).
-    starts = {}
+
+    # From the pipeline's log: every job the coordinator received (robot in the job id), how
+    # it ended, and what the fleet gave up on.
+    starts, ended, lost, expired = {}, {}, 0, 0
     with open(os.path.join(work, "launch.log")) as f:
         for line in f:
-            if "from mapalign-fleet" not in line:
+            if "mapalign-fleet[" in line:
+                lost += "presumed lost" in line
+                expired += " timed out: " in line
                 continue
-            hms = line.split()[0].split(":")
-            t = int(hms[0]) * 3600 + int(hms[1]) * 60 + float(hms[2])
-            robot = line.split(":fleet/")[1].split(":", 1)[1].split("@")[0]
-            starts.setdefault(robot, []).append(t)
-    waits = [max(b - a for a, b in zip(ts, ts[1:])) for ts in starts.values() if len(ts) > 1]
+            if "mapalign-coordinator[" not in line or ":fleet/" not in line:
+                continue
+            if "from mapalign-fleet" in line:
+                robot = line.split(":fleet/")[1].split(":", 1)[1].split("@")[0]
+                starts.setdefault(robot, []).append(log_seconds(line))
+                continue
+            for kind in ("ok", "no_alignment", "timeout", "error"):
+                if "' %s: " % kind in line:
+                    ended[kind] = ended.get(kind, 0) + 1
+    waits = [max(b - c for c, b in zip(ts, ts[1:])) for ts in starts.values() if len(ts) > 1]
+
+    print("robots %d publishing every %.1f s, %d growing versions per map, %.0f s, %d scorers; "
+          "load average (1, 5, 15 min) at the start %.2f %.2f %.2f, at the end %.2f %.2f %.2f"
+          % ((a.robots, a.period, a.steps, a.duration, a.scorers) + load_start + load_end))
+    print("publications %d of %d distinct versions; new placements %d (robots placed: %d of %d)"
+          % (len(publications), len(info), len(answers), len(placements_by_robot), a.robots))
+    answered = [exact[k] for k in settled if exact[k] is not None]
+    print("latency publication -> first placement answering that version after it: %s; "
+          "%d of %d publications (before the last 10 s) got one, the others were superseded "
+          "(a newer version aligned first), too small to align or below the confidence "
+          "threshold" % (summary(answered), len(answered), len(settled)))
+    caught = [fresh[k] for k in settled if fresh[k] is not None]
+    print("latency publication -> first placement of that version or a later publication of "
+          "the robot: %s; %d of %d publications" % (summary(caught), len(caught), len(settled)))
+    print("longest time a robot went without a new ok placement: %.1f s (a map too small to "
+          "align is not placed)" % (max(gaps) if gaps else -1))
     print("alignments started: %d for %d robots; longest wait between two of one robot: %.1f s"
           % (sum(len(v) for v in starts.values()), len(starts), max(waits) if waits else -1))
-    print("placements wrong by evaluate.py's criterion (maps at least half revealed): %d of %d %s"
+    print("jobs ended: %s; the fleet presumed %d lost and timed out %d"
+          % (", ".join("%s %d" % kv for kv in sorted(ended.items())) or "none", lost, expired))
+    print("placements wrong by evaluate.py's criterion (status ok, maps at least half "
+          "revealed, each robot version judged once): %d of %d %s"
           % (len(wrong), judged, wrong[:5]))
     print("  right/wrong by how much of the map was revealed: " + ", ".join(
         "%d-%d %%: %d/%d" % (max(50, 20 * b), 20 * b + 20, bands[b][0], bands[b][1])
         for b in sorted(bands)))
+    print("  answers below the confidence threshold or without alignment (never placed, not in "
+          "the merged map, not judged): %d" % ended.get("no_alignment", 0))
     print("loopback bytes per placement: %.0f KB (all traffic / placements)"
-          % (bytes_total / 1024.0 / max(1, len(latencies))))
+          % (bytes_total / 1024.0 / max(1, len(answers))))
     minutes = sorted(memory)
+    print("CPU seconds over the run (of %.0f s wall, 2 cores): %s" % (a.duration, ", ".join(
+        "%s %.0f" % (name, cpu[name] or 0) for name in sorted(cpu))))
     print("resident memory, MB, at the end of minutes %s:" % " ".join(str(m) for m in minutes))
     for name in sorted(memory.get(minutes[-1], {}) if minutes else {}):
         print("  %-28s %s" % (name, " ".join("%7.1f" % (memory[m].get(name) or float("nan"))
