@@ -28,6 +28,10 @@ namespace {
 constexpr const char* kOccupancyGridType = "nav_msgs::msg::dds_::OccupancyGrid_";
 constexpr double kDefaultResolution = 0.05;  // merged map of maps without a metric frame
 constexpr size_t kVersionsKept = 4;          // per robot, besides the placed one
+// The merged map takes at most this share of the node's time: merging warps every placed map
+// (64 robots: most of a second), and while the node merges it starts no job, so a fixed
+// merge-period let a large fleet's merged map take the pipeline's turns.
+constexpr double kMergeShare = 0.1;
 
 std::string MapIdOf(const std::string& robot) {
   return robot == fleet::kReference ? robot : "robot:" + robot;
@@ -166,6 +170,7 @@ class FleetNode {
             job.src + " will be aligned again; its result still counts if it comes");
         Unsent(job);
       }
+      DecodeRobotsInLine(now);
       for (const fleet::Job& job : tracker_.JobsToStart(now)) Start(job);
       PublishPlacements(now);
       std::vector<std::pair<std::string, double>> starts;
@@ -283,20 +288,63 @@ class FleetNode {
     }
   }
 
+  // A robot known already keeps its newest sample undecoded (a copy of its deflated pixels)
+  // until it is in line to be aligned: decoding and hashing 64 maps a second took more CPU than
+  // the pipeline had, and under overload a robot is aligned once in many of its maps.
   void TakeRobotMaps(double now) {
     robot_maps_.TakeEach<mapalign_wire_RobotMapSample>([&](const auto& s, const auto& info) {
       if (!info.valid_data) {
         // The instance has no writer left (`mapalign publish` exited): the robot is stale.
         if (info.instance_state != DDS_IST_ALIVE && s.robot != nullptr) {
+          Decode(s.robot, now);  // its last map first: passed on later, it would clear the mark
           tracker_.OnRobotGone(s.robot, now);
+          gone_.insert(s.robot);
         }
         return;
       }
-      RobotMapIn in;
-      std::string why;
-      if (!FromWire(s, limits_, &in, &why)) return Drop(kRobotMapsTopic, why);
-      OnMap(in.robot, in.version, std::move(in.image), in.frame, in.stamp, now);
+      const auto held = s.robot == nullptr ? robots_.end() : robots_.find(s.robot);
+      // A new robot, or one back (its stale mark goes at once), is passed on now.
+      if (held == robots_.end() || gone_.erase(held->first)) {
+        raw_maps_.erase(s.robot == nullptr ? std::string() : std::string(s.robot));
+        RobotMapIn in;
+        std::string why;
+        if (!FromWire(s, limits_, &in, &why)) return Drop(kRobotMapsTopic, why);
+        return OnMap(in.robot, in.version, std::move(in.image), in.frame, in.stamp, now);
+      }
+      if (s.version == held->second.version) {  // back to the map it has: nothing newer waits
+        raw_maps_.erase(held->first);
+        return;
+      }
+      RawMap& raw = raw_maps_[held->first];
+      raw.robot = s.robot;
+      raw.frame_id = s.frame_id == nullptr ? "" : s.frame_id;
+      raw.pixels.assign(s.pixels._buffer, s.pixels._buffer + s.pixels._length);
+      raw.sample = s;
+      raw.sample.robot = raw.robot.data();
+      raw.sample.frame_id = s.frame_id == nullptr ? nullptr : raw.frame_id.data();
+      raw.sample.pixels._buffer = raw.pixels.data();
+      raw.sample.pixels._maximum = raw.sample.pixels._length;
+      raw.sample.pixels._release = false;
     });
+  }
+
+  // Passes the robot's kept sample, if any, to the tracker.
+  void Decode(const std::string& robot, double now) {
+    const auto it = raw_maps_.find(robot);
+    if (it == raw_maps_.end()) return;
+    RobotMapIn in;
+    std::string why;
+    const bool ok = FromWire(it->second.sample, limits_, &in, &why);
+    raw_maps_.erase(it);
+    if (!ok) return Drop(kRobotMapsTopic, why);
+    OnMap(in.robot, in.version, std::move(in.image), in.frame, in.stamp, now);
+  }
+
+  void DecodeRobotsInLine(double now) {
+    if (raw_maps_.empty()) return;
+    std::set<std::string> waiting;
+    for (const auto& [robot, raw] : raw_maps_) waiting.insert(robot);
+    for (const std::string& robot : tracker_.RobotsInLine(now, waiting)) Decode(robot, now);
   }
 
   void OnMap(const std::string& robot, uint64_t version, MapImage image,
@@ -456,8 +504,10 @@ class FleetNode {
       PublishTfStatic();
       merge_due_ = true;
     }
-    if (merge_due_ && now - last_merge_s_ >= merge_period_s_) {
+    if (merge_due_ && now - last_merge_s_ >= merge_period_s_ && now >= next_merge_s_) {
+      const double start_ms = NowMs();
       PublishMergedMap();
+      next_merge_s_ = now + (NowMs() - start_ms) / 1000 / kMergeShare;
       last_merge_s_ = now;
       merge_due_ = false;
     }
@@ -539,13 +589,22 @@ class FleetNode {
   dds_entity_t publications_;
   WaitSet waitset_{participant_};
   std::string job_prefix_;
-  double merge_period_s_ = 2, last_merge_s_ = -1e300;
+  double merge_period_s_ = 2, last_merge_s_ = -1e300, next_merge_s_ = -1e300;
   bool merge_due_ = false;
   double job_timeout_s_ = 30;
   std::string reference_path_;
   std::optional<HeldMap> reference_;
   std::map<std::string, HeldMap> robots_;
   std::map<std::string, RosRobot> ros_robots_;
+  // A robot's newest mapalign/robot_maps sample not decoded yet; `sample`'s strings and pixels
+  // point into the other members.
+  struct RawMap {
+    mapalign_wire_RobotMapSample sample{};
+    std::string robot, frame_id;
+    std::vector<unsigned char> pixels;
+  };
+  std::map<std::string, RawMap> raw_maps_;
+  std::set<std::string> gone_;                     // robots whose mapalign/robot_maps writer left
   std::map<std::string, fleet::Job> jobs_;         // by pipeline job id
   std::map<std::string, PlacementRecord> latest_;  // what was last published per robot
   fleet::FleetTracker tracker_;

@@ -80,15 +80,18 @@ MapImage MergePlaced(const std::vector<PlacedMap>& maps, int frame_width, int fr
     const int ye = std::min(out.height, static_cast<int>(std::ceil(by1 - qy0)) + 2);
     const int xs = std::max(0, static_cast<int>(std::floor(bx0 - qx0)) - 1);
     const int xe = std::min(out.width, static_cast<int>(std::ceil(bx1 - qx0)) + 2);
+    const double width = image.width, height = image.height;
     for (int y = ys; y < ye; ++y) {
       const double fy = y + qy0;
       uint8_t* row = seen.data() + size_t(y) * out.width;
       for (int x = xs; x < xe; ++x) {
-        // Inverse mapping, nearest neighbour: the source pixel under this output pixel.
+        // Inverse mapping, nearest neighbour: the source pixel under this output pixel is
+        // floor(s); in range only when 0 <= s < size, and there truncation is floor (a call
+        // into libm on the baseline x86-64 build, most of the fleet's CPU with 64 robots).
         const double fx = x + qx0;
-        const double sx = std::floor(a[0] * fx + a[1] * fy + a[2] + 0.5);
-        const double sy = std::floor(a[3] * fx + a[4] * fy + a[5] + 0.5);
-        if (sx < 0 || sy < 0 || sx >= image.width || sy >= image.height) continue;
+        const double sx = a[0] * fx + a[1] * fy + a[2] + 0.5;
+        const double sy = a[3] * fx + a[4] * fy + a[5] + 0.5;
+        if (!(sx >= 0 && sy >= 0 && sx < width && sy < height)) continue;
         const uint8_t v = image.at(static_cast<int>(sx), static_cast<int>(sy));
         row[x] |= v < kWallBelow ? 2 : v >= kFreeFrom ? 1 : 0;
       }

@@ -55,6 +55,15 @@ struct Components {
   std::vector<size_t> parent;
 };
 
+// An alignment waiting for a place: (started ever, last start, its key). Never started first,
+// then longest waiting, then by name.
+using InLine = std::tuple<bool, double, const std::pair<std::string, std::string>*>;
+bool BeforeInLine(const InLine& a, const InLine& b) {
+  if (std::get<0>(a) != std::get<0>(b)) return !std::get<0>(a);
+  if (std::get<1>(a) != std::get<1>(b)) return std::get<1>(a) < std::get<1>(b);
+  return *std::get<2>(a) < *std::get<2>(b);
+}
+
 }  // namespace
 
 bool Placement::operator==(const Placement& o) const {
@@ -147,21 +156,42 @@ bool FleetTracker::Eligible(const Unit& unit, double now_s) const {
   return unit.change >= options_.min_change;
 }
 
+std::vector<std::string> FleetTracker::RobotsInLine(double now_s,
+                                                    const std::set<std::string>& waiting) const {
+  const size_t active = jobs_.size() - jobs_presumed_lost();
+  if (active >= options_.max_in_flight) return {};
+  std::vector<InLine> line;
+  for (const auto& [key, unit] : units_) {
+    const bool newer = waiting.count(unit.src) || waiting.count(unit.dst);
+    if (Eligible(unit, now_s) ||
+        (newer && !unit.in_flight &&
+         (!unit.started || now_s - unit.last_start_s >= options_.min_interval_s))) {
+      line.emplace_back(unit.started, unit.last_start_s, &key);
+    }
+  }
+  std::sort(line.begin(), line.end(), BeforeInLine);
+  std::vector<std::string> robots;
+  for (size_t i = 0; i < line.size() && i < options_.max_in_flight - active; ++i) {
+    for (const std::string& r : {std::get<2>(line[i])->first, std::get<2>(line[i])->second}) {
+      if (r != kReference && std::find(robots.begin(), robots.end(), r) == robots.end()) {
+        robots.push_back(r);
+      }
+    }
+  }
+  return robots;
+}
+
 std::vector<Job> FleetTracker::JobsToStart(double now_s) {
   std::vector<Job> started;
   size_t active = jobs_.size() - jobs_presumed_lost();
   if (active >= options_.max_in_flight) return started;
   // Longest waiting first (never started before all), then by name: under overload every unit
   // comes round within ceil(units / max_in_flight) rounds.
-  std::vector<std::tuple<bool, double, const UnitKey*>> eligible;
+  std::vector<InLine> eligible;
   for (const auto& [key, unit] : units_) {
     if (Eligible(unit, now_s)) eligible.emplace_back(unit.started, unit.last_start_s, &key);
   }
-  std::sort(eligible.begin(), eligible.end(), [](const auto& a, const auto& b) {
-    if (std::get<0>(a) != std::get<0>(b)) return !std::get<0>(a);
-    if (std::get<1>(a) != std::get<1>(b)) return std::get<1>(a) < std::get<1>(b);
-    return *std::get<2>(a) < *std::get<2>(b);
-  });
+  std::sort(eligible.begin(), eligible.end(), BeforeInLine);
   for (const auto& candidate : eligible) {
     if (active >= options_.max_in_flight) break;
     Unit& unit = units_.at(*std::get<2>(candidate));

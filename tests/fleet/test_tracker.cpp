@@ -3,6 +3,9 @@
 
 #include <cmath>
 #include <map>
+#include <set>
+#include <string>
+#include <vector>
 
 #include "mapalign/fleet.h"
 
@@ -404,6 +407,32 @@ TEST(FleetTracker, NoRobotWaitsForTheTimeoutOfALostJob) {
   // Without it, a robot whose job was lost waits for the 30 s timeout (and four lost at once
   // hold every place: the whole fleet waits).
   EXPECT_GE(LongestWaitWithLostJobs(0, &outstanding), 30);
+}
+
+TEST(FleetTracker, RobotsInLineAreThoseJobsToStartTakesNext) {
+  FleetOptions o = Options();
+  o.max_in_flight = 2;
+  FleetTracker tracker(o, Reference());
+  for (const char* r : {"a", "b", "c", "d"}) tracker.OnMap(Map(r, 1), 1, 0);
+  const std::set<std::string> none;
+  EXPECT_EQ(tracker.RobotsInLine(0, none), (std::vector<std::string>{"a", "b"}));
+  std::vector<Job> jobs = tracker.JobsToStart(0);            // a, b
+  EXPECT_TRUE(tracker.RobotsInLine(0, {"c", "d"}).empty());  // no place free
+  tracker.OnResult(Ok(jobs[0], Transform{}), 1);
+  tracker.OnResult(Ok(jobs[1], Transform{}), 1);
+  jobs = tracker.JobsToStart(1);  // c, d
+  tracker.OnResult(Ok(jobs[0], Transform{}), 2);
+  tracker.OnResult(Ok(jobs[1], Transform{}), 2);
+  // All aligned, nothing newer known: nobody in line, unless a newer map waits to be decoded;
+  // then in JobsToStart's order (a and b started first, so waited longest), once past the
+  // interval.
+  EXPECT_TRUE(tracker.RobotsInLine(3, none).empty());
+  EXPECT_TRUE(tracker.RobotsInLine(1.5, {"a", "c", "d"}).empty());
+  EXPECT_EQ(tracker.RobotsInLine(3, {"d", "c", "a"}), (std::vector<std::string>{"a", "c"}));
+  // A robot known to have changed is in line without a waiting map.
+  tracker.OnMap(Map("d", 2), 1, 3);
+  EXPECT_EQ(tracker.RobotsInLine(3, {"c"}), (std::vector<std::string>{"c", "d"}));
+  EXPECT_EQ(tracker.RobotsInLine(3, {"a", "c"}), (std::vector<std::string>{"a", "c"}));
 }
 
 TEST(FleetTracker, UnknownAndDuplicateResultsAreIgnored) {

@@ -119,6 +119,13 @@ class FleetTracker {
   // at most one per robot (pairwise: per pair), robots that waited longest first (no robot
   // starves under load).
   std::vector<Job> JobsToStart(double now_s);
+  // The robots JobsToStart would look at first now, were their newest maps known: those of the
+  // alignments next in line (robots that waited longest first) for the places free, counting
+  // an alignment whose robot has a map in `waiting` (received, not yet passed to OnMap) as if
+  // that map changed enough. Decoding a map costs more than aligning waits for under overload
+  // (64 robots a second, each aligned every few tens of seconds): the node passes a robot's
+  // newest map to OnMap when the robot is in line, and only keeps the others.
+  std::vector<std::string> RobotsInLine(double now_s, const std::set<std::string>& waiting) const;
   // A result; one for a job the tracker no longer knows (timed out, or a duplicate) is ignored.
   void OnResult(const JobResult& result, double now_s);
   // Gives up on jobs past their timeout (their robots become eligible again, unless the job was
