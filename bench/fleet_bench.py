@@ -324,10 +324,12 @@ def run_load(a, mapalign, env, maps_dir, gt, launch, observer, work):
                 wrong.append((p["robot"], name, step, round(p.get("confidence", -1), 3)))
             band = min(4, int(5 * step / steps))  # 50-60 %, ..., 80-100 % revealed
             bands.setdefault(band, [0, 0])[0 if right else 1] += 1
-    gaps = []
+    gaps = []  # (longest gap s, robot, from s, to s since the start)
     for robot, times in placements_by_robot.items():
         times = [start * 1000] + sorted(times) + [(start + a.duration) * 1000]
-        gaps.append(max(b - c for c, b in zip(times, times[1:])) / 1000.0)
+        gaps.append(max(((b - c) / 1000.0, robot, c / 1000.0 - start, b / 1000.0 - start)
+                        for c, b in zip(times, times[1:])))
+    files = {robot: name for (robot, _), (name, _, _) in info.items()}
 
     # From the pipeline's log: every job the coordinator received (robot in the job id), how
     # it ended, and what the fleet gave up on.
@@ -362,8 +364,11 @@ def run_load(a, mapalign, env, maps_dir, gt, launch, observer, work):
     caught = [fresh[k] for k in settled if fresh[k] is not None]
     print("latency publication -> first placement of that version or a later publication of "
           "the robot: %s; %d of %d publications" % (summary(caught), len(caught), len(settled)))
-    print("longest time a robot went without a new ok placement: %.1f s (a map too small to "
-          "align is not placed)" % (max(gaps) if gaps else -1))
+    worst = max(gaps) if gaps else (-1, "-", 0, 0)
+    print("longest time a robot went without a new ok placement: %.1f s (%s, %s, from %.0f s to "
+          "%.0f s of the run; a map too small to align, or aligned below the confidence "
+          "threshold, is not placed)" % (worst[0], worst[1], files.get(worst[1], "-"), worst[2],
+                                          worst[3]))
     print("alignments started: %d for %d robots; longest wait between two of one robot: %.1f s"
           % (sum(len(v) for v in starts.values()), len(starts), max(waits) if waits else -1))
     print("jobs ended: %s; the fleet presumed %d lost and timed out %d"
