@@ -144,6 +144,11 @@ class FleetNode {
         status_(participant_, "fleet", options_) {
     limits_.max_pixels = options_.interpreter().max_pixels();
     job_timeout_s_ = TrackerOptions(args).job_timeout_s;
+    // The loop sleeps in the wait set until one of these has data or 50 ms pass. With nothing
+    // attached (no ROS robot discovered yet) the wait returned at once: the idle node spun on
+    // a whole core, in the same CPU share as the pipeline it feeds.
+    waitset_.Attach(results_);
+    waitset_.Attach(robot_maps_);
     if (!reference_ && !TrackerOptions(args).pairwise) {
       throw Error(Error::Kind::kUsage, "the fleet needs --reference MAP or --pairwise true");
     }
