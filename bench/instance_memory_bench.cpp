@@ -5,8 +5,9 @@
 //
 //   build/bin/instance_memory_bench [--jobs 6000] [--domain 205]
 //
-// Modes: "keep-last 1, new keys" (what the pipeline did), "keep-all, new keys" (what it does
-// now), "keep-all, 1,000 keys reused" (instance keys drawn from a bounded pool). Not a test.
+// Modes: "keep-last 1, new keys" (the pipeline's first writers), "keep-all, new keys" (keys
+// made of job ids), "keep-all, 1,000 keys reused" (slots drawn again from a bounded pool, what
+// the pipeline's KeySlots do). Not a test.
 #include <dds/dds.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -95,23 +96,24 @@ void Write(int domain, const Mode& m, int jobs) {
   double matrices[60] = {0};
   b.matrices._buffer = matrices;
   b.matrices._length = b.matrices._maximum = 60;
-  auto key = [&](int job) {
-    return "client:" + std::to_string(getpid()) + "#" + std::to_string(m.pool ? job % m.pool : job);
+  // The instance key is the batch's slot: ten per job, new ones every job or drawn again
+  // from a pool of m.pool jobs' worth.
+  auto slot = [&](int job, uint32_t k) {
+    return static_cast<uint32_t>(m.pool ? job % m.pool : job) * 10 + k;
   };
+  std::string id = "client:" + std::to_string(getpid());
+  b.job_id = id.data();
   std::printf("%-28s", m.name);
   for (int j = 0; j < jobs; ++j) {
-    std::string id = key(j);
-    b.job_id = id.data();
     for (uint32_t k = 0; k < 10; ++k) {
       b.round = 1;
       b.batch_index = k;
+      b.slot = slot(j, k);
       dds_write(w, &b);
     }
     if (j > 0) {
-      std::string old = key(j - 1);
-      b.job_id = old.data();
       for (uint32_t k = 0; k < 10; ++k) {
-        b.batch_index = k;
+        b.slot = slot(j - 1, k);
         dds_unregister_instance(w, &b);
       }
     }

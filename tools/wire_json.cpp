@@ -143,8 +143,8 @@ std::string BatchJson(const void* p, bool full) {
     return "{\"job_id\":" + J(s.job_id) + ",\"round\":" + U(s.round) +
            ",\"batch_index\":" + U(s.batch_index) + Invalid(why) + "}";
   }
-  std::string out = "{\"job_id\":" + J(b.job_id) + ",\"round\":" + U(b.round) +
-                    ",\"batch_index\":" + U(b.batch_index) +
+  std::string out = "{\"slot\":" + U(b.slot) + ",\"job_id\":" + J(b.job_id) +
+                    ",\"round\":" + U(b.round) + ",\"batch_index\":" + U(b.batch_index) +
                     ",\"batch_count\":" + U(b.batch_count) + ",\"scorer_id\":" + J(b.scorer_id) +
                     ",\"attempt\":" + U(b.attempt) +
                     ",\"src\":" + MapRef(b.src_map_id, b.src_version) +

@@ -51,6 +51,7 @@ int Run(const Args& args) {
   Writer& work = node.Publish(kWorkTopic);
   Writer& results = node.Publish(kResultsTopic);
   coordinator::JobTable table({Log, Drop}, journal.get(), incarnation);
+  KeySlots work_slots;
   // Deadlines are absolute times on the wall clock, so that they survive a restart.
   table.Recover(WallMs());
   StatusPublisher status(node.participant(), "coordinator", options);
@@ -106,11 +107,13 @@ int Run(const Args& args) {
       ResultOut key(old);
       results.Unregister(key.sample());
     }
-    for (const Batch& key : out.work_withdrawn) {
+    for (Batch key : out.work_withdrawn) {
+      if (!work_slots.Release(key, &key.slot)) continue;
       BatchOut sample(key);
       work.Unregister(sample.sample());
     }
-    for (const Batch& w : out.work) {
+    for (Batch& w : out.work) {
+      w.slot = work_slots.Acquire(w);
       BatchOut sample(w);
       work.Write(sample.sample());
     }

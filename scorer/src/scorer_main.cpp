@@ -32,6 +32,13 @@ constexpr size_t kRefinersPerPair = 4;  // refinement options seen per pair (one
 
 using BatchId = std::tuple<std::string, uint32_t, uint32_t>;  // job, round, index
 
+// A work batch as a slot of the work topic holds it: which batch, from which coordinator.
+struct HeldBatch {
+  BatchId id;
+  uint64_t incarnation = 0;
+  bool operator==(const HeldBatch& o) const { return id == o.id && incarnation == o.incarnation; }
+};
+
 // A ScoringContext and the arrangements it was built from (kept alive beside it), and the
 // RefinementContexts made for it, by the text of the job options they came from.
 struct PairContext {
@@ -51,14 +58,6 @@ const RefinementContext* RefinerFor(PairContext& pc, const std::string& options_
   auto made = std::make_unique<RefinementContext>(pc.src->arrangement, pc.dst->arrangement,
                                                   options.refinement());
   return pc.refiners.emplace(options_text, std::move(made)).first->second.get();
-}
-
-// Writes a score batch and unregisters it at once: each batch is its own instance (job,
-// round, batch), which a writer (and every reader) otherwise keeps registered for as long as
-// the scorer lives: 1 MB per 100 jobs in every scorer and the coordinator.
-void Answer(Writer& scores, const ScoresOut& sample) {
-  scores.Write(sample.sample());
-  scores.Unregister(sample.sample());
 }
 
 int Run(const Args& args) {
@@ -106,6 +105,22 @@ int Run(const Args& args) {
   // again, and its batches must not pass for ones seen before (they were skipped: jobs hung).
   std::set<std::tuple<std::string, uint32_t, uint32_t, uint32_t, uint64_t>> seen;
 
+  // What each slot of the work topic holds (the withdrawal of a batch names only its slot).
+  std::map<uint32_t, HeldBatch> slots;
+  auto forget = [&](const HeldBatch& h) {
+    auto same = [&](const std::string& job, uint32_t round, uint32_t index, uint64_t inc) {
+      return BatchId{job, round, index} == h.id && inc == h.incarnation;
+    };
+    for (auto it = queue.begin(); it != queue.end();) {
+      it = same(it->job_id, it->round, it->batch_index, it->incarnation) ? queue.erase(it) : it + 1;
+    }
+    for (auto it = seen.begin(); it != seen.end();) {
+      const bool gone =
+          same(std::get<0>(*it), std::get<1>(*it), std::get<2>(*it), std::get<4>(*it));
+      it = gone ? seen.erase(it) : std::next(it);
+    }
+  };
+
   std::map<std::string, double> job_seen;  // jobs with batches held: when the first came
   auto update_health = [&] {
     std::set<std::string> held;
@@ -137,17 +152,12 @@ int Run(const Args& args) {
         });
     work.TakeEach<mapalign_wire_HypothesisBatch>([&](const auto& s, const dds_sample_info_t& info) {
       if (!info.valid_data) {
-        // The coordinator withdrew the batch (job over, or it is gone): forget it.
-        if (info.instance_state != DDS_IST_ALIVE && s.job_id != nullptr) {
-          const BatchId id{s.job_id, s.round, s.batch_index};
-          for (auto it = queue.begin(); it != queue.end();) {
-            it = BatchId{it->job_id, it->round, it->batch_index} == id ? queue.erase(it) : it + 1;
-          }
-          for (auto it = seen.begin(); it != seen.end();) {
-            const bool same = std::get<0>(*it) == std::get<0>(id) &&
-                              std::get<1>(*it) == std::get<1>(id) &&
-                              std::get<2>(*it) == std::get<2>(id);
-            it = same ? seen.erase(it) : std::next(it);
+        // The coordinator withdrew the batch in this slot (job over, or it is gone).
+        if (info.instance_state != DDS_IST_ALIVE) {
+          auto held = slots.find(s.slot);
+          if (held != slots.end()) {
+            forget(held->second);
+            slots.erase(held);
           }
         }
         return;
@@ -159,6 +169,17 @@ int Run(const Args& args) {
         if (b.round == 0)
           return Drop(kWorkTopic, "batch " + std::to_string(b.batch_index) + " of job '" +
                                       b.job_id + "': round 0 is not work");
+        // A slot is reused only after its batch was withdrawn (or its coordinator replaced), so
+        // another batch in it withdraws the one held; the withdrawal itself may never be seen
+        // as a sample of its own when both arrive between two takes.
+        const HeldBatch now{BatchId{b.job_id, b.round, b.batch_index}, b.incarnation};
+        auto held = slots.find(b.slot);
+        if (held == slots.end()) {
+          slots.emplace(b.slot, now);
+        } else if (!(held->second == now)) {
+          forget(held->second);
+          held->second = now;
+        }
         if (b.scorer_id != me.scorer_id) return;
         if (!seen.insert({b.job_id, b.round, b.batch_index, b.attempt, b.incarnation}).second)
           return;
@@ -185,7 +206,7 @@ int Run(const Args& args) {
       out.incarnation = batch.incarnation;
       out.error = why.substr(0, 1000);
       ScoresOut sample(out);
-      Answer(scores, sample);
+      scores.Write(sample.sample());
       Log("job '" + out.job_id + "' round " + std::to_string(out.round) + " batch " +
           std::to_string(out.batch_index) + " failed: " + out.error);
     };
@@ -234,7 +255,7 @@ int Run(const Args& args) {
           break;
         }
         ScoresOut sample(out);
-        Answer(scores, sample);
+        scores.Write(sample.sample());
         health.CountResults();
         Log("job '" + out.job_id + "' round " + std::to_string(out.round) + " batch " +
             std::to_string(out.batch_index) + ": " + std::to_string(out.scores.size()) +
@@ -300,7 +321,7 @@ int Run(const Args& args) {
       std::set<BatchId> finished;
       for (const Scores& out : outs) {
         ScoresOut sample(out);
-        Answer(scores, sample);
+        scores.Write(sample.sample());
         if (!out.error.empty()) {
           Log("job '" + out.job_id + "' refinement batch " + std::to_string(out.batch_index) +
               " failed: " + out.error);

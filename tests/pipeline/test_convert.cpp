@@ -9,6 +9,7 @@
 
 #include "floor_plan.h"
 #include "mapalign/wire/convert.h"
+#include "mapalign/wire/dds_node.h"
 
 namespace mapalign::wire {
 namespace {
@@ -291,10 +292,12 @@ TEST(WireConvert, RefinementBatchAndRefinedCandidatesRoundTripBitExact) {
   b.hypotheses[0].transform.m = {0.1, 0.2, 1.0 / 3, -0.2, 0.1, 7.25};
   b.start_scores = {0.1 + 0.2};
   b.options = OptionsToText(DefaultOptions());
+  b.slot = 41;
   BatchOut out(b);
   Batch in;
   std::string why;
   ASSERT_TRUE(FromWire(*out.sample(), Limits(), &in, &why)) << why;
+  EXPECT_EQ(in.slot, 41u);
   EXPECT_EQ(in.round, kRefineRound);
   EXPECT_EQ(in.hypotheses[0].transform.m, b.hypotheses[0].transform.m);
   EXPECT_EQ(in.start_scores, b.start_scores);
@@ -664,6 +667,45 @@ TEST(WireConvert, DropsAreCountedPerTopicAndKindOfFault) {
   EXPECT_EQ(rounds, 2u);
   EXPECT_EQ(other, 1u);
   EXPECT_EQ(DroppedCount("test/drops"), 3u);
+}
+
+TEST(WireConvert, KeySlotsStayBoundedByTheBatchesHeldAtOnce) {
+  KeySlots slots;
+  auto batch = [](const std::string& job, uint32_t index) {
+    Batch b;
+    b.job_id = job;
+    b.round = 1;
+    b.batch_index = index;
+    return b;
+  };
+  uint32_t slot = 99;
+  // 1,000 jobs of 3 batches, each withdrawn before the next job: three slots in all.
+  for (int j = 0; j < 1000; ++j) {
+    const std::string job = "job" + std::to_string(j);
+    for (uint32_t k = 0; k < 3; ++k) EXPECT_EQ(slots.Acquire(batch(job, k)), k);
+    // A reassignment (another attempt, another scorer) stays in its instance.
+    Batch again = batch(job, 1);
+    again.attempt = 1;
+    again.scorer_id = "other";
+    EXPECT_EQ(slots.Acquire(again), 1u);
+    for (uint32_t k = 0; k < 3; ++k) {
+      ASSERT_TRUE(slots.Release(batch(job, k), &slot));
+      EXPECT_EQ(slot, k);
+    }
+  }
+  EXPECT_EQ(slots.held(), 0u);
+  EXPECT_FALSE(slots.Release(batch("job0", 0), &slot));  // withdrawn already
+  // Slots freed out of order are reused lowest first; the round is part of the identity.
+  slots.Acquire(batch("a", 0));
+  slots.Acquire(batch("a", 1));
+  Batch round2 = batch("a", 0);
+  round2.round = 2;
+  EXPECT_EQ(slots.Acquire(round2), 2u);
+  ASSERT_TRUE(slots.Release(batch("a", 1), &slot));
+  ASSERT_TRUE(slots.Release(batch("a", 0), &slot));
+  EXPECT_EQ(slots.Acquire(batch("b", 0)), 0u);
+  EXPECT_EQ(slots.Acquire(batch("b", 1)), 1u);
+  EXPECT_EQ(slots.Acquire(batch("b", 2)), 3u);
 }
 
 }  // namespace

@@ -183,6 +183,7 @@ TEST(Faults, PoisonSamplesOnEveryTopicLeaveEveryNodeAnswering) {
     b.dst_faces._length = b.dst_faces._maximum = 2;
     in.Write(&mapalign_wire_HypothesisBatch_desc, wire::kHypothesesTopic, b, 1);
     b.job_id = id2;
+    b.slot = 1;
     b.dst_faces._length = 1;
     in.Write(&mapalign_wire_HypothesisBatch_desc, wire::kHypothesesTopic, b, 1);
   }
@@ -204,12 +205,14 @@ TEST(Faults, PoisonSamplesOnEveryTopicLeaveEveryNodeAnswering) {
     w.matrices._buffer = matrices;
     w.matrices._length = w.matrices._maximum = 6;
     in.Write(&mapalign_wire_HypothesisBatch_desc, wire::kWorkTopic, w, 1);
+    // Each in a slot of its own, as a writer keeps them (a slot that comes back with another
+    // batch withdraws the one before).
     w.round = 7;
-    w.batch_index = 1;
+    w.batch_index = w.slot = 1;
     matrices[2] = 3;
     in.Write(&mapalign_wire_HypothesisBatch_desc, wire::kWorkTopic, w, 1);
     w.round = wire::kRefineRound;
-    w.batch_index = 2;
+    w.batch_index = w.slot = 2;
     w.src_map_id = src_id.data();
     w.src_version = src_version;
     w.dst_map_id = dst_id.data();
@@ -219,7 +222,7 @@ TEST(Faults, PoisonSamplesOnEveryTopicLeaveEveryNodeAnswering) {
     w.start_scores._length = w.start_scores._maximum = 1;
     w.options = bad_config;
     in.Write(&mapalign_wire_HypothesisBatch_desc, wire::kWorkTopic, w, 1);
-    w.batch_index = 3;
+    w.batch_index = w.slot = 3;
     w.options = tiny_gate.data();
     in.Write(&mapalign_wire_HypothesisBatch_desc, wire::kWorkTopic, w, 1);
   }

@@ -4,7 +4,9 @@
 // a secure job holds none of its payload. The test credentials come from
 // configs/secure/make-test-credentials.sh, made once per build directory (skipped without
 // openssl).
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -27,31 +29,43 @@ std::string Slurp(const std::string& path) {
   return ss.str();
 }
 
-// The credentials directory, made on first use (by whichever test gets there first: made in
-// a directory of its own, then renamed into place), or "" when openssl is missing.
+// The credentials directory, made on first use by whichever test gets there first, or ""
+// when openssl is missing. Tests run in parallel processes: the check and the making happen
+// under a lock, so that no test replaces the credentials another test's nodes are using
+// (a client started later with another CA's certificates could not join them).
 std::string Credentials() {
   if (std::system("command -v openssl > /dev/null 2>&1") != 0) return "";
   const std::string dir = MAPALIGN_TEST_CREDENTIALS_DIR;
-  struct stat st {};
-  // Remade when a month old: the test certificates last a year.
-  if (stat((dir + "/client/cert.pem").c_str(), &st) == 0 &&
-      std::time(nullptr) - st.st_mtime < 30 * 86400) {
-    return dir;
-  }
-  const std::string tmp = dir + ".tmp" + std::to_string(getpid());
-  const std::string cmd = "'" MAPALIGN_SOURCE_DIR "/configs/secure/make-test-credentials.sh' '" +
-                          tmp + "' > '" + tmp + ".log' 2>&1";
-  if (std::system(cmd.c_str()) != 0) {
-    ADD_FAILURE() << "make-test-credentials.sh failed: " << Slurp(tmp + ".log");
+  const int lock = open((dir + ".lock").c_str(), O_CREAT | O_RDWR, 0644);
+  if (lock < 0 || flock(lock, LOCK_EX) != 0) {
+    ADD_FAILURE() << "cannot lock " << dir << ".lock";
+    if (lock >= 0) close(lock);
     return "";
   }
-  std::remove((tmp + ".log").c_str());
-  (void)std::system(("rm -rf '" + dir + "'").c_str());
-  if (std::rename(tmp.c_str(), dir.c_str()) != 0) {
-    // Another test put its own in place first: use that one.
-    (void)std::system(("rm -rf '" + tmp + "'").c_str());
+  struct stat st {};
+  // Remade when a month old: the test certificates last a year.
+  const bool fresh = stat((dir + "/client/cert.pem").c_str(), &st) == 0 &&
+                     std::time(nullptr) - st.st_mtime < 30 * 86400;
+  std::string made = dir;
+  if (!fresh) {
+    const std::string tmp = dir + ".tmp" + std::to_string(getpid());
+    const std::string cmd = "'" MAPALIGN_SOURCE_DIR "/configs/secure/make-test-credentials.sh' '" +
+                            tmp + "' > '" + tmp + ".log' 2>&1";
+    if (std::system(cmd.c_str()) != 0) {
+      ADD_FAILURE() << "make-test-credentials.sh failed: " << Slurp(tmp + ".log");
+      made = "";
+    } else {
+      std::remove((tmp + ".log").c_str());
+      (void)std::system(("rm -rf '" + dir + "'").c_str());
+      if (std::rename(tmp.c_str(), dir.c_str()) != 0) {
+        ADD_FAILURE() << "cannot rename " << tmp << " to " << dir;
+        made = "";
+      }
+    }
   }
-  return dir;
+  flock(lock, LOCK_UN);
+  close(lock);
+  return made;
 }
 
 #define REQUIRE_CREDENTIALS(dir)                                           \

@@ -471,6 +471,7 @@ BatchOut::BatchOut(const Batch& b) : b_(b) {
   Borrow(&s_.start_scores, start_scores_);
   s_.options = Str(b_.options);
   s_.incarnation = b_.incarnation;
+  s_.slot = b_.slot;
 }
 
 bool FromWire(const mapalign_wire_HypothesisBatch& s, const Limits& limits, Batch* out,
@@ -521,6 +522,7 @@ bool FromWire(const mapalign_wire_HypothesisBatch& s, const Limits& limits, Batc
   b.hypothesize_ms = s.hypothesize_ms;
   b.error = S(s.error);
   b.incarnation = s.incarnation;
+  b.slot = s.slot;
   if (refine) {
     b.options = S(s.options);
     b.start_scores.resize(s.ids._length);

@@ -7,7 +7,9 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <set>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "mapalign/wire/convert.h"
@@ -44,6 +46,25 @@ class Node {
   std::map<std::string, std::unique_ptr<Topic>> topics_;
   std::vector<std::unique_ptr<Reader>> readers_;
   std::vector<std::unique_ptr<Writer>> writers_;
+};
+
+// The instance keys (slots) a writer of batches uses: the lowest free slot for a batch not
+// held yet, the same slot again for a batch already held (a reassignment updates its
+// instance), and the slot back once the batch is withdrawn. Bounded by the batches held at
+// once, where keys made of the batch identity grew with every job (see HypothesisBatch).
+class KeySlots {
+ public:
+  // The slot of (job, round, batch_index), taken now if the batch holds none.
+  uint32_t Acquire(const Batch& b);
+  // The slot the batch held, now free again; false when it held none.
+  bool Release(const Batch& b, uint32_t* slot);
+  size_t held() const { return held_.size(); }
+
+ private:
+  using Id = std::tuple<std::string, uint32_t, uint32_t>;
+  std::map<Id, uint32_t> held_;
+  std::set<uint32_t> free_;  // slots below next_ that are not held
+  uint32_t next_ = 0;
 };
 
 // Runs f() on behalf of one sample read on `topic`: an exception (a stage that throws on what

@@ -133,6 +133,7 @@ struct Batch {
   std::vector<double> start_scores;
   std::string options;
   uint64_t incarnation = 0;  // work batches: the coordinator process that wrote it
+  uint32_t slot = 0;         // the instance key it travels under (KeySlots), not its identity
 };
 
 // ---- scores (round 3: refined candidates)
