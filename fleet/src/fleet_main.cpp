@@ -247,7 +247,9 @@ class FleetNode {
           for (auto& [topic, robot] : ros_robots_) {
             if (robot.writers.erase(guid) && robot.writers.empty()) {
               Log("robot " + robot.robot + ": its map writer on " + topic + " is gone (stale)");
+              Decode(robot.robot, now);  // its last map first, as for mapalign/robot_maps
               tracker_.OnRobotGone(robot.robot, now);
+              gone_.insert(robot.robot);
             }
           }
           continue;
@@ -276,18 +278,15 @@ class FleetNode {
       robot.reader->TakeEach<nav_msgs_msg_dds__OccupancyGrid_>(
           [&](const auto& s, const auto& info) {
             if (!info.valid_data) return;
-            OccupancyGrid grid;
-            RosTime stamp;
+            RawGrid raw;
             std::string why;
-            if (!FromWire(s, limits_, &grid, &stamp, &why)) return Drop(topic, why);
-            try {
-              std::optional<MapFrame> frame = grid.frame;
-              frame->frame_id = robot.robot + "/map";
-              MapImage image = GridToImage(grid, topic);
-              const uint64_t version = ContentVersion(image);
-              OnMap(robot.robot, version, std::move(image), frame, stamp, now);
-            } catch (const Error& e) {
-              Drop(topic, e.what());
+            if (!FromWire(s, limits_, &raw.grid, &raw.stamp, &why)) return Drop(topic, why);
+            raw.topic = topic;
+            // Converting and hashing wait for the robot's turn, as for mapalign/robot_maps.
+            raw_maps_.erase(robot.robot);
+            raw_grids_[robot.robot] = std::move(raw);
+            if (robots_.count(robot.robot) == 0 || gone_.erase(robot.robot)) {
+              Decode(robot.robot, now);
             }
           });
     }
@@ -310,7 +309,9 @@ class FleetNode {
       const auto held = s.robot == nullptr ? robots_.end() : robots_.find(s.robot);
       // A new robot, or one back (its stale mark goes at once), is passed on now.
       if (held == robots_.end() || gone_.erase(held->first)) {
-        raw_maps_.erase(s.robot == nullptr ? std::string() : std::string(s.robot));
+        const std::string id = s.robot == nullptr ? std::string() : std::string(s.robot);
+        raw_maps_.erase(id);
+        raw_grids_.erase(id);
         RobotMapIn in;
         std::string why;
         if (!FromWire(s, limits_, &in, &why)) return Drop(kRobotMapsTopic, why);
@@ -320,6 +321,7 @@ class FleetNode {
         raw_maps_.erase(held->first);
         return;
       }
+      raw_grids_.erase(held->first);
       RawMap& raw = raw_maps_[held->first];
       raw.robot = s.robot;
       raw.frame_id = s.frame_id == nullptr ? "" : s.frame_id;
@@ -335,6 +337,19 @@ class FleetNode {
 
   // Passes the robot's kept sample, if any, to the tracker.
   void Decode(const std::string& robot, double now) {
+    if (const auto g = raw_grids_.find(robot); g != raw_grids_.end()) {
+      const RawGrid raw = std::move(g->second);
+      raw_grids_.erase(g);
+      try {
+        std::optional<MapFrame> frame = raw.grid.frame;
+        frame->frame_id = robot + "/map";
+        MapImage image = GridToImage(raw.grid, raw.topic);
+        const uint64_t version = ContentVersion(image);
+        OnMap(robot, version, std::move(image), frame, raw.stamp, now);
+      } catch (const Error& e) {
+        Drop(raw.topic, e.what());
+      }
+    }
     const auto it = raw_maps_.find(robot);
     if (it == raw_maps_.end()) return;
     RobotMapIn in;
@@ -346,9 +361,10 @@ class FleetNode {
   }
 
   void DecodeRobotsInLine(double now) {
-    if (raw_maps_.empty()) return;
+    if (raw_maps_.empty() && raw_grids_.empty()) return;
     std::set<std::string> waiting;
     for (const auto& [robot, raw] : raw_maps_) waiting.insert(robot);
+    for (const auto& [robot, raw] : raw_grids_) waiting.insert(robot);
     for (const std::string& robot : tracker_.RobotsInLine(now, waiting)) Decode(robot, now);
   }
 
@@ -609,7 +625,14 @@ class FleetNode {
     std::vector<unsigned char> pixels;
   };
   std::map<std::string, RawMap> raw_maps_;
-  std::set<std::string> gone_;                     // robots whose mapalign/robot_maps writer left
+  // A ROS robot's newest grid not converted to an image yet.
+  struct RawGrid {
+    OccupancyGrid grid;
+    RosTime stamp;
+    std::string topic;
+  };
+  std::map<std::string, RawGrid> raw_grids_;
+  std::set<std::string> gone_;                     // robots whose writer (either topic) left
   std::map<std::string, fleet::Job> jobs_;         // by pipeline job id
   std::map<std::string, PlacementRecord> latest_;  // what was last published per robot
   fleet::FleetTracker tracker_;
