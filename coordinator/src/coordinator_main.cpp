@@ -51,7 +51,8 @@ int Run(const Args& args) {
   Writer& work = node.Publish(kWorkTopic);
   Writer& results = node.Publish(kResultsTopic);
   coordinator::JobTable table({Log, Drop}, journal.get(), incarnation);
-  KeySlots work_slots;
+  KeySlots<BatchId> work_slots;
+  KeySlots<ResultId> result_slots;
   // Deadlines are absolute times on the wall clock, so that they survive a restart.
   table.Recover(WallMs());
   StatusPublisher status(node.participant(), "coordinator", options);
@@ -95,7 +96,8 @@ int Run(const Args& args) {
     const double wall_to_monotonic = NowMs() - WallMs();
     for (auto& start : starts) start.second += wall_to_monotonic;
     status.SetJobs(table.jobs_in_flight(), std::move(starts));
-    for (const Result& r : out.results) {
+    for (Result& r : out.results) {
+      r.slot = result_slots.Acquire(IdOf(r));
       ResultOut sample(r);
       results.Write(sample.sample());
     }
@@ -104,16 +106,17 @@ int Run(const Args& args) {
       old.job_id = job_id;
       old.client = client;
       old.status = "ok";
+      if (!result_slots.Release(IdOf(old), &old.slot)) continue;
       ResultOut key(old);
       results.Unregister(key.sample());
     }
     for (Batch key : out.work_withdrawn) {
-      if (!work_slots.Release(key, &key.slot)) continue;
+      if (!work_slots.Release(IdOf(key), &key.slot)) continue;
       BatchOut sample(key);
       work.Unregister(sample.sample());
     }
     for (Batch& w : out.work) {
-      w.slot = work_slots.Acquire(w);
+      w.slot = work_slots.Acquire(IdOf(w));
       BatchOut sample(w);
       work.Write(sample.sample());
     }

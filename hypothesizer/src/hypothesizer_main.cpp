@@ -60,12 +60,12 @@ int Run(const Args& args) {
   std::map<std::string, Job> jobs;
   std::set<std::string> done;
   std::deque<std::string> done_order;
-  KeySlots slots;                              // of the published batches
+  KeySlots<BatchId> slots;                     // of the published batches
   std::map<std::string, Published> published;  // by job id
   std::deque<std::string> published_order;     // job ids, oldest first (some already erased)
   auto withdraw = [&](std::map<std::string, Published>::iterator it) {
     for (Batch b : it->second.keys) {
-      if (!slots.Release(b, &b.slot)) continue;
+      if (!slots.Release(IdOf(b), &b.slot)) continue;
       BatchOut key(b);
       hypotheses.Unregister(key.sample());
     }
@@ -200,7 +200,7 @@ int Run(const Args& args) {
       sent.client = job.request.client;
       auto& keys = sent.keys;
       for (Batch& b : batches) {
-        b.slot = slots.Acquire(b);
+        b.slot = slots.Acquire(IdOf(b));
         BatchOut out(b);
         hypotheses.Write(out.sample());
         Batch key = b;

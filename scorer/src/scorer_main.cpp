@@ -30,8 +30,6 @@ constexpr size_t kArrangementCache = 256;
 constexpr size_t kContextCache = 64;
 constexpr size_t kRefinersPerPair = 4;  // refinement options seen per pair (one per config)
 
-using BatchId = std::tuple<std::string, uint32_t, uint32_t>;  // job, round, index
-
 // A work batch as a slot of the work topic holds it: which batch, from which coordinator.
 struct HeldBatch {
   BatchId id;

@@ -670,7 +670,7 @@ TEST(WireConvert, DropsAreCountedPerTopicAndKindOfFault) {
 }
 
 TEST(WireConvert, KeySlotsStayBoundedByTheBatchesHeldAtOnce) {
-  KeySlots slots;
+  KeySlots<BatchId> slots;
   auto batch = [](const std::string& job, uint32_t index) {
     Batch b;
     b.job_id = job;
@@ -682,30 +682,40 @@ TEST(WireConvert, KeySlotsStayBoundedByTheBatchesHeldAtOnce) {
   // 1,000 jobs of 3 batches, each withdrawn before the next job: three slots in all.
   for (int j = 0; j < 1000; ++j) {
     const std::string job = "job" + std::to_string(j);
-    for (uint32_t k = 0; k < 3; ++k) EXPECT_EQ(slots.Acquire(batch(job, k)), k);
+    for (uint32_t k = 0; k < 3; ++k) EXPECT_EQ(slots.Acquire(IdOf(batch(job, k))), k);
     // A reassignment (another attempt, another scorer) stays in its instance.
     Batch again = batch(job, 1);
     again.attempt = 1;
     again.scorer_id = "other";
-    EXPECT_EQ(slots.Acquire(again), 1u);
+    EXPECT_EQ(slots.Acquire(IdOf(again)), 1u);
     for (uint32_t k = 0; k < 3; ++k) {
-      ASSERT_TRUE(slots.Release(batch(job, k), &slot));
+      ASSERT_TRUE(slots.Release(IdOf(batch(job, k)), &slot));
       EXPECT_EQ(slot, k);
     }
   }
   EXPECT_EQ(slots.held(), 0u);
-  EXPECT_FALSE(slots.Release(batch("job0", 0), &slot));  // withdrawn already
+  EXPECT_FALSE(slots.Release(IdOf(batch("job0", 0)), &slot));  // withdrawn already
   // Slots freed out of order are reused lowest first; the round is part of the identity.
-  slots.Acquire(batch("a", 0));
-  slots.Acquire(batch("a", 1));
+  slots.Acquire(IdOf(batch("a", 0)));
+  slots.Acquire(IdOf(batch("a", 1)));
   Batch round2 = batch("a", 0);
   round2.round = 2;
-  EXPECT_EQ(slots.Acquire(round2), 2u);
-  ASSERT_TRUE(slots.Release(batch("a", 1), &slot));
-  ASSERT_TRUE(slots.Release(batch("a", 0), &slot));
-  EXPECT_EQ(slots.Acquire(batch("b", 0)), 0u);
-  EXPECT_EQ(slots.Acquire(batch("b", 1)), 1u);
-  EXPECT_EQ(slots.Acquire(batch("b", 2)), 3u);
+  EXPECT_EQ(slots.Acquire(IdOf(round2)), 2u);
+  ASSERT_TRUE(slots.Release(IdOf(batch("a", 1)), &slot));
+  ASSERT_TRUE(slots.Release(IdOf(batch("a", 0)), &slot));
+  EXPECT_EQ(slots.Acquire(IdOf(batch("b", 0))), 0u);
+  EXPECT_EQ(slots.Acquire(IdOf(batch("b", 1))), 1u);
+  EXPECT_EQ(slots.Acquire(IdOf(batch("b", 2))), 3u);
+
+  // Results: the same job id from two clients is two results, each in a slot of its own.
+  KeySlots<ResultId> results;
+  Result mine, theirs;
+  mine.job_id = theirs.job_id = "j";
+  mine.client = "me";
+  theirs.client = "them";
+  EXPECT_EQ(results.Acquire(IdOf(mine)), 0u);
+  EXPECT_EQ(results.Acquire(IdOf(theirs)), 1u);
+  EXPECT_EQ(results.Acquire(IdOf(mine)), 0u);
 }
 
 }  // namespace

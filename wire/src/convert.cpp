@@ -657,6 +657,7 @@ mapalign_wire_ErrorKind KindToWire(Error::Kind kind) {
 
 ResultOut::ResultOut(const Result& r) : r_(r) {
   const AlignmentResult& a = r_.result;
+  s_.slot = r_.slot;
   s_.job_id = Str(r_.job_id);
   s_.status = Str(r_.status);
   s_.error = Str(r_.error);
@@ -724,6 +725,7 @@ bool FromWire(const mapalign_wire_AlignmentResultSample& s, const Limits& limits
   c(s.confidence >= 0 && s.confidence <= 1, where + ": confidence not in [0, 1]");
   if (!c.ok) return false;
   Result r;
+  r.slot = s.slot;
   r.job_id = S(s.job_id);
   r.status = status;
   r.error = S(s.error);

@@ -37,28 +37,4 @@ Writer& Node::Publish(const std::string& topic) {
   return *writers_.back();
 }
 
-uint32_t KeySlots::Acquire(const Batch& b) {
-  const Id id{b.job_id, b.round, b.batch_index};
-  auto it = held_.find(id);
-  if (it != held_.end()) return it->second;
-  uint32_t slot;
-  if (!free_.empty()) {
-    slot = *free_.begin();
-    free_.erase(free_.begin());
-  } else {
-    slot = next_++;
-  }
-  held_.emplace(id, slot);
-  return slot;
-}
-
-bool KeySlots::Release(const Batch& b, uint32_t* slot) {
-  auto it = held_.find(Id{b.job_id, b.round, b.batch_index});
-  if (it == held_.end()) return false;
-  *slot = it->second;
-  free_.insert(it->second);
-  held_.erase(it);
-  return true;
-}
-
 }  // namespace mapalign::wire

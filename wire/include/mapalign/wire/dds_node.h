@@ -48,24 +48,50 @@ class Node {
   std::vector<std::unique_ptr<Writer>> writers_;
 };
 
-// The instance keys (slots) a writer of batches uses: the lowest free slot for a batch not
-// held yet, the same slot again for a batch already held (a reassignment updates its
-// instance), and the slot back once the batch is withdrawn. Bounded by the batches held at
-// once, where keys made of the batch identity grew with every job (see HypothesisBatch).
+// The instance keys (slots) a writer of batches or results uses: the lowest free slot for a
+// sample whose identity holds none, the same slot again for one that holds one already (a
+// reassigned batch updates its instance), and the slot back once the sample is withdrawn.
+// Bounded by the samples live at once, where keys made of the identity (job ids) grew with
+// every job (see HypothesisBatch in idl/mapalign.idl).
+template <class Id>
 class KeySlots {
  public:
-  // The slot of (job, round, batch_index), taken now if the batch holds none.
-  uint32_t Acquire(const Batch& b);
-  // The slot the batch held, now free again; false when it held none.
-  bool Release(const Batch& b, uint32_t* slot);
+  // The slot of `id`, taken now if it holds none.
+  uint32_t Acquire(const Id& id) {
+    auto it = held_.find(id);
+    if (it != held_.end()) return it->second;
+    uint32_t slot = next_;
+    if (free_.empty()) {
+      ++next_;
+    } else {
+      slot = *free_.begin();
+      free_.erase(free_.begin());
+    }
+    held_.emplace(id, slot);
+    return slot;
+  }
+  // The slot `id` held, now free again; false when it held none.
+  bool Release(const Id& id, uint32_t* slot) {
+    auto it = held_.find(id);
+    if (it == held_.end()) return false;
+    *slot = it->second;
+    free_.insert(it->second);
+    held_.erase(it);
+    return true;
+  }
   size_t held() const { return held_.size(); }
 
  private:
-  using Id = std::tuple<std::string, uint32_t, uint32_t>;
   std::map<Id, uint32_t> held_;
   std::set<uint32_t> free_;  // slots below next_ that are not held
   uint32_t next_ = 0;
 };
+
+// A batch is (job, round, batch_index); a result is (job, client).
+using BatchId = std::tuple<std::string, uint32_t, uint32_t>;
+inline BatchId IdOf(const Batch& b) { return {b.job_id, b.round, b.batch_index}; }
+using ResultId = std::pair<std::string, std::string>;
+inline ResultId IdOf(const Result& r) { return {r.job_id, r.client}; }
 
 // Runs f() on behalf of one sample read on `topic`: an exception (a stage that throws on what
 // it was given, a failed allocation) drops that sample with the reason instead of ending the

@@ -163,6 +163,7 @@ struct Result {
   uint64_t src_version = 0;
   std::string dst_map_id;
   uint64_t dst_version = 0;
+  uint32_t slot = 0;  // the instance key it travels under (KeySlots), not its identity
 };
 
 // ---- node status (mapalign/status)
