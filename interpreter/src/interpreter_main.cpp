@@ -8,7 +8,6 @@
 #include <future>
 #include <map>
 #include <memory>
-#include <set>
 #include <vector>
 
 #include "mapalign/interpreter.h"
@@ -19,8 +18,13 @@
 namespace mapalign::wire {
 namespace {
 
-constexpr size_t kMapCache = 64;         // map versions kept for future requests
-constexpr size_t kPublishedKept = 256;   // arrangements kept for late joiners
+constexpr size_t kMapCache = 64;  // map versions kept for future requests, by most recent use
+// Arrangements counted as sent (and kept for late joiners), by most recent request: half of
+// what every reader caches (256, by most recent use), so that whatever the interpreter does not
+// send again is still held by every reader. Counted by publication (first in, first out) they
+// outlived the readers' copies of versions requested once while others were revisited, and
+// the next job on such a version waited for an arrangement nobody sent (a fleet's lost jobs).
+constexpr size_t kPublishedKept = 128;
 constexpr size_t kBadVersionsKept = 64;  // map samples whose version is not their content's
 
 struct Pending {
@@ -59,9 +63,16 @@ int Run(const Args& args) {
 
   std::map<std::pair<std::string, uint64_t>, std::shared_ptr<const MapImage>> map_cache;
   std::vector<std::future<void>> running;
-  std::deque<std::pair<std::string, uint64_t>> map_order;
-  std::set<ArrangementKey> published;
-  std::deque<ArrangementKey> published_order;
+  RecentKeys<std::pair<std::string, uint64_t>> map_order(kMapCache);  // by request or arrival
+  RecentKeys<ArrangementKey> published(kPublishedKept);
+  // Unregisters what falls out of `published`: a late joiner does not get it, and a request
+  // for it has it interpreted and sent again.
+  auto note_published = [&](const ArrangementKey& key) {
+    if (const std::optional<ArrangementKey> old = published.Insert(key)) {
+      ArrangementOut gone(*old, std::string());
+      arrangements.Unregister(gone.sample());
+    }
+  };
   std::deque<Pending> pending;
   // (map id, claimed version) -> the content's version, for samples dropped for that.
   std::map<std::pair<std::string, uint64_t>, uint64_t> bad_versions;
@@ -72,8 +83,7 @@ int Run(const Args& args) {
     ArrangementOut out(key, error.substr(0, 1000));
     arrangements.Write(out.sample());
     Log("arrangement " + key.ToString() + " not made: " + error);
-    published.insert(key);
-    published_order.push_back(key);
+    note_published(key);
   };
   Log("ready on domain " + std::to_string(domain));
 
@@ -111,11 +121,7 @@ int Run(const Args& args) {
         Log("map '" + id.first + "' received (" + std::to_string(map.width) + "x" +
             std::to_string(map.height) + ")");
         map_cache.emplace(id, std::make_shared<const MapImage>(std::move(map)));
-        map_order.push_back(id);
-        if (map_order.size() > kMapCache) {
-          map_cache.erase(map_order.front());
-          map_order.pop_front();
-        }
+        if (const auto old = map_order.Insert(id)) map_cache.erase(*old);
       });
     });
     TakeValid<mapalign_wire_AlignmentRequest, Request>(requests, limits, [&](Request&& r) {
@@ -128,7 +134,8 @@ int Run(const Args& args) {
       for (const auto& [id, version] : {std::make_pair(r.src_map_id, r.src_version),
                                         std::make_pair(r.dst_map_id, r.dst_version)}) {
         const ArrangementKey key{id, version, config};
-        if (published.count(key)) continue;
+        map_order.Use({id, version});  // a map in use stays, in case it is asked for again
+        if (published.Use(key)) continue;
         const auto bad = bad_versions.find({id, version});
         if (bad != bad_versions.end()) {
           publish_error(key, BadVersionError(id, version, bad->second));
@@ -188,14 +195,7 @@ int Run(const Args& args) {
           Log("interpreting map " + key.ToString() + " failed: " + e.what());
         }
       }));
-      published.insert(it->key);
-      published_order.push_back(it->key);
-      if (published_order.size() > kPublishedKept) {
-        ArrangementOut old(published_order.front(), std::string());
-        arrangements.Unregister(old.sample());
-        published.erase(published_order.front());
-        published_order.pop_front();
-      }
+      note_published(it->key);
       it = pending.erase(it);
     }
     status.SetLoad(static_cast<uint32_t>(running.size()));

@@ -718,5 +718,23 @@ TEST(WireConvert, KeySlotsStayBoundedByTheBatchesHeldAtOnce) {
   EXPECT_EQ(results.Acquire(IdOf(mine)), 0u);
 }
 
+TEST(WireConvert, RecentKeysPushOutTheLeastRecentlyUsed) {
+  RecentKeys<int> keys(3);
+  EXPECT_FALSE(keys.Insert(1));
+  EXPECT_FALSE(keys.Insert(2));
+  EXPECT_FALSE(keys.Insert(3));
+  // The reference every job asks for stays while one-off keys pass through.
+  for (int k = 4; k < 40; ++k) {
+    EXPECT_TRUE(keys.Use(1));
+    const std::optional<int> out = keys.Insert(k);
+    ASSERT_TRUE(out);
+    EXPECT_NE(*out, 1);
+  }
+  EXPECT_TRUE(keys.Use(1));
+  EXPECT_TRUE(keys.Use(39));
+  EXPECT_FALSE(keys.Use(4));
+  EXPECT_FALSE(keys.Insert(39));  // held already: nothing pushed out
+}
+
 }  // namespace
 }  // namespace mapalign::wire

@@ -8,6 +8,7 @@
 #include <list>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -52,6 +53,36 @@ struct ArrangementIn {
   std::string error;  // non-empty: interpretation failed
   Arrangement arrangement;
   double interpret_ms = 0;
+};
+
+// Keys by most recent use, at most `capacity` of them.
+template <class Key>
+class RecentKeys {
+ public:
+  explicit RecentKeys(size_t capacity) : capacity_(capacity) {}
+  // Whether `key` is held; if so, it becomes the most recently used.
+  bool Use(const Key& key) {
+    const auto it = where_.find(key);
+    if (it == where_.end()) return false;
+    order_.splice(order_.begin(), order_, it->second);
+    return true;
+  }
+  // Holds `key` as the most recently used; returns the key this pushed out, if one was.
+  std::optional<Key> Insert(const Key& key) {
+    if (Use(key)) return std::nullopt;
+    order_.push_front(key);
+    where_.emplace(key, order_.begin());
+    if (order_.size() <= capacity_) return std::nullopt;
+    Key out = order_.back();
+    where_.erase(out);
+    order_.pop_back();
+    return out;
+  }
+
+ private:
+  size_t capacity_;
+  std::list<Key> order_;  // most recent first
+  std::map<Key, typename std::list<Key>::iterator> where_;
 };
 
 // The arrangements a node has received, the oldest forgotten beyond `capacity` keys (a newer
