@@ -7,7 +7,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-# Every Debian package the build, the tests and the shipped tools need.
+# Every Debian package the build, the tests and the shipped tools need (clang and its
+# runtime libraries: the libFuzzer targets, fuzz/run.sh).
 PACKAGES=(
   build-essential cmake
   cyclonedds-dev cyclonedds-tools
@@ -19,6 +20,7 @@ PACKAGES=(
   python3-numpy python3-opencv
   libfastrtps-dev libfastcdr-dev
   iproute2 openssl
+  clang libclang-rt-14-dev
 )
 
 if [[ "${SKIP_APT:-0}" != 1 ]]; then
