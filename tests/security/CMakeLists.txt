@@ -1,7 +1,7 @@
 # DDS Security (README "Security"): a secure pipeline of real processes with the test
 # credentials of configs/secure/make-test-credentials.sh (made per test run), against
 # security_probe, a participant on the plain Cyclone C API that plays the intruder. Domains
-# 90..95. Skipped (GTEST_SKIP) when openssl is not installed.
+# 90..97. Skipped (GTEST_SKIP) when openssl is not installed.
 add_executable(security_probe security_probe.cpp)
 target_link_libraries(security_probe PRIVATE mapalign_dds_types CycloneDDS::ddsc)
 set_target_properties(security_probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -5,6 +5,7 @@
 //
 //   security_probe --domain N [--secure ENCLAVE] [--wait-ms MS] ACTION...
 //   ACTION: write:TOPIC  creates a writer on TOPIC and writes a plausible sample every 50 ms
+//                        (TOPIC: a mapalign/* topic or a ROS 2 robot's rt/<ns>/map)
 //           read:TOPIC   creates a reader on TOPIC and counts the samples it receives
 //   prints  "write TOPIC rc=<creation return code> matched=<readers matched at the end>"
 //           "read TOPIC rc=<rc> matched=<writers matched> samples=<samples received>"
@@ -23,6 +24,7 @@
 #include <vector>
 
 #include "mapalign.h"
+#include "ros2.h"
 
 namespace {
 
@@ -44,6 +46,10 @@ const dds_topic_descriptor_t* DescriptorOf(const std::string& topic) {
   if (topic == "mapalign/results") return &mapalign_wire_AlignmentResultSample_desc;
   if (topic == "mapalign/arrangements") return &mapalign_wire_ArrangementSample_desc;
   if (topic == "mapalign/status") return &mapalign_wire_NodeStatus_desc;
+  // A ROS 2 robot's map (rt/<ns>/map).
+  if (topic.rfind("rt/", 0) == 0 && topic.size() > 7 && topic.substr(topic.size() - 4) == "/map") {
+    return &nav_msgs_msg_dds__OccupancyGrid__desc;
+  }
   return nullptr;
 }
 
@@ -107,6 +113,18 @@ dds_return_t WriteOne(dds_entity_t writer, const std::string& topic) {
     s.matrix._buffer = matrix;
     s.matrix._length = s.matrix._maximum = 6;
     s.score = 1;
+    return dds_write(writer, &s);
+  }
+  if (topic.rfind("rt/", 0) == 0) {  // an 8 x 8 occupancy grid, all free
+    static int8_t cells[64] = {0};
+    static char frame[] = "map";
+    nav_msgs_msg_dds__OccupancyGrid_ s{};
+    s.header.frame_id = frame;
+    s.info.resolution = 0.05f;
+    s.info.width = s.info.height = 8;
+    s.info.origin.orientation.w = 1;
+    s.data._buffer = cells;
+    s.data._length = s.data._maximum = 64;
     return dds_write(writer, &s);
   }
   return DDS_RETCODE_BAD_PARAMETER;

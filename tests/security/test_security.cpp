@@ -33,9 +33,10 @@ std::string Slurp(const std::string& path) {
 // when openssl is missing. Tests run in parallel processes: the check and the making happen
 // under a lock, so that no test replaces the credentials another test's nodes are using
 // (a client started later with another CA's certificates could not join them).
-std::string Credentials() {
+// `sros2`: the SROS 2 variant (make-test-credentials.sh --sros2), in a directory of its own.
+std::string Credentials(bool sros2 = false) {
   if (std::system("command -v openssl > /dev/null 2>&1") != 0) return "";
-  const std::string dir = MAPALIGN_TEST_CREDENTIALS_DIR;
+  const std::string dir = std::string(MAPALIGN_TEST_CREDENTIALS_DIR) + (sros2 ? "-sros2" : "");
   const int lock = open((dir + ".lock").c_str(), O_CREAT | O_RDWR, 0644);
   if (lock < 0 || flock(lock, LOCK_EX) != 0) {
     ADD_FAILURE() << "cannot lock " << dir << ".lock";
@@ -50,7 +51,7 @@ std::string Credentials() {
   if (!fresh) {
     const std::string tmp = dir + ".tmp" + std::to_string(getpid());
     const std::string cmd = "'" MAPALIGN_SOURCE_DIR "/configs/secure/make-test-credentials.sh' '" +
-                            tmp + "' > '" + tmp + ".log' 2>&1";
+                            tmp + "'" + (sros2 ? " --sros2" : "") + " > '" + tmp + ".log' 2>&1";
     if (std::system(cmd.c_str()) != 0) {
       ADD_FAILURE() << "make-test-credentials.sh failed: " << Slurp(tmp + ".log");
       made = "";
@@ -68,8 +69,9 @@ std::string Credentials() {
   return made;
 }
 
-#define REQUIRE_CREDENTIALS(dir)                                           \
-  const std::string dir = Credentials();                                   \
+#define REQUIRE_CREDENTIALS(dir) REQUIRE_CREDENTIALS_OF(dir, false)
+#define REQUIRE_CREDENTIALS_OF(dir, sros2)                                 \
+  const std::string dir = Credentials(sros2);                              \
   if (dir.empty()) {                                                       \
     if (!::testing::Test::HasFailure()) GTEST_SKIP() << "openssl missing"; \
     return;                                                                \
@@ -196,6 +198,42 @@ TEST(Security, ACertificateOfAnotherCaIsRejected) {
       << intruder;
   EXPECT_NE(intruder.find("write mapalign/requests rc=0 matched=0"), std::string::npos) << intruder;
   EXPECT_EQ(Count(c.Log("coordinator"), "rogue"), 0) << c.Log("coordinator");
+}
+
+// Robots' ROS 2 maps under the default governance: open, so a robot without credentials still
+// reaches the fleet (the fleet's identity reads it).
+TEST(Security, RobotsRosMapsAreOpenByDefault) {
+  REQUIRE_CREDENTIALS(keys);
+  Cluster c(96, "secure_ros_open");
+  const pid_t fleet = c.Start(
+      "security_probe", {"--wait-ms", "8000", "--secure", keys + "/fleet", "read:rt/robot1/map"},
+      "fleet_probe");
+  const std::string robot = Probe(c, {"write:rt/robot1/map"}, 5000, "robot_probe");
+  const Finished f = c.Wait(fleet, 30);
+  ASSERT_EQ(f.exit_code, 0) << f.out << f.err;
+  // matched counts at the end, after the robot has gone: what it sent is what shows.
+  EXPECT_NE(f.out.find("read rt/robot1/map rc=0 matched="), std::string::npos) << f.out;
+  EXPECT_EQ(f.out.find("samples=0"), std::string::npos) << f.out;
+  EXPECT_NE(robot.find("write rt/robot1/map rc=0 matched=1"), std::string::npos) << robot;
+}
+
+// The SROS 2 variant (make-test-credentials.sh --sros2): rt/* is protected like the rest. A robot
+// without credentials matches nothing; a robot identity's map reaches the fleet.
+TEST(Security, UnderSros2OnlyARobotIdentityReachesTheFleet) {
+  REQUIRE_CREDENTIALS_OF(keys, true);
+  Cluster c(97, "secure_ros_sros2");
+  const pid_t fleet = c.Start(
+      "security_probe", {"--wait-ms", "12000", "--secure", keys + "/fleet", "read:rt/robot1/map"},
+      "fleet_probe");
+  const std::string rogue = Probe(c, {"write:rt/robot1/map"}, 2500, "rogue");
+  EXPECT_NE(rogue.find("write rt/robot1/map rc=0 matched=0"), std::string::npos) << rogue;
+  const std::string robot =
+      Probe(c, {"--secure", keys + "/robot", "write:rt/robot1/map"}, 5000, "robot_probe");
+  EXPECT_NE(robot.find("write rt/robot1/map rc=0 matched=1"), std::string::npos) << robot;
+  const Finished f = c.Wait(fleet, 30);
+  ASSERT_EQ(f.exit_code, 0) << f.out << f.err;
+  EXPECT_NE(f.out.find("read rt/robot1/map rc=0 matched="), std::string::npos) << f.out;
+  EXPECT_EQ(f.out.find("samples=0"), std::string::npos) << f.out;  // the robot's, not the rogue's
 }
 
 TEST(Security, MissingOrBrokenCredentialsAreExit3NamingTheFile) {
