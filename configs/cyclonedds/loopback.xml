@@ -19,7 +19,11 @@
     <Internal>
       <!-- max only: a min above net.core.rmem_max would make participant creation fail. -->
       <SocketReceiveBufferSize max="8MB"/>
-      <Watermarks><WhcHigh>8MB</WhcHigh></Watermarks>
+      <!-- WhcHighInit too: Cyclone starts a writer's limit of unacknowledged bytes at 30 kB and
+           adapts it; a reader that died without a goodbye acknowledges nothing until its lease
+           ends (10 s), so a writer past 30 kB blocked that long (a coordinator killed early in a
+           job stalled the hypothesizer's next withdrawal: jobs 9 s late). -->
+      <Watermarks><WhcHigh>8MB</WhcHigh><WhcHighInit>8MB</WhcHighInit></Watermarks>
       <!-- Samples whose serialized (CDR) size is beyond this are dropped with a warning as soon
            as their first fragment arrives, before reassembly or deserialization (issue 11): a
            rogue writer cannot make a node allocate GBs. Well above the largest real sample
