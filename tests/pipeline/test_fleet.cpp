@@ -203,7 +203,11 @@ TEST(Fleet, HalmstadSensorMapsAsRobotsArePlacedRightInTheFloorPlan) {
     seen = ParseResults(
         c.RunCli({"results", "--domain", std::to_string(c.domain()), "--wait", "1"}).out);
     bool done = seen.size() == 3;
-    for (const auto& [robot, version] : last_version) done = done && seen[robot].version == version;
+    // The last version answered, not only announced (`pending` while its job runs: slow under
+    // sanitizers).
+    for (const auto& [robot, version] : last_version) {
+      done = done && seen[robot].version == version && seen[robot].status != "pending";
+    }
     if (done) break;
   }
   ASSERT_EQ(seen.size(), 3u) << c.Log("fleet");
