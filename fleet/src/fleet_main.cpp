@@ -104,7 +104,6 @@ struct RosRobot {
   std::string robot;
   std::unique_ptr<Topic> topic;
   std::unique_ptr<Reader> reader;
-  std::set<std::vector<unsigned char>> writers;  // publication GUIDs alive
 };
 
 // The options its jobs carry: its own, without its credentials directory.
@@ -233,7 +232,10 @@ class FleetNode {
     return r;
   }
 
-  // New writers of matching ROS 2 map topics get a reader; vanished ones make robots stale.
+  // New matching ROS 2 map topics get a reader. Whether a robot still has a writer is its map
+  // reader's to say (WriterSeen), not DCPSPublication's: that is another reader, taken before
+  // the maps, so a publisher that wrote and left within one turn of the loop was gone before
+  // its map came (the map then cleared the mark for good).
   void Discover(double now) {
     void* samples[16] = {nullptr};
     dds_sample_info_t infos[16];
@@ -242,18 +244,7 @@ class FleetNode {
       if (n <= 0) break;
       for (int i = 0; i < n; ++i) {
         const auto* p = static_cast<const dds_builtintopic_endpoint_t*>(samples[i]);
-        const std::vector<unsigned char> guid(p->key.v, p->key.v + sizeof p->key.v);
-        if (!infos[i].valid_data) {
-          for (auto& [topic, robot] : ros_robots_) {
-            if (robot.writers.erase(guid) && robot.writers.empty()) {
-              Log("robot " + robot.robot + ": its map writer on " + topic + " is gone (stale)");
-              Decode(robot.robot, now);  // its last map first, as for mapalign/robot_maps
-              tracker_.OnRobotGone(robot.robot, now);
-              gone_.insert(robot.robot);
-            }
-          }
-          continue;
-        }
+        if (!infos[i].valid_data) continue;
         if (p->topic_name == nullptr || p->type_name == nullptr) continue;
         const std::string topic = p->topic_name, type = p->type_name;
         if (fnmatch(pattern_.c_str(), topic.c_str(), 0) != 0) continue;
@@ -262,7 +253,6 @@ class FleetNode {
           continue;
         }
         RosRobot& robot = ros_robots_[topic];
-        robot.writers.insert(guid);
         if (robot.reader) continue;
         robot.robot = RobotOfTopic(topic, pattern_);
         robot.topic =
@@ -277,17 +267,23 @@ class FleetNode {
     for (auto& [topic, robot] : ros_robots_) {
       robot.reader->TakeEach<nav_msgs_msg_dds__OccupancyGrid_>(
           [&](const auto& s, const auto& info) {
-            if (!info.valid_data) return;
+            const bool alive = info.instance_state == DDS_IST_ALIVE;
             RawGrid raw;
             std::string why;
-            if (!FromWire(s, limits_, &raw.grid, &raw.stamp, &why)) return Drop(topic, why);
-            raw.topic = topic;
-            // Converting and hashing wait for the robot's turn, as for mapalign/robot_maps.
-            raw_maps_.erase(robot.robot);
-            raw_grids_[robot.robot] = std::move(raw);
-            if (robots_.count(robot.robot) == 0 || gone_.erase(robot.robot)) {
-              Decode(robot.robot, now);
+            if (!info.valid_data) {
+              // No map: the topic's last writer is gone.
+            } else if (!FromWire(s, limits_, &raw.grid, &raw.stamp, &why)) {
+              Drop(topic, why);
+            } else {
+              raw.topic = topic;
+              // Converting and hashing wait for the robot's turn, as for mapalign/robot_maps.
+              raw_maps_.erase(robot.robot);
+              raw_grids_[robot.robot] = std::move(raw);
+              if (robots_.count(robot.robot) == 0 || gone_.count(robot.robot) || !alive) {
+                Decode(robot.robot, now);
+              }
             }
+            WriterSeen(robot.robot, alive, "its map writer on " + topic, now);
           });
     }
   }
@@ -297,42 +293,59 @@ class FleetNode {
   // the pipeline had, and under overload a robot is aligned once in many of its maps.
   void TakeRobotMaps(double now) {
     robot_maps_.TakeEach<mapalign_wire_RobotMapSample>([&](const auto& s, const auto& info) {
-      if (!info.valid_data) {
-        // The instance has no writer left (`mapalign publish` exited): the robot is stale.
-        if (info.instance_state != DDS_IST_ALIVE && s.robot != nullptr) {
-          Decode(s.robot, now);  // its last map first: passed on later, it would clear the mark
-          tracker_.OnRobotGone(s.robot, now);
-          gone_.insert(s.robot);
-        }
-        return;
-      }
-      const auto held = s.robot == nullptr ? robots_.end() : robots_.find(s.robot);
-      // A new robot, or one back (its stale mark goes at once), is passed on now.
-      if (held == robots_.end() || gone_.erase(held->first)) {
-        const std::string id = s.robot == nullptr ? std::string() : std::string(s.robot);
-        raw_maps_.erase(id);
-        raw_grids_.erase(id);
-        RobotMapIn in;
-        std::string why;
-        if (!FromWire(s, limits_, &in, &why)) return Drop(kRobotMapsTopic, why);
-        return OnMap(in.robot, in.version, std::move(in.image), in.frame, in.stamp, now);
-      }
-      if (s.version == held->second.version) {  // back to the map it has: nothing newer waits
-        raw_maps_.erase(held->first);
-        return;
-      }
-      raw_grids_.erase(held->first);
-      RawMap& raw = raw_maps_[held->first];
-      raw.robot = s.robot;
-      raw.frame_id = s.frame_id == nullptr ? "" : s.frame_id;
-      raw.pixels.assign(s.pixels._buffer, s.pixels._buffer + s.pixels._length);
-      raw.sample = s;
-      raw.sample.robot = raw.robot.data();
-      raw.sample.frame_id = s.frame_id == nullptr ? nullptr : raw.frame_id.data();
-      raw.sample.pixels._buffer = raw.pixels.data();
-      raw.sample.pixels._maximum = raw.sample.pixels._length;
-      raw.sample.pixels._release = false;
+      if (s.robot == nullptr) return;
+      TakeRobotMap(s, info, now);
+      // The instance (the robot) with no writer left (`mapalign publish` exited): stale. A
+      // writer that left before its map was taken leaves no sample of its own for that: the
+      // map's state says it.
+      WriterSeen(s.robot, info.instance_state == DDS_IST_ALIVE, "its map writer", now);
     });
+  }
+
+  void TakeRobotMap(const mapalign_wire_RobotMapSample& s, const dds_sample_info_t& info,
+                    double now) {
+    if (!info.valid_data) return;
+    const auto held = robots_.find(s.robot);
+    // A new robot, one back (its stale mark goes at once), or one whose writer has already
+    // gone (its last map is passed on before the mark), is passed on now.
+    if (held == robots_.end() || gone_.count(held->first) || info.instance_state != DDS_IST_ALIVE) {
+      raw_maps_.erase(s.robot);
+      raw_grids_.erase(s.robot);
+      RobotMapIn in;
+      std::string why;
+      if (!FromWire(s, limits_, &in, &why)) return Drop(kRobotMapsTopic, why);
+      return OnMap(in.robot, in.version, std::move(in.image), in.frame, in.stamp, now);
+    }
+    if (s.version == held->second.version) {  // back to the map it has: nothing newer waits
+      raw_maps_.erase(held->first);
+      return;
+    }
+    raw_grids_.erase(held->first);
+    RawMap& raw = raw_maps_[held->first];
+    raw.robot = s.robot;
+    raw.frame_id = s.frame_id == nullptr ? "" : s.frame_id;
+    raw.pixels.assign(s.pixels._buffer, s.pixels._buffer + s.pixels._length);
+    raw.sample = s;
+    raw.sample.robot = raw.robot.data();
+    raw.sample.frame_id = s.frame_id == nullptr ? nullptr : raw.frame_id.data();
+    raw.sample.pixels._buffer = raw.pixels.data();
+    raw.sample.pixels._maximum = raw.sample.pixels._length;
+    raw.sample.pixels._release = false;
+  }
+
+  // What a robot's map reader says of its writers, after the sample is passed on: none left
+  // makes the robot stale (its last map passed on first: later, it would clear the mark), one
+  // back clears the mark (a robot back with the map the fleet has gets no new map).
+  void WriterSeen(const std::string& robot, bool alive, const std::string& what, double now) {
+    if (robots_.count(robot) == 0) return;
+    if (alive) {
+      if (gone_.erase(robot)) tracker_.OnRobotBack(robot, now);
+      return;
+    }
+    // Again when it was gone already: a map of a writer that came and went clears the mark.
+    if (gone_.insert(robot).second) Log("robot " + robot + ": " + what + " is gone (stale)");
+    Decode(robot, now);
+    tracker_.OnRobotGone(robot, now);
   }
 
   // Passes the robot's kept sample, if any, to the tracker.

@@ -143,6 +143,11 @@ void FleetTracker::OnRobotGone(const std::string& robot, double /*now_s*/) {
   if (it != robots_.end()) it->second.stale = true;
 }
 
+void FleetTracker::OnRobotBack(const std::string& robot, double /*now_s*/) {
+  const auto it = robots_.find(robot);
+  if (it != robots_.end()) it->second.stale = false;
+}
+
 bool FleetTracker::Eligible(const Unit& unit, double now_s) const {
   if (unit.in_flight) return false;
   const RobotMap& src = MapOf(unit.src);

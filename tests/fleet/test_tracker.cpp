@@ -481,7 +481,7 @@ TEST(FleetTracker, FailedNewerVersionKeepsTheOldOkPlacement) {
   EXPECT_TRUE(tracker.JobsToStart(100).empty());
 }
 
-TEST(FleetTracker, GoneRobotIsStaleUntilItsNextMap) {
+TEST(FleetTracker, GoneRobotIsStaleUntilItsNextMapOrWriter) {
   FleetTracker tracker(Options(), Reference());
   tracker.OnMap(Map("a", 1), 1, 0);
   const std::vector<Job> jobs = tracker.JobsToStart(0);
@@ -493,6 +493,15 @@ TEST(FleetTracker, GoneRobotIsStaleUntilItsNextMap) {
   EXPECT_EQ(p.status, "ok");
   tracker.OnMap(Map("a", 1), 0, 3);
   EXPECT_FALSE(PlacementOf(tracker, "a").stale);
+  // Gone again, then back with the same map (no OnMap: the node has it): not stale, still
+  // placed.
+  tracker.OnRobotGone("a", 4);
+  EXPECT_TRUE(PlacementOf(tracker, "a").stale);
+  tracker.OnRobotBack("a", 5);
+  tracker.OnRobotBack("nobody", 5);
+  p = PlacementOf(tracker, "a");
+  EXPECT_FALSE(p.stale);
+  EXPECT_EQ(p.status, "ok");
 }
 
 TEST(FleetTracker, TakeChangedPlacementsReturnsOnlyChanges) {

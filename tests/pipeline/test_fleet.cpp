@@ -2,9 +2,11 @@
 // topic, mixed) publish maps; mapalign-fleet keeps each placed and publishes the placements.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <sstream>
 
@@ -122,6 +124,91 @@ TEST(Fleet, RobotsOnRosAndOwnTopicsEndWithOnePlacementEachForTheirLastVersion) {
   }
   EXPECT_NE(c.Log("fleet").find("robot robot3 discovered on rt/robot3/map"), std::string::npos)
       << c.Log("fleet");
+}
+
+// A robot whose map publishers come and go, on either kind of topic: stale once its publisher
+// has exited, not stale while another one is there (with the map the fleet has, or a new one),
+// stale again once that one has exited too, its last placement kept all along. Publishers that
+// write and exit at once are the hard case: the fleet may take the map only after its writer
+// has gone.
+TEST(Fleet, RobotIsStaleAfterEachOfItsPublishersExits) {
+  Cluster c(54, "fleet_stale");
+  const std::string reference = c.dir() + "/plan.png";
+  WritePng(Draw(OfficePlan()), reference);
+  c.StartPipeline(1);
+  c.Start("mapalign-fleet", {"--reference", reference, "--min-interval", "0"}, "fleet");
+  const std::string domain = std::to_string(c.domain());
+  const std::map<std::string, std::pair<int, bool>> robots{{"own", {1, false}}, {"ros", {3, true}}};
+  const Rect part{0, 0, 480, 480}, all{0, 0, 0, 0};
+  auto publish = [&](const std::string& robot, const Rect& keep, double hold) {
+    const auto& [k, ros] = robots.at(robot);
+    const std::string map =
+        WriteView(c.dir(), robot + "_" + std::to_string(keep.x1), FleetRobotView(k, keep));
+    std::vector<std::string> args{"publish",  "--robot", robot,    map,
+                                  "--domain", domain,    "--hold", std::to_string(hold)};
+    if (ros) args.push_back("--ros");
+    return c.StartCli(args, "publish_" + robot);
+  };
+  // Every robot's publisher, started together; their versions once they exited.
+  auto publish_all = [&](const Rect& keep, double hold) {
+    std::map<std::string, pid_t> pids;
+    for (const auto& [robot, unused] : robots) pids[robot] = publish(robot, keep, hold);
+    return pids;
+  };
+  std::map<std::string, std::string> version;
+  auto exited = [&](const std::map<std::string, pid_t>& pids) {
+    for (const auto& [robot, pid] : pids) {
+      const Finished p = c.Wait(pid, 30);
+      if (p.exit_code != 0) return ::testing::AssertionFailure() << robot << ": " << p.err;
+      version[robot] = VersionOf(p);
+    }
+    return ::testing::AssertionSuccess();
+  };
+  // Polls `mapalign results` until `done` holds for every robot (false: the deadline passed).
+  std::map<std::string, Seen> seen;
+  auto wait_until = [&](const std::function<bool(const std::string&, const Seen&)>& done,
+                        double timeout_s) {
+    const auto end = std::chrono::steady_clock::now() +
+                     std::chrono::duration<double>(timeout_s * MAPALIGN_TEST_TIMEOUT_SCALE);
+    while (std::chrono::steady_clock::now() < end) {
+      seen = ParseResults(c.RunCli({"results", "--domain", domain, "--wait", "1"}).out);
+      bool all = seen.size() == robots.size();
+      for (const auto& [robot, s] : seen) all = all && done(robot, s);
+      if (all) return true;
+    }
+    return false;
+  };
+  auto stale = [](const Seen& s) { return s.line.find("\"stale\":true") != std::string::npos; };
+  auto placed_and_stale = [&](const std::string& robot, const Seen& s) {
+    return s.status == "ok" && s.version == version[robot] && stale(s);
+  };
+  auto show = [&] {
+    std::string all_lines;
+    for (const auto& [robot, s] : seen) all_lines += s.line + "\n";
+    return all_lines + c.Log("fleet");
+  };
+
+  // First publishers: part of each map, write and exit.
+  ASSERT_TRUE(exited(publish_all(part, 0)));
+  ASSERT_TRUE(wait_until(placed_and_stale, 30)) << "first publishers gone\n" << show();
+
+  // Second publishers, the same maps again, staying a while: not stale while they are there.
+  const double hold = 5 * MAPALIGN_TEST_TIMEOUT_SCALE;
+  const std::map<std::string, pid_t> second = publish_all(part, hold);
+  EXPECT_TRUE(wait_until([&](const std::string&, const Seen& s) { return !stale(s); }, hold))
+      << "second publishers there\n"
+      << show();
+  ASSERT_TRUE(exited(second));
+  ASSERT_TRUE(wait_until(placed_and_stale, 30)) << "second publishers gone\n" << show();
+
+  // Third publishers, all of each map, write and exit: placed for it, and stale.
+  ASSERT_TRUE(exited(publish_all(all, 0)));
+  ASSERT_TRUE(wait_until(placed_and_stale, 30)) << "third publishers gone\n" << show();
+  for (const auto& [robot, s] : seen) {
+    const int k = robots.at(robot).first;
+    EXPECT_LT(CornerError(s.matrix, FromSimilarity(FleetRobotView(k).similarity), Transform{}), 4.0)
+        << s.line;
+  }
 }
 
 TEST(Fleet, PairwiseWithoutReferencePlacesRobotsInOneConsistentFrame) {

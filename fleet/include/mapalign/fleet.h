@@ -112,8 +112,11 @@ class FleetTracker {
   // older ones that wait: only the newest of a robot is ever started. Throws Error(kInput) for
   // an empty id or one starting with '@'.
   void OnMap(const RobotMap& map, double changed_fraction, double now_s);
-  // The robot's writer vanished (or came back: OnMap clears it).
+  // The robot's writer vanished: its placement is kept and marked stale.
   void OnRobotGone(const std::string& robot, double now_s);
+  // A writer of the robot is back: the mark goes (OnMap clears it too, but a robot back with
+  // the map the fleet has gets no OnMap).
+  void OnRobotBack(const std::string& robot, double now_s);
 
   // The jobs to send now, at most max_in_flight outstanding (not counting those presumed lost),
   // at most one per robot (pairwise: per pair), robots that waited longest first (no robot
