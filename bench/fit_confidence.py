@@ -18,7 +18,13 @@ import json
 import math
 
 NAMES = ["quality", "score", "runner_up", "wall_forward", "wall_reverse", "inside", "support",
-         "faces"]
+         "faces", "near_tie"]
+
+
+def near_tie(runner_up):
+    """As Confidence() in coordinator.cpp: how far past 0.7 of the winner's quality the best
+    different answer comes (success falls steeply there: 97 % below 0.5, 23 % above 0.95)."""
+    return max(0.0, runner_up - 0.7) / 0.3
 
 
 def load(paths):
@@ -32,7 +38,9 @@ def load(paths):
                 r = json.loads(line)
                 if "features" not in r:
                     raise SystemExit(f"{path}:{n}: no features (an eval --out file of an older mapalign?)")
-                rows.append((r["features"], bool(r["success"]), r.get("env", "")))
+                x = r["features"]
+                rows.append((x + [near_tie(x[2])] if any(x) else x + [0.0], bool(r["success"]),
+                             r.get("env", "")))
     return rows
 
 

@@ -2,10 +2,12 @@
 // directory that `mapalign eval --gt OUT/gt.json` and align_bench read: maps/*.png + gt.json.
 //
 // usage: make_pairs OUT_DIR [--count N] [--seed S] [--styles rooms,identical,two_angles]
-//                   [--layout NAME=FILE]...
+//                   [--layout NAME=FILE]... [--ambiguous]
 //   N pairs per style (default 20) from procedural plans, and N per --layout from that image
 //   (e.g. a dev building's layout: furnished, cropped and warped copies of it). The env of a
 //   pair is its style or layout name; its kind is "furnished->layout". Same seed, same set.
+//   Crops that fit another place of the plan as well as their own are drawn again unless
+//   --ambiguous; every pair records that best other fit ("other_agreement").
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -29,7 +31,7 @@ using namespace mapalign::testing;
 [[noreturn]] void Usage(const std::string& why) {
   std::fprintf(stderr,
                "make_pairs: %s\nusage: make_pairs OUT_DIR [--count N] [--seed S] "
-               "[--styles rooms,identical,two_angles] [--layout NAME=FILE]...\n",
+               "[--styles rooms,identical,two_angles] [--layout NAME=FILE]... [--ambiguous]\n",
                why.c_str());
   std::exit(2);
 }
@@ -57,8 +59,13 @@ int main(int argc, char** argv) {
   std::vector<Source> sources;
   std::string styles = "rooms,identical,two_angles";
   std::vector<std::pair<std::string, std::string>> layouts;
+  bool ambiguous = false;
   for (int i = 2; i < argc; ++i) {
     const std::string flag = argv[i];
+    if (flag == "--ambiguous") {
+      ambiguous = true;
+      continue;
+    }
     if (i + 1 >= argc) Usage(flag + " needs a value");
     const std::string value = argv[++i];
     if (flag == "--count") {
@@ -98,11 +105,19 @@ int main(int argc, char** argv) {
     for (int k = 0; k < count; ++k) {
       const unsigned pair_seed = seed * 100003u + static_cast<unsigned>(k) * 131u +
                                  static_cast<unsigned>(std::hash<std::string>{}(source.env) % 997);
-      const MapImage plan =
-          source.plan.pixels.empty() ? GeneratePlan(source.style, pair_seed) : source.plan;
       PairRecipe recipe;
       recipe.seed = pair_seed;
-      const GeneratedPair pair = MakePair(plan, recipe);
+      recipe.identifiable_only = !ambiguous;
+      // A procedural plan with no crop anyone could place (a building symmetric under a half
+      // turn: every part of it fits its opposite part) is drawn again.
+      MapImage plan;
+      GeneratedPair pair;
+      for (unsigned attempt = 0; attempt < (source.plan.pixels.empty() ? 10u : 1u); ++attempt) {
+        plan = source.plan.pixels.empty() ? GeneratePlan(source.style, pair_seed + attempt * 7777u)
+                                          : source.plan;
+        pair = MakePair(plan, recipe);
+        if (ambiguous || pair.other_agreement < recipe.max_other_agreement) break;
+      }
       char id[64];
       std::snprintf(id, sizeof(id), "%s_%03d", source.env.c_str(), k);
       const std::string src = std::string(id) + "_src", dst = std::string(id) + "_dst";
@@ -119,13 +134,15 @@ int main(int argc, char** argv) {
       if (dst_name == dst || k == 0)
         maps += ",\n  \"" + dst_name + "\": \"maps/" + dst_name + ".png\"";
       if (!pairs.empty()) pairs += ",\n";
-      char kept[32];
+      char kept[32], other[32];
       std::snprintf(kept, sizeof(kept), "%.3f", pair.kept_fraction);
+      std::snprintf(other, sizeof(other), "%.3f", pair.other_agreement);
       pairs += "  \"" + src + "->" + dst_name + "\": {\"src\": \"" + src + "\", \"dst\": \"" +
                dst_name + "\", \"env\": \"" + source.env +
                "\", \"kind\": \"furnished->layout\", \"matrix\": " + Matrix(pair.truth) +
                ", \"n_keypoints\": " + std::to_string(pair.src_keypoints.size()) +
                ", \"rms_residual\": 0, \"kept_fraction\": " + kept +
+               ", \"other_agreement\": " + other +
                ", \"src_keypoints\": " + Points(pair.src_keypoints) +
                ", \"dst_keypoints\": " + Points(pair.dst_keypoints) + "}";
     }

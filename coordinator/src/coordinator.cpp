@@ -481,8 +481,12 @@ std::vector<uint32_t> ScoringPlan::SecondRound(
 }
 
 double Confidence(const ConfidenceFeatures& f, const proto::ConfidenceOptions& options) {
-  const double x[] = {f.quality,      f.score,  f.runner_up, f.wall_forward,
-                      f.wall_reverse, f.inside, f.support,   f.faces};
+  // Success falls steeply once the best different answer comes within 70 % of the winner's
+  // quality (97 % right below 0.5, 23 % above 0.95, on the fitted sets): a linear term in
+  // runner_up alone cannot follow that, a hinge past 0.7 can.
+  const double near_tie = std::max(0.0, f.runner_up - 0.7) / 0.3;
+  const double x[] = {f.quality, f.score,   f.runner_up, f.wall_forward, f.wall_reverse,
+                      f.inside,  f.support, f.faces,     near_tie};
   constexpr int kFeatures = sizeof(x) / sizeof(x[0]);
   if (options.weights_size() != kFeatures + 1) return 0;
   double z = options.weights(0);

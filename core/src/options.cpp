@@ -12,15 +12,16 @@
 
 namespace mapalign {
 
-// Bias, then quality, score, runner_up, wall_forward, wall_reverse, inside, support, faces.
-constexpr double kConfidenceWeights[] = {0.9523, 0.5556, 1.14,    -2.709, 0.5033,
-                                         1.128,  0.2515, 0.09939, 0.2244};
+// Bias, then quality, score, runner_up, wall_forward, wall_reverse, inside, support, faces,
+// near_tie (bench/fit_confidence.py).
+constexpr double kConfidenceWeights[] = {-1.148, 0.8848, 1.437,  -1.987, 1.114,
+                                         1.124,  1.124,  0.6941, 0.5883, -1.7};
 
-// (model output, probability) knots; the threshold 0.8379 is the knot of output 0.78.
+// (model output, probability) knots; the threshold 0.944 is the knot of output 0.75.
 constexpr double kConfidenceCalibration[] = {
-    0.398, 0,      0.463, 0.111, 0.506, 0.132, 0.571, 0.327, 0.639, 0.483, 0.67,
-    0.5,   0.683,  0.55,  0.707, 0.654, 0.725, 0.769, 0.754, 0.8,   0.778, 0.833,
-    0.78,  0.8379, 0.836, 0.976, 0.893, 0.983, 0.921, 0.99,  0.961, 1};
+    0.096, 0,     0.171, 0.049, 0.213, 0.053, 0.263, 0.125, 0.406, 0.14,  0.516, 0.2,
+    0.545, 0.304, 0.61,  0.426, 0.665, 0.684, 0.693, 0.7,   0.72,  0.804, 0.75,  0.944,
+    0.753, 0.958, 0.788, 0.96,  0.85,  0.98,  0.909, 0.987, 0.957, 1};
 
 proto::AlignOptions DefaultOptions() {
   proto::AlignOptions o;
@@ -48,6 +49,7 @@ proto::AlignOptions DefaultOptions() {
   in->set_orientation_downsample(4);
   in->set_orientation_refine_deg(1.0);
   in->set_clutter_max_extent(0.03);
+  in->set_frontier_lines(true);
 
   auto* hy = o.mutable_hypothesizer();
   hy->set_max_axis_scale_mismatch(0.3);
@@ -90,7 +92,7 @@ proto::AlignOptions DefaultOptions() {
 
   // Fitted by bench/fit_confidence.py (README: Confidence).
   auto* co = o.mutable_confidence();
-  co->set_threshold(0.8379);
+  co->set_threshold(0.944);
   for (double w : kConfidenceWeights) co->add_weights(w);
   for (double k : kConfidenceCalibration) co->add_calibration(k);
   return o;

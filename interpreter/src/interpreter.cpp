@@ -364,6 +364,24 @@ std::vector<WallPixel> WallPixels(const cv::Mat& gray, uint32_t wall_below) {
   return out;
 }
 
+// Free pixels with an unknown 4-neighbour: where the explored part of the map ends.
+std::vector<WallPixel> FrontierPixels(const cv::Mat& gray, const proto::InterpreterOptions& o) {
+  const double free_from = o.occupied_below(), unknown_from = o.wall_below();
+  const cv::Mat free = gray >= free_from;
+  const cv::Mat unknown = (gray >= unknown_from) & (gray < free_from);
+  cv::Mat near_unknown;
+  cv::dilate(unknown, near_unknown, cv::getStructuringElement(cv::MORPH_CROSS, {3, 3}));
+  const cv::Mat frontier = free & near_unknown;
+  std::vector<WallPixel> out;
+  for (int y = 0; y < frontier.rows; ++y) {
+    const uint8_t* row = frontier.ptr<uint8_t>(y);
+    for (int x = 0; x < frontier.cols; ++x) {
+      if (row[x]) out.push_back({x, y});
+    }
+  }
+  return out;
+}
+
 // The wall lines: peaks of the wall pixels' projections along each dominant orientation (placed
 // on the drawn segments when the map is a drawing), clipped to the image rectangle grown by the
 // margin.
@@ -546,8 +564,13 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
           WithPerpendicular(std::fmod(refined + 180.0, 180.0), o.manhattan());
     }
   }
+  std::vector<WallPixel> line_pixels = wall_pixels;
+  if (o.frontier_lines() && drawn_walls.empty()) {
+    const std::vector<WallPixel> frontier = FrontierPixels(gray, o);
+    line_pixels.insert(line_pixels.end(), frontier.begin(), frontier.end());
+  }
   arrangement.lines =
-      DetectLines(wall_pixels, drawn_walls, map.width, map.height, arrangement.orientations_deg, o);
+      DetectLines(line_pixels, drawn_walls, map.width, map.height, arrangement.orientations_deg, o);
   if (arrangement.lines.size() < 4) return arrangement;  // cannot enclose a region
 
   const cv::Mat distance = NormalizedDistanceImage(gray, o);

@@ -58,20 +58,48 @@ TEST(PairGenerator, IsDeterministicAndItsTruthMapsTheKeypoints) {
   }
 }
 
+// Equal rooms along a corridor with no end room: every crop of such a building fits a half turn
+// of itself, so it is drawn as ambiguous; with an end room in view a crop is placeable, and the
+// generator draws crops until one is.
+TEST(PairGenerator, CropsThatFitAnotherPlaceAsWellAreDrawnAgain) {
+  int ambiguous = 0, drawn = 0;
+  for (unsigned seed = 1; seed <= 8; ++seed) {
+    const MapImage plan = testing::GeneratePlan(PlanStyle::kIdentical, seed);
+    testing::PairRecipe any;
+    any.seed = seed;
+    any.identifiable_only = false;
+    testing::PairRecipe placeable = any;
+    placeable.identifiable_only = true;
+    const GeneratedPair a = testing::MakePair(plan, any), p = testing::MakePair(plan, placeable);
+    ambiguous += a.other_agreement >= any.max_other_agreement;
+    drawn += p.other_agreement < placeable.max_other_agreement;
+    // A crop is ambiguous or not whatever the recipe says: the first draw is the same.
+    if (a.other_agreement < any.max_other_agreement) {
+      EXPECT_EQ(a.src.pixels, p.src.pixels);
+    }
+  }
+  EXPECT_GT(ambiguous, 0);          // equal rooms make look-alike crops
+  EXPECT_GT(drawn, 8 - ambiguous);  // and some were drawn again into placeable ones
+  // A building of rooms of random sizes has none.
+  for (unsigned seed = 1; seed <= 3; ++seed) {
+    EXPECT_LT(Pair(PlanStyle::kRooms, seed).other_agreement, 0.95) << "seed " << seed;
+  }
+}
+
 TEST(Confidence, IsTheLogisticOfTheWeightedFeatures) {
   proto::ConfidenceOptions options;
-  for (double w : {0.5, 1.0, 0.0, -2.0, 0.0, 0.0, 0.0, 0.0, 3.0}) options.add_weights(w);
+  for (double w : {0.5, 1.0, 0.0, -2.0, 0.0, 0.0, 0.0, 0.0, 3.0, -4.0}) options.add_weights(w);
   ConfidenceFeatures f;
   f.quality = 0.3;
-  f.runner_up = 0.25;
+  f.runner_up = 0.85;  // near_tie = (0.85 - 0.7) / 0.3
   f.faces = 0.1;
-  const double z = 0.5 + 0.3 - 2 * 0.25 + 3 * 0.1;
+  const double z = 0.5 + 0.3 - 2 * 0.85 + 3 * 0.1 - 4 * 0.5;
   EXPECT_DOUBLE_EQ(Confidence(f, options), 1 / (1 + std::exp(-z)));
 }
 
 TEST(Confidence, TheCalibrationCurveMapsTheModelOutput) {
   proto::ConfidenceOptions options;
-  for (double w : {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0}) options.add_weights(w);
+  for (double w : {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0}) options.add_weights(w);
   ConfidenceFeatures f;  // the model gives sigmoid(0) = 0.5
   for (double k : {0.2, 0.0, 0.6, 0.8, 0.9, 1.0}) options.add_calibration(k);
   EXPECT_DOUBLE_EQ(Confidence(f, options), 0.6);  // (0.5 - 0.2) / 0.4 of the way to 0.8
@@ -108,7 +136,12 @@ TEST(Confidence, TwoDifferentBuildingsAreNeverOk) {
     const GeneratedPair a = Pair(PlanStyle::kRooms, seed);
     const MapImage other = testing::GeneratePlan(PlanStyle::kRooms, seed + 100);
     const AlignmentResult r = AlignPair(a.src, other, options);
-    EXPECT_FALSE(r.aligned) << "seed " << seed << ": confidence " << r.confidence;
+    const ConfidenceFeatures& f = r.features;
+    EXPECT_FALSE(r.aligned) << "seed " << seed << ": confidence " << r.confidence << " (quality "
+                            << f.quality << ", score " << f.score << ", runner_up " << f.runner_up
+                            << ", walls " << f.wall_forward << "/" << f.wall_reverse << ", inside "
+                            << f.inside << ", support " << f.support << ", faces " << f.faces
+                            << ")";
     if (r.has_estimate) {
       EXPECT_EQ(r.reason.rfind("low_confidence", 0), 0u) << r.reason;
     }
@@ -134,20 +167,29 @@ TEST(Confidence, TheThresholdDecidesWhatIsOk) {
 // Furnished, cropped rooms that region overlap misranks (bench/make_pairs seed 1, rooms 2, 21,
 // 25, 27, 28, 32 and 34): the right transform ranked 11th to 154th by match score, its walls
 // agreeing better than the winner's. Refining the hypotheses whose walls agree best places most.
+// Frontier lines (which close the rooms the crop cuts) place most of them by region overlap
+// alone; the screening is measured without them, where it was needed.
 TEST(Selection, WallScreenedCandidatesPlaceRoomsCutUpByFurnitureAndCrops) {
   proto::AlignOptions screened = DefaultOptions();
+  screened.mutable_interpreter()->set_frontier_lines(false);
   proto::AlignOptions plain = screened;
   plain.mutable_refinement()->set_wall_candidates(0);
-  int right_screened = 0, right_plain = 0;
+  proto::AlignOptions frontier = plain;
+  frontier.mutable_interpreter()->set_frontier_lines(true);
+  int right_screened = 0, right_plain = 0, right_frontier = 0;
   for (unsigned seed : {101013u, 103502u, 104026u, 104288u, 104419u, 104943u, 105205u}) {
     const GeneratedPair pair = Pair(PlanStyle::kRooms, seed);
     const Arrangement src = Interpret(pair.src, screened.interpreter());
     const Arrangement dst = Interpret(pair.dst, screened.interpreter());
     right_screened += Right(pair, AlignArrangements(src, dst, screened));
     right_plain += Right(pair, AlignArrangements(src, dst, plain));
+    right_frontier +=
+        Right(pair, AlignArrangements(Interpret(pair.src, frontier.interpreter()),
+                                      Interpret(pair.dst, frontier.interpreter()), frontier));
   }
   EXPECT_EQ(right_plain, 0);
   EXPECT_GE(right_screened, 5);
+  EXPECT_GE(right_frontier, 5);
 }
 
 }  // namespace

@@ -19,10 +19,11 @@ Hypothesis MakeHypothesis(uint32_t id, double tx) {
 
 const Arrangement kRoom = MakeArrangement(100, 100, {RectFace(10, 10, 90, 90)});
 
-// The selection rule alone: refinement (which may move the winner) is off.
+// The selection rule alone: refinement (which may move the winner) and confidence are off.
 proto::AlignOptions ArgmaxOnly() {
   proto::AlignOptions options = DefaultOptions();
   options.mutable_refinement()->set_enabled(false);
+  options.mutable_confidence()->set_threshold(0);
   return options;
 }
 

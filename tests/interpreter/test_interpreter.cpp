@@ -55,6 +55,37 @@ TEST(InterpreterTest, PruningMergesFacesSplitByOpenSpace) {
   EXPECT_EQ(pruned.faces.size(), plan.rooms.size());
 }
 
+// A map explored up to a straight edge through a room (a crop, or where a robot stopped): the
+// part seen of that room is a region of its own, closed by the frontier line, and the lines of
+// the frontier make no wall points.
+TEST(InterpreterTest, RoomCutByTheEndOfTheExploredPartIsACutRegion) {
+  MapImage map = testing::Draw(testing::TwoRoomPlan());
+  const int cut = 280;  // the right room spans x 196..350
+  for (int y = 0; y < map.height; ++y) {
+    for (int x = cut; x < map.width; ++x) map.pixels[size_t(y) * map.width + x] = 127;
+  }
+  proto::InterpreterOptions walls_only = Options();
+  walls_only.set_frontier_lines(false);
+  const Point seen{240, 150};  // in the explored part of the cut room
+  auto face_at = [&](const Arrangement& a) -> const Face* {
+    for (const Face& f : a.faces) {
+      if (Contains(f.polygon, seen)) return &f;
+    }
+    return nullptr;
+  };
+  const Arrangement with = Interpret(map, Options());
+  const Face* cut_room = face_at(with);
+  ASSERT_NE(cut_room, nullptr);
+  const double kept_area = double(cut - 196) * (250 - 50);
+  EXPECT_NEAR(cut_room->area, kept_area, 0.15 * kept_area);
+  for (const Point& p : with.wall_points) {
+    const bool on_frontier = p.x > cut - 4 && p.y > 60 && p.y < 240;  // between the room's walls
+    EXPECT_FALSE(on_frontier) << "wall point " << p.x << "," << p.y << " on the frontier";
+  }
+  // From the walls alone the room stays open to the unknown, and the face is dropped.
+  EXPECT_EQ(face_at(Interpret(map, walls_only)), nullptr);
+}
+
 TEST(InterpreterTest, FindsDominantOrientationOfRotatedPlan) {
   testing::Distortion d;
   d.similarity = {1.0, 20.0, 120, -40};

@@ -287,6 +287,57 @@ MapImage GeneratePlan(PlanStyle style, unsigned seed) {
   return {};
 }
 
+// How well the plan's walls inside `window`, turned by `quarter` quarter turns, agree with the
+// plan's walls at their best placement other than the window itself: the smaller of the two
+// fractions (window walls within 2 px of a plan wall there, plan walls there within 2 px of a
+// window wall). Near 1 means a person could not tell where the crop belongs: a corridor of
+// equal rooms without an end of the building, or a building symmetric under a half turn.
+// Computed at half resolution (a wall pixel of the half image: any of its four), for speed.
+double BestOtherAgreement(const cv::Mat& full_walls, const cv::Rect& full_window) {
+  cv::Mat walls;
+  cv::resize(full_walls, walls, {}, 0.5, 0.5, cv::INTER_AREA);
+  walls = walls > 0;
+  const cv::Rect window(full_window.x / 2, full_window.y / 2, full_window.width / 2,
+                        full_window.height / 2);
+  cv::Mat near;
+  cv::dilate(walls, near, cv::Mat::ones(3, 3, CV_8U));
+  cv::Mat walls_f, near_f;
+  walls.convertTo(walls_f, CV_32F, 1.0 / 255);
+  near.convertTo(near_f, CV_32F, 1.0 / 255);
+  cv::Mat sums;  // plan walls in every window-sized box, by its top-left corner
+  cv::integral(walls_f, sums, CV_64F);
+  double best = 0;
+  for (int quarter = 0; quarter < 4; ++quarter) {
+    cv::Mat crop = walls_f(window).clone(), crop_near = near_f(window).clone();
+    for (int q = 0; q < quarter; ++q) {
+      cv::rotate(crop, crop, cv::ROTATE_90_CLOCKWISE);
+      cv::rotate(crop_near, crop_near, cv::ROTATE_90_CLOCKWISE);
+    }
+    if (crop.cols > walls.cols || crop.rows > walls.rows) continue;
+    const double crop_walls = cv::sum(crop)[0];
+    if (crop_walls < 1) return 0;
+    cv::Mat on_plan, plan_on_crop;
+    cv::matchTemplate(near_f, crop, on_plan, cv::TM_CCORR);
+    cv::matchTemplate(walls_f, crop_near, plan_on_crop, cv::TM_CCORR);
+    // The window's own place (and what a few pixels from it still is) is the truth.
+    const int exclude = std::max(3, std::min(window.width, window.height) / 10);
+    for (int y = 0; y < on_plan.rows; ++y) {
+      for (int x = 0; x < on_plan.cols; ++x) {
+        if (quarter == 0 && std::abs(x - window.x) <= exclude && std::abs(y - window.y) <= exclude)
+          continue;
+        const double there = sums.at<double>(y + crop.rows, x + crop.cols) -
+                             sums.at<double>(y, x + crop.cols) - sums.at<double>(y + crop.rows, x) +
+                             sums.at<double>(y, x);
+        if (there < 1) continue;
+        const double a = on_plan.at<float>(y, x) / crop_walls;
+        const double b = plan_on_crop.at<float>(y, x) / there;
+        best = std::max(best, std::min(a, b));
+      }
+    }
+  }
+  return best;
+}
+
 GeneratedPair MakePair(const MapImage& plan_image, const PairRecipe& recipe) {
   Rng rng(recipe.seed * 7919u + 17u);
   const cv::Mat plan = ToMat(plan_image);
@@ -298,13 +349,22 @@ GeneratedPair MakePair(const MapImage& plan_image, const PairRecipe& recipe) {
   const cv::Rect box = cv::boundingRect(building);
   const double building_px = cv::countNonZero(building);
 
-  // The part the source keeps: a window of the wanted fraction of the building's box.
-  const double want = Uniform(rng, recipe.min_kept, recipe.max_kept);
-  const double aspect = Uniform(rng, 0.6, 1.6);
-  int w = std::clamp(int(std::sqrt(want * box.area() * aspect)), 40, box.width);
-  int h = std::clamp(int(want * box.area() / std::max(w, 1)), 40, box.height);
-  const int x0 = box.x + UniformInt(rng, 0, box.width - w);
-  const int y0 = box.y + UniformInt(rng, 0, box.height - h);
+  // The part the source keeps: a window of the wanted fraction of the building's box, drawn
+  // again while another placement of it fits the plan as well as its own.
+  const cv::Mat walls = plan < 64;  // occupied, whatever gray the layout draws walls in
+  int x0 = 0, y0 = 0, w = 0, h = 0;
+  double other = 1;
+  for (int attempt = 0; attempt < (recipe.identifiable_only ? 40 : 1); ++attempt) {
+    const double want = Uniform(rng, recipe.min_kept, recipe.max_kept);
+    const double aspect = Uniform(rng, 0.6, 1.6);
+    w = std::clamp(int(std::sqrt(want * box.area() * aspect)), 40, box.width);
+    h = std::clamp(int(want * box.area() / std::max(w, 1)), 40, box.height);
+    x0 = box.x + UniformInt(rng, 0, box.width - w);
+    y0 = box.y + UniformInt(rng, 0, box.height - h);
+    if (!recipe.identifiable_only) break;
+    other = BestOtherAgreement(walls, cv::Rect(x0, y0, w, h));
+    if (other < recipe.max_other_agreement) break;
+  }
   const Rect keep{x0, y0, x0 + w, y0 + h};
 
   // Turned by any angle and scaled, landing with a margin in a canvas that fits it.
@@ -340,6 +400,7 @@ GeneratedPair MakePair(const MapImage& plan_image, const PairRecipe& recipe) {
   Invert(FromSimilarity(turn), &pair.truth);
   const cv::Rect window(x0, y0, w, h);
   pair.kept_fraction = cv::countNonZero(building(window & box)) / std::max(building_px, 1.0);
+  pair.other_agreement = recipe.identifiable_only ? other : BestOtherAgreement(walls, window);
   // Keypoints: a 4 x 4 grid over the window, where the building is.
   for (int i = 0; i < 4; ++i) {
     for (int j = 0; j < 4; ++j) {

@@ -33,6 +33,9 @@ struct GeneratedPair {
   // carries for the strict criterion).
   std::vector<Point> src_keypoints, dst_keypoints;
   double kept_fraction = 0;  // of the plan's building area left in the source
+  // How well the crop's walls fit the plan at the best placement other than the truth (1: as
+  // well as at the truth, so no one could place it). See PairRecipe::identifiable_only.
+  double other_agreement = 0;
 };
 
 struct PairRecipe {
@@ -43,6 +46,11 @@ struct PairRecipe {
   double max_scale = 1.4;
   double furniture = 1.0;  // pieces of furniture per room, on average x this
   double noise_fraction = 0.002;
+  // Crops whose walls fit another placement in the clean plan (a quarter turn or a shift away)
+  // about as well as their own are drawn again: a corridor of equal rooms with no end of the
+  // building in view can be placed by no one, so it measures luck, not the method.
+  bool identifiable_only = true;
+  double max_other_agreement = 0.95;  // i.e. at least 5 % of its walls fit only the truth
 };
 
 // The source is made from `plan` by the recipe; the destination is `plan` itself.
