@@ -79,12 +79,39 @@ class AngleHistogram {
   // The center of the bin whose circular moving average (odd width `smoothing`) is largest;
   // nothing when no weight was added.
   std::optional<double> Peak(uint32_t smoothing) const {
+    const std::vector<double> peaks = Peaks(smoothing, 1.0, 0.0, 1);
+    if (peaks.empty()) return std::nullopt;
+    return peaks.front();
+  }
+  // The centers of the local maxima of the same moving average that reach `fraction` of the
+  // largest, strongest first, each at least `separation` degrees (circularly) from a stronger
+  // one, at most `count` of them.
+  std::vector<double> Peaks(uint32_t smoothing, double fraction, double separation,
+                            size_t count) const {
     const double total = std::accumulate(counts_.begin(), counts_.end(), 0.0);
-    if (!(total > 0)) return std::nullopt;
+    if (!(total > 0)) return {};
     const std::vector<double> smoothed = SmoothCircular(counts_, OddAtLeast1(smoothing));
-    const int best =
-        static_cast<int>(std::max_element(smoothed.begin(), smoothed.end()) - smoothed.begin());
-    return (best + 0.5) * range_ / bins_;
+    std::vector<int> order(bins_);
+    std::iota(order.begin(), order.end(), 0);
+    // Stable: equal heights keep the lower angle first, as the single peak always did.
+    std::stable_sort(order.begin(), order.end(),
+                     [&](int a, int b) { return smoothed[a] > smoothed[b]; });
+    const double highest = smoothed[order.front()];
+    std::vector<double> out;
+    for (int bin : order) {
+      if (out.size() >= count || smoothed[bin] < fraction * highest) break;
+      const double left = smoothed[(bin + bins_ - 1) % bins_];
+      const double right = smoothed[(bin + 1) % bins_];
+      if (smoothed[bin] < left || smoothed[bin] < right) continue;  // a shoulder, not a peak
+      const double angle = (bin + 0.5) * range_ / bins_;
+      bool apart = true;
+      for (double a : out) {
+        const double d = std::abs(a - angle);
+        apart = apart && std::min(d, range_ - d) >= separation;
+      }
+      if (apart) out.push_back(angle);
+    }
+    return out;
   }
 
  private:
@@ -93,12 +120,14 @@ class AngleHistogram {
   std::vector<double> counts_;
 };
 
-// The orientations of a map whose first is `first`: with the Manhattan assumption also the
-// perpendicular one.
-std::vector<double> WithPerpendicular(double first, bool manhattan) {
-  if (manhattan) return {first, first + 90.0};
-  return {first};
-}
+// Without the Manhattan assumption: directions whose gradient weight reaches this fraction of
+// the strongest one's, at least this far apart, at most this many.
+constexpr double kOtherDirectionFraction = 0.3;
+constexpr double kMinDirectionSeparationDeg = 15.0;
+constexpr size_t kMaxDirections = 4;
+
+// The Manhattan orientations of a map whose first is `first`: it and the perpendicular one.
+std::vector<double> WithPerpendicular(double first) { return {first, first + 90.0}; }
 
 // The dominant wall orientations, degrees in [0, 180). Gradients are perpendicular to walls,
 // but with the Manhattan assumption the set {a, a + 90} is the same either way. With it, the
@@ -135,9 +164,20 @@ std::vector<double> DominantOrientations(const cv::Mat& gray, const proto::Inter
       histogram.Add(std::fmod(angle + 360.0, histogram.range()), magnitude);
     }
   }
-  const std::optional<double> first = histogram.Peak(o.orientation_smoothing());
-  if (!first) return {};
-  return WithPerpendicular(*first, o.manhattan());
+  if (o.manhattan()) {
+    const std::optional<double> first = histogram.Peak(o.orientation_smoothing());
+    if (!first) return {};
+    return WithPerpendicular(*first);
+  }
+  // Without the Manhattan assumption every strong direction is a wall direction of its own (a
+  // wing at another angle, a 45-degree corner): the gradient peaks, turned by 90 degrees onto
+  // the walls they cross.
+  std::vector<double> out;
+  for (double gradient : histogram.Peaks(o.orientation_smoothing(), kOtherDirectionFraction,
+                                         kMinDirectionSeparationDeg, kMaxDirections)) {
+    out.push_back(std::fmod(gradient + 90.0, 180.0));
+  }
+  return out;
 }
 
 // Sharpness of the wall projections at `angle_deg` (and at +90 degrees when Manhattan): the sum
@@ -335,22 +375,32 @@ std::vector<double> DrawnOrientations(const std::vector<Segment>& segments,
   for (const Segment& s : segments) {
     histogram.Add(std::fmod(SegmentAngleDeg(s), range), std::hypot(s.b.x - s.a.x, s.b.y - s.a.y));
   }
-  const std::optional<double> peak = histogram.Peak(o.orientation_smoothing());
-  if (!peak) return {};
   const double window = std::max(histogram.bin_width(), o.orientation_refine_deg());
-  double sum = 0, weight = 0;
-  for (const Segment& s : segments) {
-    const double angle = std::fmod(SegmentAngleDeg(s), range);
-    if (AngleGap(angle, *peak, range) > window) continue;
-    // Unwrapped next to the peak so that 89.9 and 0.1 average to 0, not 45.
-    double d = angle - *peak;
-    if (d > range / 2) d -= range;
-    if (d < -range / 2) d += range;
-    const double length = std::hypot(s.b.x - s.a.x, s.b.y - s.a.y);
-    sum += d * length, weight += length;
+  auto refined = [&](double peak) {
+    double sum = 0, weight = 0;
+    for (const Segment& s : segments) {
+      const double angle = std::fmod(SegmentAngleDeg(s), range);
+      if (AngleGap(angle, peak, range) > window) continue;
+      // Unwrapped next to the peak so that 89.9 and 0.1 average to 0, not 45.
+      double d = angle - peak;
+      if (d > range / 2) d -= range;
+      if (d < -range / 2) d += range;
+      const double length = std::hypot(s.b.x - s.a.x, s.b.y - s.a.y);
+      sum += d * length, weight += length;
+    }
+    return std::fmod(peak + (weight > 0 ? sum / weight : 0) + range, range);
+  };
+  if (o.manhattan()) {
+    const std::optional<double> peak = histogram.Peak(o.orientation_smoothing());
+    if (!peak) return {};
+    return WithPerpendicular(refined(*peak));
   }
-  return WithPerpendicular(std::fmod(*peak + (weight > 0 ? sum / weight : 0) + range, range),
-                           o.manhattan());
+  std::vector<double> out;  // segments run along the walls: no turn, unlike gradients
+  for (double peak : histogram.Peaks(o.orientation_smoothing(), kOtherDirectionFraction,
+                                     kMinDirectionSeparationDeg, kMaxDirections)) {
+    out.push_back(refined(peak));
+  }
+  return out;
 }
 
 std::vector<WallPixel> WallPixels(const cv::Mat& gray, uint32_t wall_below) {
@@ -558,10 +608,17 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
   } else {
     arrangement.orientations_deg = DominantOrientations(gray, o);
     if (!arrangement.orientations_deg.empty() && o.orientation_refine_deg() > 0) {
-      const double refined = RefineOrientation(wall_pixels, arrangement.orientations_deg[0],
-                                               o.orientation_refine_deg(), o.manhattan());
-      arrangement.orientations_deg =
-          WithPerpendicular(std::fmod(refined + 180.0, 180.0), o.manhattan());
+      if (o.manhattan()) {
+        const double refined = RefineOrientation(wall_pixels, arrangement.orientations_deg[0],
+                                                 o.orientation_refine_deg(), true);
+        arrangement.orientations_deg = WithPerpendicular(std::fmod(refined + 180.0, 180.0));
+      } else {
+        for (double& angle : arrangement.orientations_deg) {
+          angle = std::fmod(
+              RefineOrientation(wall_pixels, angle, o.orientation_refine_deg(), false) + 360.0,
+              180.0);
+        }
+      }
     }
   }
   std::vector<WallPixel> line_pixels = wall_pixels;

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "floor_plan.h"
@@ -98,6 +99,29 @@ TEST(InterpreterTest, FindsDominantOrientationOfRotatedPlan) {
   const double mod = std::fmod(a.orientations_deg[0], 90.0);
   EXPECT_NEAR(mod, 20.0, 0.5);
   EXPECT_NEAR(a.orientations_deg[1] - a.orientations_deg[0], 90.0, 1e-9);
+}
+
+// Without the Manhattan assumption each strong wall direction is found on its own: a plan with
+// walls at 20 and 110 degrees gives both (not one, which encloses nothing) and its rooms.
+TEST(InterpreterTest, WithoutManhattanEveryWallDirectionIsFound) {
+  testing::Distortion d;
+  d.similarity = {1.0, 20.0, 120, -40};
+  d.width = 760;
+  d.height = 640;
+  const MapImage rotated = testing::Distort(testing::Draw(testing::OfficePlan()), d);
+  proto::InterpreterOptions any = Options();
+  any.set_manhattan(false);
+  const Arrangement a = Interpret(rotated, any);
+  ASSERT_EQ(a.orientations_deg.size(), 2u);
+  std::vector<double> angles = a.orientations_deg;
+  std::sort(angles.begin(), angles.end());
+  EXPECT_NEAR(angles[0], 20.0, 0.5);
+  EXPECT_NEAR(angles[1], 110.0, 0.5);
+  // Each direction is refined on its own, so a line may move by a fraction of a degree: about
+  // the same rooms as with the assumption.
+  const Arrangement manhattan = Interpret(rotated, Options());
+  ASSERT_GT(manhattan.faces.size(), 4u);
+  EXPECT_NEAR(double(a.faces.size()), double(manhattan.faces.size()), 1.0);
 }
 
 TEST(InterpreterTest, FaceCentersAndBoxesAreConsistent) {
