@@ -87,12 +87,17 @@ TEST(InterpreterTest, RoomCutByTheEndOfTheExploredPartIsACutRegion) {
   EXPECT_EQ(face_at(Interpret(map, walls_only)), nullptr);
 }
 
-TEST(InterpreterTest, FindsDominantOrientationOfRotatedPlan) {
+// The office plan turned by 20 degrees onto a canvas of the given size.
+MapImage RotatedOffice(int width, int height) {
   testing::Distortion d;
   d.similarity = {1.0, 20.0, 120, -40};
-  d.width = 520;
-  d.height = 460;
-  const MapImage rotated = testing::Distort(testing::Draw(testing::OfficePlan()), d);
+  d.width = width;
+  d.height = height;
+  return testing::Distort(testing::Draw(testing::OfficePlan()), d);
+}
+
+TEST(InterpreterTest, FindsDominantOrientationOfRotatedPlan) {
+  const MapImage rotated = RotatedOffice(520, 460);
   const Arrangement a = Interpret(rotated, Options());
   ASSERT_EQ(a.orientations_deg.size(), 2u);
   // Walls at 20 and 110 degrees (modulo 90 they are one orientation).
@@ -104,11 +109,7 @@ TEST(InterpreterTest, FindsDominantOrientationOfRotatedPlan) {
 // Without the Manhattan assumption each strong wall direction is found on its own: a plan with
 // walls at 20 and 110 degrees gives both (not one, which encloses nothing) and its rooms.
 TEST(InterpreterTest, WithoutManhattanEveryWallDirectionIsFound) {
-  testing::Distortion d;
-  d.similarity = {1.0, 20.0, 120, -40};
-  d.width = 760;
-  d.height = 640;
-  const MapImage rotated = testing::Distort(testing::Draw(testing::OfficePlan()), d);
+  const MapImage rotated = RotatedOffice(760, 640);
   proto::InterpreterOptions any = Options();
   any.set_manhattan(false);
   const Arrangement a = Interpret(rotated, any);
