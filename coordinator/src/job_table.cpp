@@ -23,6 +23,7 @@ JobTable::JobTable(JobTableHooks hooks, Journal* journal, uint64_t incarnation)
 }
 
 void JobTable::Recover(double now_ms) {
+  now_ms_ = now_ms;
   const std::vector<Result> results = journal_->LatestResults(kResultsKept);
   for (const Result& r : results) Show(r);
   const std::vector<JournaledJob> jobs = journal_->InFlight();
@@ -32,7 +33,7 @@ void JobTable::Recover(double now_ms) {
   }
   Log("recovered from the journal: " + std::to_string(jobs.size()) + " jobs in flight, " +
       std::to_string(results.size()) + " results republished");
-  (void)now_ms;  // a resumed job past its deadline fails at the next Tick
+  // A resumed job past its deadline fails at the next Tick.
 }
 
 void JobTable::Log(const std::string& line) const {
@@ -88,6 +89,7 @@ Result JobTable::ResultFor(const Request& request) const {
 }
 
 void JobTable::OnRequest(const Request& request, double now_ms) {
+  now_ms_ = now_ms;
   const Request& r = request;
   if (const std::optional<std::string> owner = journal_->ClientOf(r.job_id)) {
     // A repeat (a restarted coordinator reads the requests again: TRANSIENT_LOCAL) is ignored;
@@ -168,6 +170,7 @@ void JobTable::OnArrangement(std::shared_ptr<const ArrangementIn> arrangement) {
 }
 
 void JobTable::OnHypotheses(Batch b, double now_ms) {
+  now_ms_ = now_ms;
   if (b.round != 0) {
     return Drop(wire::kHypothesesTopic,
                 "batch of job '" + b.job_id + "': round " + std::to_string(b.round) + " is not 0");
@@ -316,6 +319,11 @@ bool JobTable::StartRefinement(Job& job, double now_ms) {
 }
 
 void JobTable::Tick(double now_ms) {
+  now_ms_ = now_ms;
+  while (!result_keys_.empty() && now_ms - result_keys_.front().at_ms > kResultsKeptMs) {
+    out_.results_withdrawn.emplace_back(result_keys_.front().job_id, result_keys_.front().client);
+    result_keys_.pop_front();
+  }
   std::vector<uint64_t> finished;
   for (auto& [seq, job] : jobs_) {
     bool over = false;
@@ -463,9 +471,9 @@ void JobTable::Publish(const Result& r) {
 
 void JobTable::Show(const Result& r) {
   out_.results.push_back(r);
-  result_keys_.emplace_back(r.job_id, r.client);
+  result_keys_.push_back({r.job_id, r.client, now_ms_});
   if (result_keys_.size() > kResultsKept) {
-    out_.results_withdrawn.push_back(result_keys_.front());
+    out_.results_withdrawn.emplace_back(result_keys_.front().job_id, result_keys_.front().client);
     result_keys_.pop_front();
   }
 }

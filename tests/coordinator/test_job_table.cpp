@@ -682,6 +682,24 @@ TEST(JobTable, ResumedJobKeepsItsDeadline) {
   EXPECT_EQ(journal.LatestResults(10).size(), 1u);
 }
 
+// Late joiners can read a result for a minute: kept by count alone, the results filled at the
+// pace of the jobs (minutes for a fleet), and the coordinator's memory with them.
+TEST(JobTable, ResultsAreWithdrawnAMinuteAfterTheyAreShown) {
+  Harness h;
+  h.Join("s", 4);
+  Feed(h, "job");
+  const Result r = h.RunToResult();
+  const double shown = h.now;  // at most this
+  h.table.Tick(shown + JobTable::kResultsKeptMs - 1000);
+  EXPECT_TRUE(h.table.TakeOutbox().results_withdrawn.empty());
+  h.table.Tick(shown + JobTable::kResultsKeptMs + 1);
+  const Outbox out = h.table.TakeOutbox();
+  ASSERT_EQ(out.results_withdrawn.size(), 1u);
+  EXPECT_EQ(out.results_withdrawn[0], std::make_pair(std::string("job"), r.client));
+  h.table.Tick(shown + 2 * JobTable::kResultsKeptMs);
+  EXPECT_TRUE(h.table.TakeOutbox().results_withdrawn.empty());
+}
+
 TEST(JobTable, MemoryJournalKeepsTheLatestResults) {
   MemoryJournal journal(2);
   for (const char* id : {"a", "b", "c"}) {

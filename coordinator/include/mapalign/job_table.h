@@ -47,13 +47,17 @@ struct Outbox {
 class JobTable {
  public:
   // Bounds: the arrangements kept (a job in flight holds its own), results late joiners can
-  // still read, finished job ids remembered without a journal file (so a repeated request is
-  // ignored), round-0 batches kept that came before their request (by the hypotheses they
-  // hold) and for how long. A restarted coordinator gets the round-0 batches of every job in
-  // flight at once, often before their requests: 256 batches kept dropped the rest, and those
-  // jobs hung until their timeout.
+  // still read (those shown in the last kResultsKeptMs, at most kResultsKept), finished job ids
+  // remembered without a journal file (so a repeated request is ignored), round-0 batches kept
+  // that came before their request (by the hypotheses they hold) and for how long. Results are
+  // kept by age, not only by count: each costs its writer ~4 kB (Cyclone's serialized sample),
+  // and a count filled at the pace of the jobs (a 16-robot fleet: 1024 results in 3 minutes,
+  // the coordinator's memory growing all that time); a late joiner is late by seconds. A restarted
+  // coordinator gets the round-0 batches of every job in flight at once, often before their
+  // requests: 256 batches kept dropped the rest, and those jobs hung until their timeout.
   static constexpr size_t kArrangementCache = 256;
   static constexpr size_t kResultsKept = 1024;
+  static constexpr double kResultsKeptMs = 60000;
   static constexpr size_t kJobsRemembered = 4096;
   static constexpr size_t kEarlyHypotheses = 1000000;
   static constexpr double kEarlyMs = 60000;
@@ -156,7 +160,9 @@ class JobTable {
   void AddJob(const wire::Request& r, double start_ms, double deadline_ms);
   wire::Result ResultFor(const wire::Request& request) const;  // identity echoed
   void Publish(const wire::Result& r);
-  void Show(const wire::Result& r);  // to the outbox, withdrawing the oldest beyond kResultsKept
+  // To the outbox, withdrawing the oldest beyond kResultsKept (and, at Tick, those shown more
+  // than kResultsKeptMs ago).
+  void Show(const wire::Result& r);
   void Finish(uint64_t seq);
   void Dispatch();
 
@@ -170,7 +176,12 @@ class JobTable {
   std::map<std::string, uint64_t> by_id_;
   uint64_t next_seq_ = 0;
   std::map<std::string, Scorer> scorers_by_id_;
-  std::deque<std::pair<std::string, std::string>> result_keys_;  // shown: job id, client
+  struct Shown {
+    std::string job_id, client;
+    double at_ms = 0;
+  };
+  std::deque<Shown> result_keys_;  // oldest first
+  double now_ms_ = 0;              // the latest time passed in (when a result is shown)
   std::deque<std::pair<double, wire::Batch>> early_;  // round-0 batches of jobs not requested
   size_t early_hypotheses_ = 0;
 };
