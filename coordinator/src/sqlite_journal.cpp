@@ -190,6 +190,10 @@ class SqliteJournal : public Journal {
     try {
       Exec("PRAGMA journal_mode=WAL");
       Exec("PRAGMA synchronous=NORMAL");
+      // A small page cache: the journal appends results and jobs and looks a job id up; the
+      // pages it touches again are few and the file is in the system's page cache anyway. The
+      // default (2 MB) filled with every page of the 1024 results kept, over as many jobs.
+      Exec("PRAGMA cache_size=-256");
       Exec(
           "CREATE TABLE IF NOT EXISTS jobs(job_id TEXT PRIMARY KEY, client TEXT NOT NULL, "
           "src_map_id TEXT NOT NULL, src_version INTEGER NOT NULL, dst_map_id TEXT NOT NULL, "
