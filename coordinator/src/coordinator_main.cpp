@@ -30,6 +30,7 @@ uint64_t NewIncarnation() {
 }
 
 int Run(const Args& args) {
+  ReleaseFreedMemoryBeyond(kFreedMemoryKept);
   const int domain = args.GetInt("domain", 0);
   // Its own limits come from --config (each job brings its own options for the stages).
   const proto::AlignOptions options = NodeOptions(args);

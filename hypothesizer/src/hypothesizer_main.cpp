@@ -44,6 +44,7 @@ struct Job {
 };
 
 int Run(const Args& args) {
+  ReleaseFreedMemoryBeyond(kFreedMemoryKept);
   const proto::AlignOptions node_options = NodeOptions(args);
   const int domain = args.GetInt("domain", 0);
   Limits limits;

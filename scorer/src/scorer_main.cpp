@@ -59,6 +59,7 @@ const RefinementContext* RefinerFor(PairContext& pc, const std::string& options_
 }
 
 int Run(const Args& args) {
+  ReleaseFreedMemoryBeyond(kFreedMemoryKept);
   const proto::AlignOptions node_options = NodeOptions(args);
   const int domain = args.GetInt("domain", 0);
   Limits limits;

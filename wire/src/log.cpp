@@ -3,6 +3,8 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <ctime>
@@ -112,7 +114,22 @@ double RssMb() {
   statm >> pages >> resident;
   return resident * static_cast<double>(sysconf(_SC_PAGESIZE)) / (1 << 20);
 }
+
+// What the process holds beyond the heap's blocks in use: its code, stacks and DDS buffers,
+// and the heap's free memory still resident (what malloc_trim gives back).
+double ResidentBeyondInUseMb() {
+#ifdef __GLIBC__
+  const struct mallinfo2 m = mallinfo2();
+  return RssMb() - static_cast<double>(m.uordblks + m.hblkhd) / (1 << 20);
+#else
+  return 0;
+#endif
+}
+
+std::atomic<size_t> free_cap_bytes{0};
 }  // namespace
+
+void ReleaseFreedMemoryBeyond(size_t bytes) { free_cap_bytes = bytes; }
 
 void ReleaseMemoryWhenIdle() {
   // The nodes keep freed memory in the heap while they work (ReuseFreedMemory: faulting fresh
@@ -122,8 +139,19 @@ void ReleaseMemoryWhenIdle() {
   std::thread([] {
     double last_cpu = CpuSeconds(), idle_for = 0;
     bool trimmed = true;
+    // The least resident memory beyond the blocks in use since the last trim: what it grew by
+    // since is freed memory kept resident.
+    double beyond_low = ResidentBeyondInUseMb();
     for (;;) {
       std::this_thread::sleep_for(std::chrono::seconds(1));
+      if (const size_t cap = free_cap_bytes; cap > 0) {
+        const double beyond = ResidentBeyondInUseMb();
+        beyond_low = std::min(beyond_low, beyond);
+        if (beyond - beyond_low > static_cast<double>(cap) / (1 << 20)) {
+          malloc_trim(0);
+          beyond_low = ResidentBeyondInUseMb();
+        }
+      }
       const double cpu = CpuSeconds();
       const bool idle = cpu - last_cpu < kIdleCpu;
       last_cpu = cpu;

@@ -1,6 +1,7 @@
 // What every pipeline process shares: logging, stop signals, command-line parsing.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <map>
 #include <string>
@@ -22,6 +23,15 @@ void RouteDdsLog();
 // A thread that gives the heap's free memory back to the system (malloc_trim) once the
 // process has been idle for 5 s. RunNode starts it for every node.
 void ReleaseMemoryWhenIdle();
+// Also while busy: once the heap's free memory still resident has grown by `bytes` (it checks
+// every second), it goes back to the system. For the nodes whose large blocks are samples of
+// every size (arrangements, batches): kept in the heap (ReuseFreedMemory), their freed blocks
+// left holes that the next ones did not fit, and a busy node's heap grew for minutes, never
+// idle long enough to be trimmed. Not for nodes whose work is big images (the interpreter, the
+// fleet), where faulting fresh pages in costs more than the work. 0 (the default): off.
+void ReleaseFreedMemoryBeyond(size_t bytes);
+// What the coordinator, hypothesizer and scorers pass: 1 MB, a few percent of what they hold.
+inline constexpr size_t kFreedMemoryKept = size_t{1} << 20;
 
 // SIGINT/SIGTERM set a flag instead of killing the process.
 void InstallStopHandler();
