@@ -287,8 +287,8 @@ MapImage GeneratePlan(PlanStyle style, unsigned seed) {
   return {};
 }
 
-// How well the plan's walls inside `window`, turned by `quarter` quarter turns, agree with the
-// plan's walls at their best placement other than the window itself: the smaller of the two
+// How well the plan's walls inside `window` agree with the plan's walls at their best placement
+// other than the window itself (shifted, or turned by quarter turns): the smaller of the two
 // fractions (window walls within 2 px of a plan wall there, plan walls there within 2 px of a
 // window wall). Near 1 means a person could not tell where the crop belongs: a corridor of
 // equal rooms without an end of the building, or a building symmetric under a half turn.
