@@ -293,19 +293,28 @@ MapImage GeneratePlan(PlanStyle style, unsigned seed) {
 // window wall). Near 1 means a person could not tell where the crop belongs: a corridor of
 // equal rooms without an end of the building, or a building symmetric under a half turn.
 // Computed at half resolution (a wall pixel of the half image: any of its four), for speed.
-double BestOtherAgreement(const cv::Mat& full_walls, const cv::Rect& full_window) {
-  cv::Mat walls;
+struct HalfWalls {
+  cv::Mat walls, near;  // 0/1 floats: wall pixels, and pixels within 1 of one
+  cv::Mat sums;         // integral image of `walls`: plan walls in any box
+};
+
+// What BestOtherAgreement needs of a plan, whatever the window: made once per plan.
+HalfWalls MakeHalfWalls(const cv::Mat& full_walls) {
+  cv::Mat walls, near;
   cv::resize(full_walls, walls, {}, 0.5, 0.5, cv::INTER_AREA);
   walls = walls > 0;
+  cv::dilate(walls, near, cv::Mat::ones(3, 3, CV_8U));
+  HalfWalls h;
+  walls.convertTo(h.walls, CV_32F, 1.0 / 255);
+  near.convertTo(h.near, CV_32F, 1.0 / 255);
+  cv::integral(h.walls, h.sums, CV_64F);
+  return h;
+}
+
+double BestOtherAgreement(const HalfWalls& half, const cv::Rect& full_window) {
   const cv::Rect window(full_window.x / 2, full_window.y / 2, full_window.width / 2,
                         full_window.height / 2);
-  cv::Mat near;
-  cv::dilate(walls, near, cv::Mat::ones(3, 3, CV_8U));
-  cv::Mat walls_f, near_f;
-  walls.convertTo(walls_f, CV_32F, 1.0 / 255);
-  near.convertTo(near_f, CV_32F, 1.0 / 255);
-  cv::Mat sums;  // plan walls in every window-sized box, by its top-left corner
-  cv::integral(walls_f, sums, CV_64F);
+  const cv::Mat &walls_f = half.walls, &near_f = half.near, &sums = half.sums;
   double best = 0;
   for (int quarter = 0; quarter < 4; ++quarter) {
     cv::Mat crop = walls_f(window).clone(), crop_near = near_f(window).clone();
@@ -313,7 +322,7 @@ double BestOtherAgreement(const cv::Mat& full_walls, const cv::Rect& full_window
       cv::rotate(crop, crop, cv::ROTATE_90_CLOCKWISE);
       cv::rotate(crop_near, crop_near, cv::ROTATE_90_CLOCKWISE);
     }
-    if (crop.cols > walls.cols || crop.rows > walls.rows) continue;
+    if (crop.cols > walls_f.cols || crop.rows > walls_f.rows) continue;
     const double crop_walls = cv::sum(crop)[0];
     if (crop_walls < 1) return 0;
     cv::Mat on_plan, plan_on_crop;
@@ -351,7 +360,7 @@ GeneratedPair MakePair(const MapImage& plan_image, const PairRecipe& recipe) {
 
   // The part the source keeps: a window of the wanted fraction of the building's box, drawn
   // again while another placement of it fits the plan as well as its own.
-  const cv::Mat walls = plan < 64;  // occupied, whatever gray the layout draws walls in
+  const HalfWalls walls = MakeHalfWalls(plan < 64);  // occupied, whatever gray walls are drawn in
   int x0 = 0, y0 = 0, w = 0, h = 0;
   double other = 1;
   for (int attempt = 0; attempt < (recipe.identifiable_only ? 40 : 1); ++attempt) {
