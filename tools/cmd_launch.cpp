@@ -236,7 +236,8 @@ Runner SetupLaunch(CLI::App* cmd) {
                 "also run the fleet: align robots to each other and place them in one frame");
   cmd->add_option("--fleet-arg", f->fleet_args,
                   "KEY=VALUE for mapalign-fleet (min-interval, min-change, max-in-flight, "
-                  "job-timeout, lost-factor, merge-period, pattern, merged-topic)");
+                  "job-timeout, lost-factor, confirm-below, confirm-after, merge-period, pattern, "
+                  "merged-topic)");
   cmd->add_option("--capacity", f->capacity, "batches each scorer takes at once")
       ->check(CLI::Range(1, 256));
   cmd->add_option("--scorer-threads", f->scorer_threads,

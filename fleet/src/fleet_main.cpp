@@ -176,6 +176,7 @@ class FleetNode {
       }
       DecodeRobotsInLine(now);
       for (const fleet::Job& job : tracker_.JobsToStart(now)) Start(job);
+      tracker_.ReleaseUnconfirmed(now);
       PublishPlacements(now);
       std::vector<std::pair<std::string, double>> starts;
       for (const auto& [job, start] : job_start_ms_) starts.emplace_back(job, start);
@@ -198,6 +199,8 @@ class FleetNode {
     o.job_timeout_s = std::stod(args.Get("job-timeout", "30"));
     o.max_in_flight = static_cast<uint32_t>(args.GetInt("max-in-flight", 4));
     o.lost_factor = std::stod(args.Get("lost-factor", "4"));
+    o.confirm_below = std::stod(args.Get("confirm-below", "0.99"));
+    o.confirm_after_s = std::stod(args.Get("confirm-after", "15"));
     const std::string pairwise = args.Get("pairwise", "false");
     if (pairwise != "true" && pairwise != "false") {
       throw Error(Error::Kind::kUsage, "--pairwise takes true or false, got '" + pairwise + "'");
@@ -207,10 +210,13 @@ class FleetNode {
     if (!(o.min_interval_s >= 0 && o.min_interval_s <= 86400) ||
         !(o.min_change >= 0 && o.min_change <= 1) ||
         !(o.job_timeout_s >= 0.001 && o.job_timeout_s <= 86400) || o.max_in_flight < 1 ||
-        o.max_in_flight > 256 || !(o.lost_factor >= 0 && o.lost_factor <= 1e6)) {
+        o.max_in_flight > 256 || !(o.lost_factor >= 0 && o.lost_factor <= 1e6) ||
+        !(o.confirm_below >= 0 && o.confirm_below <= 1) ||
+        !(o.confirm_after_s >= 0 && o.confirm_after_s <= 86400)) {
       throw Error(Error::Kind::kUsage,
                   "--min-interval in [0, 86400], --min-change in [0, 1], --job-timeout in "
-                  "[0.001, 86400], --max-in-flight in [1, 256], --lost-factor in [0, 1e6]");
+                  "[0.001, 86400], --max-in-flight in [1, 256], --lost-factor in [0, 1e6], "
+                  "--confirm-below in [0, 1], --confirm-after in [0, 86400]");
     }
     return o;
   }
@@ -398,6 +404,7 @@ class FleetNode {
     m.stamp_s = Seconds(stamp);
     m.width = held.image.width;
     m.height = held.image.height;
+    if (held.frame) m.to_own_frame = PixelToMetric(*held.frame, held.image.height);
     tracker_.OnMap(m, changed, now);
   }
 
@@ -666,5 +673,6 @@ int main(int argc, char** argv) {
   return mapalign::wire::RunNode(
       "mapalign-fleet", argc, argv, mapalign::wire::Run,
       {"config", "domain", "reference", "pattern", "merged-topic", "min-interval", "min-change",
-       "job-timeout", "max-in-flight", "lost-factor", "merge-period", "pairwise"});
+       "job-timeout", "max-in-flight", "lost-factor", "confirm-below", "confirm-after",
+       "merge-period", "pairwise"});
 }

@@ -37,6 +37,23 @@ double CornerRms(const Transform& a, const Transform& b, int width, int height) 
   return std::sqrt(sum / 4);
 }
 
+// Whether answers for versions a and b of one robot's map place it alike: the corners of b's
+// raster, taken through the robot's own frame into a's pixels, land within `tolerance` px RMS
+// of where b's answer puts them.
+bool SamePlace(const Transform& a_to_frame, const RobotMap& a, const Transform& b_to_frame,
+               const RobotMap& b, double tolerance) {
+  Transform a_from_own;
+  if (!Invert(a.to_own_frame, &a_from_own)) return false;
+  const Transform via_a = Compose(a_to_frame, Compose(a_from_own, b.to_own_frame));
+  return CornerRms(via_a, b_to_frame, b.width, b.height) <= tolerance;
+}
+
+std::string Number(double v) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof(buffer), "%.3g", v);
+  return buffer;
+}
+
 // Union-find over graph node indices.
 struct Components {
   explicit Components(size_t n) : parent(n) {
@@ -280,7 +297,25 @@ void FleetTracker::OnResult(const JobResult& result, double now_s) {
     p.to_frame = unit.transform;
     p.score = unit.score;
     p.confidence = unit.confidence;
-    robot.last_ok = p;
+    if (Confirmed(robot, p, f.src)) {
+      robot.last_ok = p;
+      robot.last_ok_map = f.src;
+      robot.unconfirmed.reset();
+    } else {
+      robot.unconfirmed = Robot::Unconfirmed{p, f.src, now_s};
+      const std::string why = "version " + Hex(f.src.version) + " aligned at confidence " +
+                              Number(p.confidence) + " (below " + Number(options_.confirm_below) +
+                              "): waiting for a later version to agree";
+      if (robot.last_ok) {
+        p = *robot.last_ok;
+      } else {
+        p = Placement{};
+        p.robot = f.src.robot;
+        p.version = robot.map.version;
+        p.stamp_s = robot.map.stamp_s;
+      }
+      p.reason = why;
+    }
   } else if (robot.last_ok) {
     // Placed by an older map is better than unplaced: keep the last ok placement, and say why
     // the newer version did not align.
@@ -291,6 +326,41 @@ void FleetTracker::OnResult(const JobResult& result, double now_s) {
     p.reason = unit.reason;
   }
   robot.placement = p;
+}
+
+// An answer is published at once when it is confident enough, or when it agrees with the
+// placement published (a robot placed and still placed there) or with the unconfirmed answer
+// for another version (two versions seeing different walls place the robot alike).
+bool FleetTracker::Confirmed(const Robot& robot, const Placement& answer,
+                             const RobotMap& map) const {
+  if (!(answer.confidence < options_.confirm_below)) return true;
+  const double tolerance = options_.cycle_tolerance_px;
+  if (robot.last_ok &&
+      SamePlace(robot.last_ok->to_frame, robot.last_ok_map, answer.to_frame, map, tolerance)) {
+    return true;
+  }
+  return robot.unconfirmed && robot.unconfirmed->map.version != map.version &&
+         SamePlace(robot.unconfirmed->placement.to_frame, robot.unconfirmed->map, answer.to_frame,
+                   map, tolerance);
+}
+
+void FleetTracker::ReleaseUnconfirmed(double now_s) {
+  if (!reference_ || options_.pairwise) return;
+  for (auto& [id, robot] : robots_) {
+    if (!robot.unconfirmed || now_s - robot.unconfirmed->since_s < options_.confirm_after_s) {
+      continue;
+    }
+    const Unit& unit = units_.at({id, kReference});
+    const bool newer =
+        robot.map.version != unit.done_src.version && unit.change >= options_.min_change;
+    if (unit.in_flight || newer) continue;  // the newer version's answer decides
+    Placement p = robot.unconfirmed->placement;
+    p.reason = "unconfirmed: no later version within " + Number(options_.confirm_after_s) + " s";
+    robot.last_ok = p;
+    robot.last_ok_map = robot.unconfirmed->map;
+    robot.placement = p;
+    robot.unconfirmed.reset();
+  }
 }
 
 std::vector<Job> FleetTracker::ExpireJobs(double now_s) {

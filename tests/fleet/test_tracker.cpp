@@ -33,12 +33,14 @@ FleetOptions Options() {
   return o;
 }
 
-JobResult Ok(const Job& job, const Transform& t, double score = 0.5) {
+// Confident by default: published at once (FleetOptions::confirm_below).
+JobResult Ok(const Job& job, const Transform& t, double score = 0.5, double confidence = 1) {
   JobResult r;
   r.job_id = job.job_id;
   r.aligned = true;
   r.transform = t;
   r.score = score;
+  r.confidence = confidence;
   return r;
 }
 
@@ -526,6 +528,105 @@ TEST(FleetTracker, TakeChangedPlacementsReturnsOnlyChanges) {
   ASSERT_EQ(changed.size(), 1u);
   EXPECT_TRUE(changed[0].stale);
   EXPECT_TRUE(tracker.TakeChangedPlacements().empty());
+}
+
+// Confirmation (FleetOptions::confirm_below): one version of a robot's map answered at a time,
+// each a new version that changed enough.
+class Confirmation : public ::testing::Test {
+ protected:
+  // Version `version` of robot a (to_own: its pixels -> a's own frame) answered with `t` at
+  // `confidence`, at time `now`; returns a's placement then.
+  Placement Answer(uint64_t version, const Transform& t, double confidence, double now,
+                   const Transform& to_own = Transform{}) {
+    RobotMap m = Map("a", version);
+    m.to_own_frame = to_own;
+    tracker_.OnMap(m, 0.5, now);
+    const std::vector<Job> jobs = tracker_.JobsToStart(now);
+    EXPECT_EQ(jobs.size(), 1u);
+    if (!jobs.empty()) tracker_.OnResult(Ok(jobs[0], t, 0.5, confidence), now);
+    for (const Placement& p : tracker_.TakeChangedPlacements()) published_.push_back(p);
+    return PlacementOf(tracker_, "a");
+  }
+  FleetTracker tracker_{Options(), Reference()};
+  std::vector<Placement> published_;  // every placement of a that changed, in order
+  const Transform right_ = Similar(1.2, 30, 40, 10);
+  const Transform wrong_ = Similar(1.2, 120, 90, 60);
+};
+
+TEST_F(Confirmation, UnconfidentAnswerWaitsForALaterVersionThatAgrees) {
+  Placement p = Answer(1, right_, 0.95, 0);
+  EXPECT_EQ(p.status, "pending");
+  EXPECT_NE(p.reason.find("version 1 aligned at confidence 0.95 (below 0.99): waiting for a "
+                          "later version to agree"),
+            std::string::npos)
+      << p.reason;
+  p = Answer(2, right_, 0.9, 3);
+  EXPECT_EQ(p.status, "ok");
+  EXPECT_EQ(p.version, 2u);
+  EXPECT_EQ(p.to_frame.m, right_.m);
+  EXPECT_EQ(p.reason, "");
+  // A confident answer is published at once.
+  EXPECT_EQ(Answer(3, right_, 0.995, 6).version, 3u);
+}
+
+TEST_F(Confirmation, AnswerThatALaterVersionContradictsIsNeverPublished) {
+  EXPECT_EQ(Answer(1, wrong_, 0.97, 0).status, "pending");
+  EXPECT_EQ(Answer(2, right_, 0.9, 3).status, "pending");  // disagrees with version 1
+  const Placement p = Answer(3, right_, 0.9, 6);
+  EXPECT_EQ(p.status, "ok");
+  EXPECT_EQ(p.version, 3u);
+  for (const Placement& q : published_) EXPECT_NE(q.to_frame.m, wrong_.m) << q.version;
+}
+
+TEST_F(Confirmation, PlacedRobotMovesOnlyOnceTheNewPlaceIsConfirmed) {
+  Answer(1, wrong_, 0.999, 0);
+  Placement p = Answer(2, right_, 0.9, 3);
+  EXPECT_EQ(p.status, "ok");
+  EXPECT_EQ(p.version, 1u);
+  EXPECT_EQ(p.to_frame.m, wrong_.m);
+  EXPECT_NE(p.reason.find("waiting for a later version"), std::string::npos) << p.reason;
+  p = Answer(3, right_, 0.9, 6);
+  EXPECT_EQ(p.version, 3u);
+  EXPECT_EQ(p.to_frame.m, right_.m);
+  // An answer that agrees with the placement published confirms itself.
+  EXPECT_EQ(Answer(4, right_, 0.8, 9).version, 4u);
+}
+
+TEST_F(Confirmation, VersionsAreComparedInTheRobotsOwnFrame) {
+  // Version 2's raster grew by 30 px on the left and 40 px at the top: its pixel (x, y) is
+  // version 1's (x - 30, y - 40), and the same placement has another pixel transform.
+  const Transform grown = Similar(1, 0, -30, -40);
+  EXPECT_EQ(Answer(1, right_, 0.9, 0).status, "pending");
+  Placement p = Answer(2, Compose(right_, grown), 0.9, 3, grown);
+  EXPECT_EQ(p.status, "ok");
+  EXPECT_EQ(p.version, 2u);
+  // Version 1's pixel transform for version 3 (raster as version 2's) is 60 px off.
+  p = Answer(3, right_, 0.9, 6, grown);
+  EXPECT_EQ(p.version, 2u);
+  EXPECT_NE(p.reason.find("waiting for a later version"), std::string::npos) << p.reason;
+}
+
+TEST_F(Confirmation, UnconfirmedAnswerIsPublishedWhenNothingNewerComes) {
+  Answer(1, right_, 0.9, 0);
+  tracker_.ReleaseUnconfirmed(14);
+  EXPECT_EQ(PlacementOf(tracker_, "a").status, "pending");
+  // A newer version waiting to be aligned decides instead.
+  tracker_.OnMap(Map("a", 2), 0.5, 10);
+  tracker_.ReleaseUnconfirmed(16);
+  EXPECT_EQ(PlacementOf(tracker_, "a").status, "pending");
+  const std::vector<Job> jobs = tracker_.JobsToStart(16);
+  ASSERT_EQ(jobs.size(), 1u);
+  tracker_.ReleaseUnconfirmed(17);  // in flight
+  EXPECT_EQ(PlacementOf(tracker_, "a").status, "pending");
+  tracker_.OnResult(Ok(jobs[0], wrong_, 0.5, 0.9), 18);  // disagrees: waits again
+  tracker_.ReleaseUnconfirmed(30);
+  EXPECT_EQ(PlacementOf(tracker_, "a").status, "pending");
+  tracker_.ReleaseUnconfirmed(33);
+  const Placement p = PlacementOf(tracker_, "a");
+  EXPECT_EQ(p.status, "ok");
+  EXPECT_EQ(p.version, 2u);
+  EXPECT_EQ(p.to_frame.m, wrong_.m);
+  EXPECT_EQ(p.reason, "unconfirmed: no later version within 15 s");
 }
 
 TEST(FleetTracker, SameCallsGiveTheSameJobsAndPlacements) {

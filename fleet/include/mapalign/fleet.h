@@ -45,6 +45,15 @@ struct FleetOptions {
   // the source map by at most this RMS (destination pixels); an edge on a cycle that does not
   // agree is rejected (the least confident edge of the cycle).
   double cycle_tolerance_px = 20;
+  // Reference mode: an answer below this confidence is not published on its own. It waits
+  // until the answer for a later version of the robot's map agrees with it (within
+  // cycle_tolerance_px, compared in the robot's own frame), or until confirm_after_s have
+  // passed with nothing newer of the robot to align (a robot that stopped exploring, a static
+  // map). A wrong alignment of a partly explored map rests on a coincidence of the walls seen
+  // so far, which the next version's walls usually break; a right one repeats. Until then the
+  // robot keeps its last placement. 0: every ok answer is published at once.
+  double confirm_below = 0.99;
+  double confirm_after_s = 15;
 };
 
 // One version of a robot's map as the fleet holds it.
@@ -54,6 +63,11 @@ struct RobotMap {
   double stamp_s = 0;    // the map's own stamp (ROS header.stamp), 0 when it has none
   int width = 0;         // raster size, pixels
   int height = 0;
+  // This version's pixels -> the robot's own persistent frame (meters, for a grid with a
+  // frame; identity for a plain image, whose pixels are then taken to stay put from version to
+  // version). Answers for two versions are compared in this frame: a SLAM grid that grew may
+  // have moved its origin.
+  Transform to_own_frame;
 };
 
 // An alignment the fleet wants from the pipeline: source map -> destination map.
@@ -138,6 +152,9 @@ class FleetTracker {
   // become eligible again; returns the jobs newly presumed lost (they stay outstanding until
   // they answer or time out).
   std::vector<Job> PresumeLost(double now_s);
+  // Publishes the answers that waited confirm_after_s for confirmation (FleetOptions::
+  // confirm_below) while nothing newer of their robot was in flight or waiting to be aligned.
+  void ReleaseUnconfirmed(double now_s);
 
   // The latest placement of every robot known, sorted by robot id.
   std::vector<Placement> Placements() const;
@@ -181,6 +198,15 @@ class FleetTracker {
     // fails to align).
     Placement placement;
     std::optional<Placement> last_ok;
+    RobotMap last_ok_map;  // the version last_ok answers
+    // The latest ok answer not published (below confirm_below, not confirmed yet), the version
+    // it answers and when it came.
+    struct Unconfirmed {
+      Placement placement;
+      RobotMap map;
+      double since_s = 0;
+    };
+    std::optional<Unconfirmed> unconfirmed;
   };
 
   // The answered jobs whose durations lost_factor compares with: a few rounds of max_in_flight
@@ -194,6 +220,7 @@ class FleetTracker {
   const RobotMap& MapOf(const std::string& id) const;
   bool Eligible(const Unit& unit, double now_s) const;
   std::vector<Placement> GraphPlacements() const;
+  bool Confirmed(const Robot& robot, const Placement& answer, const RobotMap& map) const;
 
   FleetOptions options_;
   std::optional<RobotMap> reference_;
