@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <string>
 
@@ -11,13 +12,21 @@
 #include "mapalign/formats.h"
 
 namespace {
+// Made once per process; removed when the fuzzer exits normally (-runs, -max_total_time). A
+// crash leaves it, with the fuzz.yaml of the input that crashed.
+char scratch_dir[] = "/tmp/mapalign_fuzz_yaml_XXXXXX";
+
+void RemoveScratchDir() {
+  std::error_code ignored;
+  std::filesystem::remove_all(scratch_dir, ignored);
+}
+
 std::string ScratchDir() {
-  char tmpl[] = "/tmp/mapalign_fuzz_yaml_XXXXXX";
-  const char* dir = mkdtemp(tmpl);
-  if (!dir) abort();
-  std::ofstream pgm(std::string(dir) + "/map.pgm", std::ios::binary);
+  if (!mkdtemp(scratch_dir)) abort();
+  std::atexit(RemoveScratchDir);
+  std::ofstream pgm(std::string(scratch_dir) + "/map.pgm", std::ios::binary);
   pgm << "P5\n16 16\n255\n" << std::string(16 * 16, '\xfe');
-  return dir;
+  return scratch_dir;
 }
 }  // namespace
 

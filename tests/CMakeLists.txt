@@ -12,7 +12,8 @@ function(mapalign_add_test name)
   endif()
   math(EXPR T_TIMEOUT "${T_TIMEOUT} * ${MAPALIGN_TEST_TIMEOUT_SCALE}")
   add_executable(${name} ${T_SOURCES})
-  target_link_libraries(${name} PRIVATE ${T_LIBS} mapalign_test_support GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE ${T_LIBS} mapalign_test_support mapalign_test_scratch
+                        GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE MAPALIGN_HALMSTAD_DIR="${MAPALIGN_HALMSTAD_DIR}"
                              MAPALIGN_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
                              MAPALIGN_SOURCE_DIR="${CMAKE_SOURCE_DIR}"

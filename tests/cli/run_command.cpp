@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -15,9 +16,16 @@ CommandResult RunMapalign(const std::vector<std::string>& args) {
 }
 
 CommandResult RunCommand(const std::string& binary, const std::vector<std::string>& args) {
-  const std::string dir = TempDir("run");
-  const std::string out_path = dir + "/out", err_path = dir + "/err";
   CommandResult result;
+  // What the command printed is in the result: its two files go as soon as they are read.
+  const char* tmp = std::getenv("TMPDIR");
+  std::string pattern = std::string(tmp && *tmp ? tmp : "/tmp") + "/mapalign_cli_run_XXXXXX";
+  if (mkdtemp(pattern.data()) == nullptr) {
+    result.err = "cannot create " + pattern;
+    return result;
+  }
+  const std::string dir = pattern;
+  const std::string out_path = dir + "/out", err_path = dir + "/err";
   const pid_t pid = fork();
   if (pid == 0) {
     const int out = open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -36,18 +44,12 @@ CommandResult RunCommand(const std::string& binary, const std::vector<std::strin
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   result.out = ReadFile(out_path);
   result.err = ReadFile(err_path);
+  std::error_code ignored;
+  std::filesystem::remove_all(dir, ignored);
   return result;
 }
 
-std::string TempDir(const std::string& name) {
-  static int counter = 0;
-  const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() /
-      ("mapalign_cli_" + std::to_string(getpid()) + "_" + name + "_" + std::to_string(counter++));
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir.string();
-}
+std::string TempDir(const std::string& name) { return ScratchDir("cli_" + name); }
 
 std::string ReadFile(const std::string& path) {
   std::ifstream file(path, std::ios::binary);

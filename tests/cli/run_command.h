@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include "scratch_dir.h"
+
 namespace mapalign::testing {
 
 struct CommandResult {
@@ -17,7 +19,8 @@ CommandResult RunCommand(const std::string& binary, const std::vector<std::strin
 // RunCommand(MAPALIGN_BIN_DIR/mapalign, args).
 CommandResult RunMapalign(const std::vector<std::string>& args);
 
-// A fresh directory under the temp dir for one test's files.
+// ScratchDir("cli_" + name): a fresh directory for one test's files, removed when the test
+// ends unless it failed.
 std::string TempDir(const std::string& name);
 
 std::string ReadFile(const std::string& path);

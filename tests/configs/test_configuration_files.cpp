@@ -10,6 +10,7 @@
 
 #include "mapalign/core.h"
 #include "mapalign/options.h"
+#include "scratch_dir.h"
 
 namespace mapalign {
 namespace {
@@ -18,7 +19,7 @@ namespace fs = std::filesystem;
 const fs::path kConfigs = fs::path(MAPALIGN_SOURCE_DIR) / "configs";
 
 std::string WriteTemp(const std::string& name, const std::string& text) {
-  const fs::path path = fs::temp_directory_path() / name;
+  const fs::path path = fs::path(testing::ScratchDir("configs")) / name;
   std::ofstream(path) << text;
   return path.string();
 }

@@ -8,15 +8,12 @@
 #include <string>
 
 #include "mapalign/journal.h"
+#include "scratch_dir.h"
 
 namespace mapalign::coordinator {
 namespace {
 
-std::string TempPath() {
-  const char* tmp = std::getenv("TMPDIR");
-  return std::string(tmp && *tmp ? tmp : "/tmp") + "/mapalign_journal_test_" +
-         std::to_string(getpid()) + ".sqlite";
-}
+std::string TempPath() { return testing::ScratchDir("journal_test") + "/journal.sqlite"; }
 
 bool Exists(const std::string& path) {
   struct stat st {};
@@ -25,7 +22,6 @@ bool Exists(const std::string& path) {
 
 TEST(SqliteJournal, JobsAndResultsSurviveReopening) {
   const std::string path = TempPath();
-  for (const char* suffix : {"", "-wal", "-shm"}) std::remove((path + suffix).c_str());
   wire::Result result;
   result.job_id = "j1";
   result.client = "client one";
@@ -100,7 +96,6 @@ TEST(SqliteJournal, JobsAndResultsSurviveReopening) {
   j->AddResult(other);
   EXPECT_EQ(j->LatestResults(10).at(0).status, "ok");
   j.reset();
-  for (const char* suffix : {"", "-wal", "-shm"}) std::remove((path + suffix).c_str());
 }
 
 TEST(SqliteJournal, UnusablePathIsAnErrorNamingIt) {

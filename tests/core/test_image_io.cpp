@@ -1,12 +1,11 @@
 #include <gtest/gtest.h>
 #include <png.h>
-#include <unistd.h>
 
 #include <cstring>
-#include <filesystem>
 #include <fstream>
 
 #include "mapalign/image_io.h"
+#include "scratch_dir.h"
 
 namespace mapalign {
 namespace {
@@ -19,9 +18,7 @@ std::vector<uint8_t> ReadFile(const std::string& path) {
 }
 
 std::string TempPath(const std::string& name) {
-  return (std::filesystem::temp_directory_path() /
-          ("mapalign_image_io_" + std::to_string(::getpid()) + "_" + name))
-      .string();
+  return testing::ScratchDir("image_io") + "/" + name;
 }
 
 TEST(ImageIoTest, GrayPngRoundTrips) {
@@ -35,7 +32,6 @@ TEST(ImageIoTest, GrayPngRoundTrips) {
   EXPECT_EQ(h, 2u);
   const MapImage m = DecodeImage(path, bytes);
   EXPECT_EQ(m.pixels, pixels);
-  std::filesystem::remove(path);
 }
 
 TEST(ImageIoTest, ColorPngBecomesGrayWithOpenCvWeights) {
@@ -46,7 +42,6 @@ TEST(ImageIoTest, ColorPngBecomesGrayWithOpenCvWeights) {
   const MapImage m = DecodeImage(path, ReadFile(path));
   // round(255 * 0.114), round(255 * 0.587), round(255 * 0.299), 255
   EXPECT_EQ(m.pixels, (std::vector<uint8_t>{29, 150, 76, 255}));
-  std::filesystem::remove(path);
 }
 
 // A PNG of the given libpng simplified format (and colormap, for palettes) in memory.

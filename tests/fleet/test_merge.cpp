@@ -1,6 +1,5 @@
 // Merging placed maps, the merged map's metric frame, and writing it as a ROS map.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -9,6 +8,7 @@
 #include "mapalign/fleet.h"
 #include "mapalign/formats.h"
 #include "mapalign/options.h"
+#include "scratch_dir.h"
 
 namespace mapalign::fleet {
 namespace {
@@ -147,13 +147,8 @@ TEST(MergedFrame, MergedPixelsLandWhereFramePixelsDo) {
 
 class WriteRosMapTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() /
-           ("mapalign_fleet_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    std::filesystem::create_directories(dir_);
-  }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
+  // Removed when the test ends, unless it failed.
+  void SetUp() override { dir_ = testing::ScratchDir("fleet"); }
   std::filesystem::path dir_;
 };
 

@@ -3,10 +3,10 @@
 #include <fcntl.h>
 #include <sched.h>
 #include <signal.h>
-#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "floor_plan.h"
+#include "scratch_dir.h"
 
 namespace mapalign::testing {
 namespace {
@@ -40,10 +41,9 @@ int DomainOffset() {
 }  // namespace
 
 Cluster::Cluster(int domain, const std::string& name) : domain_(domain + DomainOffset()) {
-  const char* tmp = std::getenv("TMPDIR");
-  dir_ = std::string(tmp && *tmp ? tmp : "/tmp") + "/mapalign_pipeline_" + name + "_" +
-         std::to_string(getpid());
-  mkdir(dir_.c_str(), 0755);
+  // Removed when the test ends (kept with the nodes' logs if it failed); the nodes' own temp
+  // files (a default journal: $TMPDIR/mapalign-journal-*) go into it too, see StartIn.
+  dir_ = ScratchDir("pipeline_" + name);
   // Every process of the test (and the test itself, for injection) on loopback only.
   setenv("CYCLONEDDS_URI", "file://" MAPALIGN_SOURCE_DIR "/configs/cyclonedds/loopback.xml", 1);
 }
@@ -82,17 +82,23 @@ pid_t Cluster::StartIn(const std::string& netns, const std::vector<std::string>&
   std::vector<char*> cargv;
   for (auto& a : argv) cargv.push_back(const_cast<char*>(a.c_str()));
   cargv.push_back(nullptr);
-  // The environment, with `env` replacing variables of the same name.
+  // The environment, with `env` replacing variables of the same name; TMPDIR is the
+  // cluster's directory unless `env` says otherwise.
+  std::vector<std::string> overrides = env;
+  if (std::none_of(env.begin(), env.end(),
+                   [](const std::string& v) { return v.rfind("TMPDIR=", 0) == 0; })) {
+    overrides.push_back("TMPDIR=" + dir_);
+  }
   std::vector<std::string> environment;
   for (char** e = environ; *e != nullptr; ++e) {
     const std::string entry = *e;
     bool replaced = false;
-    for (const std::string& v : env) {
+    for (const std::string& v : overrides) {
       replaced = replaced || entry.compare(0, v.find('=') + 1, v, 0, v.find('=') + 1) == 0;
     }
     if (!replaced) environment.push_back(entry);
   }
-  environment.insert(environment.end(), env.begin(), env.end());
+  environment.insert(environment.end(), overrides.begin(), overrides.end());
   std::vector<char*> cenv;
   for (auto& e : environment) cenv.push_back(const_cast<char*>(e.c_str()));
   cenv.push_back(nullptr);
