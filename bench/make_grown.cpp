@@ -5,8 +5,11 @@
 // on this set measures accuracy and confidence on them.
 //
 // usage: make_grown OUT_DIR --gt GT_JSON [--steps N] [--from K] [--kinds sensor->layout,...]
+//                   [--corridors DOOR_PX]
 //   versions K..N of N per sensor map (default 5..10 of 10: half to all of the walk). The env
-//   of a pair is the original's; its kind is the original's with " grown" appended.
+//   of a pair is the original's; its kind is the original's with " grown" appended. With
+//   --corridors, one map per sensor map instead: what a robot that kept to the corridors saw
+//   (tools/exploration.h, CorridorsOnly; doors narrower than DOOR_PX), kind "... corridors".
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -31,7 +34,7 @@ using bench::Quoted;
 [[noreturn]] void Usage(const std::string& why) {
   std::fprintf(stderr,
                "make_grown: %s\nusage: make_grown OUT_DIR --gt GT_JSON [--steps N] [--from K] "
-               "[--kinds sensor->layout,sensor->sensor]\n",
+               "[--kinds sensor->layout,sensor->sensor] [--corridors DOOR_PX]\n",
                why.c_str());
   std::exit(2);
 }
@@ -42,7 +45,7 @@ int main(int argc, char** argv) {
   if (argc < 2 || argv[1][0] == '-') Usage("OUT_DIR first");
   const std::filesystem::path out = argv[1];
   std::string gt_path, kinds = "sensor->layout";
-  int steps = 10, from = 5;
+  int steps = 10, from = 5, door_px = 0;
   for (int i = 2; i < argc; ++i) {
     const std::string flag = argv[i];
     if (i + 1 >= argc) Usage(flag + " needs a value");
@@ -55,6 +58,9 @@ int main(int argc, char** argv) {
       from = std::atoi(value.c_str());
     } else if (flag == "--kinds") {
       kinds = value;
+    } else if (flag == "--corridors") {
+      door_px = std::atoi(value.c_str());
+      if (door_px < 2) Usage("--corridors needs a door width of 2 px or more");
     } else {
       Usage("unknown flag " + flag);
     }
@@ -82,15 +88,23 @@ int main(int argc, char** argv) {
       auto walk = walks.find(pair.src);
       if (walk == walks.end()) {
         MapImage image = LoadMapFile(gt.MapPath(pair.src), options).image;
-        std::vector<int> order = cli::ExplorationOrder(image);
+        std::vector<int> order = door_px > 0 ? std::vector<int>{} : cli::ExplorationOrder(image);
         walk = walks.emplace(pair.src, std::make_pair(std::move(image), std::move(order))).first;
       }
-      for (int step = from; step <= steps; ++step) {
+      const int first = door_px > 0 ? steps : from;
+      for (int step = first; step <= steps; ++step) {
         char name[256];
-        std::snprintf(name, sizeof(name), "%s@%02d", pair.src.c_str(), step);
+        std::snprintf(name, sizeof(name), door_px > 0 ? "%s@corridors" : "%s@%02d",
+                      pair.src.c_str(), step);
         if (!maps.count(name)) {
           const MapImage grown =
-              cli::Revealed(walk->second.first, walk->second.second, double(step) / steps);
+              door_px > 0
+                  ? cli::CorridorsOnly(walk->second.first, door_px)
+                  : cli::Revealed(walk->second.first, walk->second.second, double(step) / steps);
+          if (grown.pixels.empty()) {
+            std::fprintf(stderr, "make_grown: %s: no corridor found, skipped\n", pair.src.c_str());
+            break;
+          }
           const std::string file = "maps/" + std::string(name) + ".png";
           WritePng((out / file).string(), grown.width, grown.height, 1, grown.pixels.data());
           maps[name] = file;
@@ -98,7 +112,8 @@ int main(int argc, char** argv) {
         if (!pairs.empty()) pairs += ",\n";
         pairs += "  " + Quoted(std::string(name) + "->" + pair.dst) +
                  ": {\"src\": " + Quoted(name) + ", \"dst\": " + Quoted(pair.dst) +
-                 ", \"env\": " + Quoted(pair.env) + ", \"kind\": " + Quoted(pair.kind + " grown") +
+                 ", \"env\": " + Quoted(pair.env) +
+                 ", \"kind\": " + Quoted(pair.kind + (door_px > 0 ? " corridors" : " grown")) +
                  ", \"n_keypoints\": " + std::to_string(pair.src_keypoints.size()) +
                  ", \"rms_residual\": " + Number(pair.rms_residual) +
                  ", \"src_keypoints\": " + Points(pair.src_keypoints) +
@@ -112,7 +127,10 @@ int main(int argc, char** argv) {
     std::ofstream file(out / "gt.json");
     file << "{\n\"convention\": \"matrix maps SOURCE pixels to DESTINATION pixels (x = column, "
             "y = row, origin top-left as stored)\",\n\"generator\": \"make_grown "
-         << from << ".." << steps << " of " << steps << " from " << gt_path << "\",\n\"maps\": {\n"
+         << (door_px > 0 ? "corridors, doors < " + std::to_string(door_px) + " px"
+                         : std::to_string(from) + ".." + std::to_string(steps) + " of " +
+                               std::to_string(steps))
+         << " from " << gt_path << "\",\n\"maps\": {\n"
          << map_list << "\n},\n\"pairs\": {\n"
          << pairs << "\n}\n}\n";
   } catch (const std::exception& e) {

@@ -87,4 +87,118 @@ MapImage Revealed(const MapImage& map, const std::vector<int>& order, double fra
   return out;
 }
 
+namespace {
+
+// Chessboard distance of every pixel to the nearest pixel where `inside` is false (0 there),
+// capped at `cap`: a multi-source breadth-first walk.
+std::vector<int> Clearance(const std::vector<uint8_t>& inside, int w, int h, int cap) {
+  std::vector<int> d(inside.size(), -1);
+  std::deque<long> queue;
+  for (long p = 0; p < long(inside.size()); ++p) {
+    const int x = p % w, y = p / w;
+    if (!inside[p] || x == 0 || y == 0 || x == w - 1 || y == h - 1) d[p] = 0, queue.push_back(p);
+  }
+  while (!queue.empty()) {
+    const long p = queue.front();
+    queue.pop_front();
+    if (d[p] >= cap) continue;
+    const int x = p % w, y = p / w;
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int qx = x + dx, qy = y + dy;
+        if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
+        const long q = long(qy) * w + qx;
+        if (d[q] < 0) d[q] = d[p] + 1, queue.push_back(q);
+      }
+    }
+  }
+  for (int& v : d) v = v < 0 ? cap : v;
+  return d;
+}
+
+}  // namespace
+
+MapImage CorridorsOnly(const MapImage& map, int door_px) {
+  const int w = map.width, h = map.height;
+  const size_t n = map.pixels.size();
+  std::vector<uint8_t> free(n);
+  size_t free_count = 0;
+  for (size_t p = 0; p < n; ++p) free_count += free[p] = map.pixels[p] >= 200;
+  const int half = std::max(1, door_px / 2);
+  const std::vector<int> clear = Clearance(free, w, h, 1 << 20);
+  // Places: 4-connected pixels with more clearance than half a door.
+  std::vector<int> label(n, -1);
+  struct Place {
+    size_t area = 0;
+    int widest = 0;
+  };
+  std::vector<Place> places;
+  for (long s = 0; s < long(n); ++s) {
+    if (label[s] >= 0 || clear[s] <= half) continue;
+    const int id = static_cast<int>(places.size());
+    places.push_back({});
+    std::deque<long> queue{s};
+    label[s] = id;
+    while (!queue.empty()) {
+      const long p = queue.front();
+      queue.pop_front();
+      places[id].area += 1;
+      places[id].widest = std::max(places[id].widest, clear[p]);
+      const int x = p % w, y = p / w;
+      for (auto [dx, dy] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+        const int qx = x + dx, qy = y + dy;
+        if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
+        const long q = long(qy) * w + qx;
+        if (label[q] < 0 && clear[q] > half) label[q] = id, queue.push_back(q);
+      }
+    }
+  }
+  int corridor = -1;
+  double most = 0;
+  for (size_t i = 0; i < places.size(); ++i) {
+    if (places[i].area * 50 < free_count) continue;  // under 2 % of the free space
+    const double elongation =
+        double(places[i].area) / (double(places[i].widest) * places[i].widest);
+    if (elongation > most) most = elongation, corridor = static_cast<int>(i);
+  }
+  if (corridor < 0) {
+    MapImage none = map;
+    none.pixels.clear();
+    return none;
+  }
+  // Grown back through free space by what the clearance cut off (to the walls, and as far into
+  // a doorway), then into the walls met, a few pixels deep (not through them).
+  constexpr int kWallDepth = 6;
+  std::vector<int> reach(n, -1);     // 4-connected steps from the corridor through free space
+  std::vector<uint8_t> depth(n, 0);  // consecutive wall pixels walked
+  std::deque<long> queue;
+  for (long p = 0; p < long(n); ++p) {
+    if (label[p] == corridor) reach[p] = 0, queue.push_back(p);
+  }
+  while (!queue.empty()) {
+    const long p = queue.front();
+    queue.pop_front();
+    const bool in_wall = map.pixels[p] < 100;
+    // 2 x half: the clearance is a chessboard distance, steps are 4-connected.
+    if ((!in_wall && reach[p] >= 2 * half) || (in_wall && depth[p] >= kWallDepth)) continue;
+    const int x = p % w, y = p / w;
+    for (auto [dx, dy] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+      const int qx = x + dx, qy = y + dy;
+      if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
+      const long q = long(qy) * w + qx;
+      const uint8_t v = map.pixels[q];
+      if (reach[q] >= 0 || (v >= 100 && v < 200)) continue;  // seen, or unknown
+      if (in_wall && v >= 200) continue;                     // free space behind a wall
+      reach[q] = reach[p] + (v < 100 ? 0 : 1);
+      depth[q] = v < 100 ? static_cast<uint8_t>(depth[p] + 1) : 0;
+      queue.push_back(q);
+    }
+  }
+  MapImage out = map;
+  for (size_t p = 0; p < n; ++p) {
+    if (reach[p] < 0) out.pixels[p] = kUnknownGray;
+  }
+  return out;
+}
+
 }  // namespace mapalign::cli

@@ -2,6 +2,7 @@
 # evaluation criterion. These tests need the binary built: ctest runs them after `cmake --build`.
 mapalign_add_test(cli_test SOURCES run_command.cpp test_bad_input.cpp test_determinism.cpp
                   test_eval.cpp test_interpret.cpp test_formats.cpp
+                  test_exploration.cpp
                   LIBS mapalign_cli opencv_imgcodecs)
 add_dependencies(cli_test mapalign)
 # The real maps (skipped when MAPALIGN_HALMSTAD_DIR/gt.json is absent): `ctest -L halmstad`.
