@@ -132,7 +132,28 @@ double ResidentBeyondInUseMb() {
 std::atomic<size_t> free_cap_bytes{0};
 }  // namespace
 
-void ReleaseFreedMemoryBeyond(size_t bytes) { free_cap_bytes = bytes; }
+void ReleaseFreedMemoryBeyond(size_t bytes) {
+#ifdef __GLIBC__
+  if (bytes > 0) {
+    // What keeps such a node's heap growing with its blocks in use flat is holes: freed blocks
+    // between live ones, in pages malloc_trim cannot give back (16-robot fleet, coordinator
+    // with one arena, minute 1 -> 5: in use 9.9 -> 9.8 MB, the heap 10.6 -> 13.4 MB, and a
+    // malloc_trim called by hand at minute 2.5 returned nothing). Two sources of them go:
+    // - blocks of kMmapFrom and more (samples, a job's hypotheses and scores) are mapped and
+    //   unmapped on their own, so a burst of them no longer extends the heap for small
+    //   long-lived blocks to settle in (same run: the heap 7.8 -> 8.9 MB, 2.6 -> 3.0 MB
+    //   mapped; a map and its page faults cost microseconds, a job 100 ms);
+    // - every thread allocates from the one heap: glibc gives each new thread (Cyclone's
+    //   receive and event threads, the scorers' per-batch workers) an arena of its own, whose
+    //   free top malloc_trim leaves resident. Only threads that allocate after this join it:
+    //   the nodes call this before they start DDS, and the idle thread sleeps first.
+    constexpr int kMmapFrom = 16 << 10;
+    mallopt(M_MMAP_THRESHOLD, kMmapFrom);
+    mallopt(M_ARENA_MAX, 1);
+  }
+#endif
+  free_cap_bytes = bytes;
+}
 
 void ReleaseMemoryWhenIdle() {
   // The nodes keep freed memory in the heap while they work (ReuseFreedMemory: faulting fresh
@@ -140,6 +161,9 @@ void ReleaseMemoryWhenIdle() {
   // kIdleSeconds) the heap's free memory goes back to the system, once per idle spell.
   constexpr double kIdleSeconds = 5, kIdleCpu = 0.01;
   std::thread([] {
+    // Nothing allocated before the first sleep: the node's ReleaseFreedMemoryBeyond, which
+    // limits the heap to one arena, comes first (a thread's first allocation picks its arena).
+    std::this_thread::sleep_for(std::chrono::seconds(1));
     double last_cpu = CpuSeconds(), idle_for = 0;
     bool trimmed = true;
     // The least resident memory beyond the blocks in use since the last trim: what it grew by

@@ -29,6 +29,9 @@ void ReleaseMemoryWhenIdle();
 // left holes that the next ones did not fit, and a busy node's heap grew for minutes, never
 // idle long enough to be trimmed. Not for nodes whose work is big images (the interpreter, the
 // fleet), where faulting fresh pages in costs more than the work. 0 (the default): off.
+// Above 0 it also puts every thread of the process on one heap (M_ARENA_MAX 1) and gives
+// blocks of 16 kB and more a mapping of their own, so that freed blocks leave fewer holes:
+// call it first in the node's Run, before DDS starts its threads.
 void ReleaseFreedMemoryBeyond(size_t bytes);
 // What the coordinator, hypothesizer and scorers pass: 1 MB, a few percent of what they hold.
 inline constexpr size_t kFreedMemoryKept = size_t{1} << 20;
