@@ -503,8 +503,8 @@ AlignmentResult Select(const Arrangement& src, const Arrangement& dst,
 std::vector<MatchScore> RefinementCandidates(const Arrangement& src, const Arrangement& dst,
                                              const std::vector<Hypothesis>& hypotheses,
                                              const std::vector<MatchScore>& scores,
+                                             const RefinementContext& walls,
                                              const proto::AlignOptions& options) {
-  const RefinementContext walls(src, dst, options.refinement());
   return DistinctCandidates(src, Rank(src, dst, hypotheses, scores), options.refinement(), walls);
 }
 
@@ -512,9 +512,8 @@ AlignmentResult SelectRefined(const Arrangement& src, const Arrangement& dst,
                               const std::vector<Hypothesis>& hypotheses,
                               const std::vector<MatchScore>& scores,
                               const std::vector<RefinedCandidate>& refined,
-                              const proto::AlignOptions& options) {
+                              const RefinementContext& walls, const proto::AlignOptions& options) {
   Ranking r = Rank(src, dst, hypotheses, scores);
-  const RefinementContext walls(src, dst, options.refinement());
   const std::vector<MatchScore> candidates =
       DistinctCandidates(src, r, options.refinement(), walls);
   return ApplyRefined(src, dst, std::move(r), candidates, refined, &walls, options);

@@ -299,8 +299,11 @@ void JobTable::StartRound(Job& job, uint32_t round, const std::vector<uint32_t>&
 // nothing to refine.
 bool JobTable::StartRefinement(Job& job, double now_ms) {
   job.select_start_ms = now_ms;
-  const std::vector<MatchScore> candidates = RefinementCandidates(
-      job.src->arrangement, job.dst->arrangement, job.hypotheses, job.scores, job.options);
+  job.walls = std::make_unique<RefinementContext>(job.src->arrangement, job.dst->arrangement,
+                                                  job.options.refinement());
+  const std::vector<MatchScore> candidates =
+      RefinementCandidates(job.src->arrangement, job.dst->arrangement, job.hypotheses, job.scores,
+                           *job.walls, job.options);
   if (candidates.empty()) return false;
   std::map<uint32_t, const Hypothesis*> by_id;
   for (const Hypothesis& h : job.hypotheses) by_id.emplace(h.id, &h);
@@ -423,8 +426,12 @@ bool JobTable::Complete(Job& job, double now) {
   const double select_start = job.select_start_ms > 0 ? job.select_start_ms : now;
   Result r = ResultFor(job.request);
   try {
+    if (job.walls == nullptr) {  // no refinement round (no hypotheses)
+      job.walls = std::make_unique<RefinementContext>(job.src->arrangement, job.dst->arrangement,
+                                                      job.options.refinement());
+    }
     r.result = SelectRefined(job.src->arrangement, job.dst->arrangement, job.hypotheses, job.scores,
-                             job.refined, job.options);
+                             job.refined, *job.walls, job.options);
   } catch (const std::exception& e) {
     return Fail(job, "error", Error::Kind::kInternal, std::string("selection: ") + e.what());
   }

@@ -44,15 +44,18 @@ AlignmentResult Select(const Arrangement& src, const Arrangement& dst,
 // (hypothesis ids with their match scores, best first; empty when refinement is off or
 // nothing scored above 0), then the result from their RefinedCandidate (any order). The two
 // give exactly what Select gives when every candidate is refined; a missing one is skipped.
+// `walls`: RefinementContext(src, dst, options.refinement()), made once for both steps (its
+// wall grids screen the candidates and rate the winner's confidence).
 std::vector<MatchScore> RefinementCandidates(const Arrangement& src, const Arrangement& dst,
                                              const std::vector<Hypothesis>& hypotheses,
                                              const std::vector<MatchScore>& scores,
+                                             const RefinementContext& walls,
                                              const proto::AlignOptions& options);
 AlignmentResult SelectRefined(const Arrangement& src, const Arrangement& dst,
                               const std::vector<Hypothesis>& hypotheses,
                               const std::vector<MatchScore>& scores,
                               const std::vector<RefinedCandidate>& refined,
-                              const proto::AlignOptions& options);
+                              const RefinementContext& walls, const proto::AlignOptions& options);
 
 // The calibrated probability that an alignment with these features is right: a logistic model
 // whose weights are ConfidenceOptions.weights (bias first). Selection fills in every aligned

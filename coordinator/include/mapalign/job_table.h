@@ -137,6 +137,9 @@ class JobTable {
     size_t batches_done = 0;
     std::vector<MatchScore> scores;         // rounds 1 and 2
     std::vector<RefinedCandidate> refined;  // round 3
+    // The wall grids of src and dst, made once when refinement starts: they pick the
+    // candidates and rate the winner. Declared after src and dst, which it refers to.
+    std::unique_ptr<RefinementContext> walls;
     double score_start_ms = 0, select_start_ms = 0;
     std::set<std::string> scorers_used;
     std::vector<wire::Batch> work_keys;  // to withdraw from mapalign/work when the job is over
