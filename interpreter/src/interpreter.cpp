@@ -8,6 +8,7 @@
 #include <numeric>
 #include <opencv2/imgproc.hpp>
 #include <optional>
+#include <utility>
 
 #include "arrangement.h"
 #include "geometry.h"
@@ -594,7 +595,7 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
     RemoveClutter(o.clutter_max_extent() * std::max(map.width, map.height), o.occupied_below(),
                   &gray);
   }
-  const std::vector<WallPixel> wall_pixels = WallPixels(gray, o.wall_below());
+  std::vector<WallPixel> wall_pixels = WallPixels(gray, o.wall_below());
   arrangement.wall_points =
       SampleWallPoints(wall_pixels, map.width, map.height, o.wall_point_spacing());
   if (wall_pixels.empty()) return arrangement;
@@ -621,7 +622,9 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
       }
     }
   }
-  std::vector<WallPixel> line_pixels = wall_pixels;
+  // Line detection is the wall pixels' last use: they are moved, not copied (every wall pixel
+  // of the map, frontier lines on or off).
+  std::vector<WallPixel> line_pixels = std::move(wall_pixels);
   if (o.frontier_lines() && drawn_walls.empty()) {
     const std::vector<WallPixel> frontier = FrontierPixels(gray, o);
     line_pixels.insert(line_pixels.end(), frontier.begin(), frontier.end());
