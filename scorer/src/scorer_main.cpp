@@ -100,9 +100,11 @@ int Run(const Args& args) {
   std::deque<std::pair<ArrangementKey, ArrangementKey>> context_order;
   std::map<std::pair<ArrangementKey, ArrangementKey>, PairContext> contexts;
   std::deque<Batch> queue;
-  // + attempt and the coordinator's incarnation: a restarted coordinator counts attempts from 0
-  // again, and its batches must not pass for ones seen before (they were skipped: jobs hung).
-  std::set<std::tuple<std::string, uint32_t, uint32_t, uint32_t, uint64_t>> seen;
+  // The attempts taken of each batch, by batch and the coordinator's incarnation: a restarted
+  // coordinator counts attempts from 0 again, and its batches must not pass for ones seen
+  // before (they were skipped: jobs hung). Keyed as a withdrawal names a batch (HeldBatch), so
+  // that forgetting one is a lookup, not a scan of every batch held.
+  std::map<std::pair<BatchId, uint64_t>, std::set<uint32_t>> seen;
 
   // What each slot of the work topic holds (the withdrawal of a batch names only its slot).
   std::map<uint32_t, HeldBatch> slots;
@@ -113,11 +115,7 @@ int Run(const Args& args) {
     for (auto it = queue.begin(); it != queue.end();) {
       it = same(it->job_id, it->round, it->batch_index, it->incarnation) ? queue.erase(it) : it + 1;
     }
-    for (auto it = seen.begin(); it != seen.end();) {
-      const bool gone =
-          same(std::get<0>(*it), std::get<1>(*it), std::get<2>(*it), std::get<4>(*it));
-      it = gone ? seen.erase(it) : std::next(it);
-    }
+    seen.erase({h.id, h.incarnation});
   };
 
   std::map<std::string, double> job_seen;  // jobs with batches held: when the first came
@@ -180,8 +178,7 @@ int Run(const Args& args) {
           held->second = now;
         }
         if (b.scorer_id != me.scorer_id) return;
-        if (!seen.insert({b.job_id, b.round, b.batch_index, b.attempt, b.incarnation}).second)
-          return;
+        if (!seen[{IdOf(b), b.incarnation}].insert(b.attempt).second) return;
         job_seen.emplace(b.job_id, NowMs());
         queue.push_back(std::move(b));
       });
