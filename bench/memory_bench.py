@@ -19,18 +19,14 @@ import sys
 import tempfile
 import time
 
+from proc_stats import rss_mb
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-def rss_mb(pid):
-    try:
-        with open("/proc/%d/status" % pid) as f:
-            for line in f:
-                if line.startswith("VmRSS:"):
-                    return int(line.split()[1]) / 1024.0
-    except OSError:
-        pass
-    return float("nan")
+def rss_or_nan(pid):
+    value = rss_mb(pid)
+    return float("nan") if value is None else value
 
 
 def main():
@@ -86,12 +82,12 @@ def main():
                 return 1
             done += a.batch
             if done in marks:
-                row = [rss_mb(procs[n].pid) for n in names]
+                row = [rss_or_nan(procs[n].pid) for n in names]
                 rows.append((done, row))
                 print("%-6d " % done + " ".join("%12.1f" % v for v in row) +
                       "   %.1f" % (done / (time.monotonic() - t0)), flush=True)
         time.sleep(10)
-        idle = [rss_mb(procs[n].pid) for n in names]
+        idle = [rss_or_nan(procs[n].pid) for n in names]
         print("idle   " + " ".join("%12.1f" % v for v in idle))
         if len(rows) >= 2:
             first, last = rows[0], rows[-1]

@@ -34,6 +34,8 @@ import sys
 import tempfile
 import time
 
+from proc_stats import cpu_seconds
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
@@ -79,12 +81,9 @@ class Pipeline:
         """User + system CPU seconds so far of each process, by name (where the time goes)."""
         out = {}
         for name, p in zip(self.logs, self.procs):
-            try:
-                with open("/proc/%d/stat" % p.pid) as f:
-                    fields = f.read().rsplit(")", 1)[1].split()
-                out[name] = (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-            except (OSError, IndexError, ValueError):
-                pass
+            seconds = cpu_seconds(p.pid)
+            if seconds is not None:
+                out[name] = seconds
         return out
 
     def stop(self):
