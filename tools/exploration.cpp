@@ -89,9 +89,9 @@ MapImage Revealed(const MapImage& map, const std::vector<int>& order, double fra
 
 namespace {
 
-// Chessboard distance of every pixel to the nearest pixel where `inside` is false (0 there),
-// capped at `cap`: a multi-source breadth-first walk.
-std::vector<int> Clearance(const std::vector<uint8_t>& inside, int w, int h, int cap) {
+// Chessboard distance of every pixel to the nearest pixel where `inside` is false or to the
+// image border (0 there): a multi-source breadth-first walk.
+std::vector<int> Clearance(const std::vector<uint8_t>& inside, int w, int h) {
   std::vector<int> d(inside.size(), -1);
   std::deque<long> queue;
   for (long p = 0; p < long(inside.size()); ++p) {
@@ -101,7 +101,6 @@ std::vector<int> Clearance(const std::vector<uint8_t>& inside, int w, int h, int
   while (!queue.empty()) {
     const long p = queue.front();
     queue.pop_front();
-    if (d[p] >= cap) continue;
     const int x = p % w, y = p / w;
     for (int dy = -1; dy <= 1; ++dy) {
       for (int dx = -1; dx <= 1; ++dx) {
@@ -112,7 +111,6 @@ std::vector<int> Clearance(const std::vector<uint8_t>& inside, int w, int h, int
       }
     }
   }
-  for (int& v : d) v = v < 0 ? cap : v;
   return d;
 }
 
@@ -125,7 +123,7 @@ MapImage CorridorsOnly(const MapImage& map, int door_px) {
   size_t free_count = 0;
   for (size_t p = 0; p < n; ++p) free_count += free[p] = map.pixels[p] >= 200;
   const int half = std::max(1, door_px / 2);
-  const std::vector<int> clear = Clearance(free, w, h, 1 << 20);
+  const std::vector<int> clear = Clearance(free, w, h);
   // Places: 4-connected pixels with more clearance than half a door.
   std::vector<int> label(n, -1);
   struct Place {

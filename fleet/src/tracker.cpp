@@ -37,15 +37,15 @@ double CornerRms(const Transform& a, const Transform& b, int width, int height) 
   return std::sqrt(sum / 4);
 }
 
-// Whether answers for versions a and b of one robot's map place it alike: the corners of b's
-// raster, taken through the robot's own frame into a's pixels, land within `tolerance` px RMS
-// of where b's answer puts them.
-bool SamePlace(const Transform& a_to_frame, const RobotMap& a, const Transform& b_to_frame,
-               const RobotMap& b, double tolerance) {
+// Whether answers for two versions a and b of one robot's map place it alike: the corners of
+// b's raster, taken through the robot's own frame into a's pixels, land within `tolerance` px
+// RMS of where b's answer puts them. (A template: FleetTracker::Robot::Answer is private.)
+template <typename Answer>
+bool SamePlace(const Answer& a, const Answer& b, double tolerance) {
   Transform a_from_own;
-  if (!Invert(a.to_own_frame, &a_from_own)) return false;
-  const Transform via_a = Compose(a_to_frame, Compose(a_from_own, b.to_own_frame));
-  return CornerRms(via_a, b_to_frame, b.width, b.height) <= tolerance;
+  if (!Invert(a.map.to_own_frame, &a_from_own)) return false;
+  const Transform via_a = Compose(a.placement.to_frame, Compose(a_from_own, b.map.to_own_frame));
+  return CornerRms(via_a, b.placement.to_frame, b.map.width, b.map.height) <= tolerance;
 }
 
 std::string Number(double v) {
@@ -297,17 +297,18 @@ void FleetTracker::OnResult(const JobResult& result, double now_s) {
     p.to_frame = unit.transform;
     p.score = unit.score;
     p.confidence = unit.confidence;
-    if (Confirmed(robot, p, f.src)) {
-      robot.last_ok = p;
-      robot.last_ok_map = f.src;
+    const Robot::Answer answer{p, f.src};
+    if (Confirmed(robot, answer)) {
+      robot.last_ok = answer;
       robot.unconfirmed.reset();
     } else {
-      robot.unconfirmed = Robot::Unconfirmed{p, f.src, now_s};
+      robot.unconfirmed = answer;
+      robot.unconfirmed_since_s = now_s;
       const std::string why = "version " + Hex(f.src.version) + " aligned at confidence " +
                               Number(p.confidence) + " (below " + Number(options_.confirm_below) +
                               "): waiting for a later version to agree";
       if (robot.last_ok) {
-        p = *robot.last_ok;
+        p = robot.last_ok->placement;
       } else {
         p = Placement{};
         p.robot = f.src.robot;
@@ -319,7 +320,7 @@ void FleetTracker::OnResult(const JobResult& result, double now_s) {
   } else if (robot.last_ok) {
     // Placed by an older map is better than unplaced: keep the last ok placement, and say why
     // the newer version did not align.
-    p = *robot.last_ok;
+    p = robot.last_ok->placement;
     p.reason = unit.reason;
   } else {
     p.status = "no_alignment";
@@ -331,35 +332,29 @@ void FleetTracker::OnResult(const JobResult& result, double now_s) {
 // An answer is published at once when it is confident enough, or when it agrees with the
 // placement published (a robot placed and still placed there) or with the unconfirmed answer
 // for another version (two versions seeing different walls place the robot alike).
-bool FleetTracker::Confirmed(const Robot& robot, const Placement& answer,
-                             const RobotMap& map) const {
-  if (!(answer.confidence < options_.confirm_below)) return true;
+bool FleetTracker::Confirmed(const Robot& robot, const Robot::Answer& answer) const {
+  if (!(answer.placement.confidence < options_.confirm_below)) return true;
   const double tolerance = options_.cycle_tolerance_px;
-  if (robot.last_ok &&
-      SamePlace(robot.last_ok->to_frame, robot.last_ok_map, answer.to_frame, map, tolerance)) {
-    return true;
-  }
-  return robot.unconfirmed && robot.unconfirmed->map.version != map.version &&
-         SamePlace(robot.unconfirmed->placement.to_frame, robot.unconfirmed->map, answer.to_frame,
-                   map, tolerance);
+  if (robot.last_ok && SamePlace(*robot.last_ok, answer, tolerance)) return true;
+  return robot.unconfirmed && robot.unconfirmed->map.version != answer.map.version &&
+         SamePlace(*robot.unconfirmed, answer, tolerance);
 }
 
 void FleetTracker::ReleaseUnconfirmed(double now_s) {
   if (!reference_ || options_.pairwise) return;
   for (auto& [id, robot] : robots_) {
-    if (!robot.unconfirmed || now_s - robot.unconfirmed->since_s < options_.confirm_after_s) {
+    if (!robot.unconfirmed || now_s - robot.unconfirmed_since_s < options_.confirm_after_s) {
       continue;
     }
     const Unit& unit = units_.at({id, kReference});
     const bool newer =
         robot.map.version != unit.done_src.version && unit.change >= options_.min_change;
     if (unit.in_flight || newer) continue;  // the newer version's answer decides
-    Placement p = robot.unconfirmed->placement;
-    p.reason = "unconfirmed: no later version within " + Number(options_.confirm_after_s) + " s";
-    robot.last_ok = p;
-    robot.last_ok_map = robot.unconfirmed->map;
-    robot.placement = p;
+    robot.last_ok = std::move(robot.unconfirmed);
     robot.unconfirmed.reset();
+    Placement& p = robot.last_ok->placement;
+    p.reason = "unconfirmed: no later version within " + Number(options_.confirm_after_s) + " s";
+    robot.placement = p;
   }
 }
 

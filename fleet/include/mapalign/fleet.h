@@ -197,16 +197,16 @@ class FleetTracker {
     // Reference mode: the latest placement, and the last "ok" one (kept when a newer version
     // fails to align).
     Placement placement;
-    std::optional<Placement> last_ok;
-    RobotMap last_ok_map;  // the version last_ok answers
-    // The latest ok answer not published (below confirm_below, not confirmed yet), the version
-    // it answers and when it came.
-    struct Unconfirmed {
+    // An ok answer and the map version it answers.
+    struct Answer {
       Placement placement;
       RobotMap map;
-      double since_s = 0;
     };
-    std::optional<Unconfirmed> unconfirmed;
+    std::optional<Answer> last_ok;
+    // The latest ok answer not published (below confirm_below, not confirmed yet), and when it
+    // came.
+    std::optional<Answer> unconfirmed;
+    double unconfirmed_since_s = 0;
   };
 
   // The answered jobs whose durations lost_factor compares with: a few rounds of max_in_flight
@@ -220,7 +220,7 @@ class FleetTracker {
   const RobotMap& MapOf(const std::string& id) const;
   bool Eligible(const Unit& unit, double now_s) const;
   std::vector<Placement> GraphPlacements() const;
-  bool Confirmed(const Robot& robot, const Placement& answer, const RobotMap& map) const;
+  bool Confirmed(const Robot& robot, const Robot::Answer& answer) const;
 
   FleetOptions options_;
   std::optional<RobotMap> reference_;
