@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <deque>
+#include <opencv2/imgproc.hpp>
 
 #include "mapalign/formats.h"
 
@@ -87,73 +88,37 @@ MapImage Revealed(const MapImage& map, const std::vector<int>& order, double fra
   return out;
 }
 
-namespace {
-
-// Chessboard distance of every pixel to the nearest pixel where `inside` is false or to the
-// image border (0 there): a multi-source breadth-first walk.
-std::vector<int> Clearance(const std::vector<uint8_t>& inside, int w, int h) {
-  std::vector<int> d(inside.size(), -1);
-  std::deque<long> queue;
-  for (long p = 0; p < long(inside.size()); ++p) {
-    const int x = p % w, y = p / w;
-    if (!inside[p] || x == 0 || y == 0 || x == w - 1 || y == h - 1) d[p] = 0, queue.push_back(p);
-  }
-  while (!queue.empty()) {
-    const long p = queue.front();
-    queue.pop_front();
-    const int x = p % w, y = p / w;
-    for (int dy = -1; dy <= 1; ++dy) {
-      for (int dx = -1; dx <= 1; ++dx) {
-        const int qx = x + dx, qy = y + dy;
-        if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
-        const long q = long(qy) * w + qx;
-        if (d[q] < 0) d[q] = d[p] + 1, queue.push_back(q);
-      }
-    }
-  }
-  return d;
-}
-
-}  // namespace
-
 MapImage CorridorsOnly(const MapImage& map, int door_px) {
   const int w = map.width, h = map.height;
   const size_t n = map.pixels.size();
-  std::vector<uint8_t> free(n);
-  size_t free_count = 0;
-  for (size_t p = 0; p < n; ++p) free_count += free[p] = map.pixels[p] >= 200;
+  const cv::Mat pixels(h, w, CV_8U, const_cast<uint8_t*>(map.pixels.data()));
+  const cv::Mat free = pixels >= 200;
+  const size_t free_count = cv::countNonZero(free);
   const int half = std::max(1, door_px / 2);
-  const std::vector<int> clear = Clearance(free, w, h);
+  // Clearance: chessboard distance to the nearest pixel that is not free, the image border
+  // counting as one.
+  cv::Mat sources = free.clone();
+  cv::rectangle(sources, cv::Rect(0, 0, w, h), cv::Scalar(0));
+  cv::Mat clear;
+  cv::distanceTransform(sources, clear, cv::DIST_C, 3, CV_32F);
   // Places: 4-connected pixels with more clearance than half a door.
-  std::vector<int> label(n, -1);
+  cv::Mat labels;
+  const int count = cv::connectedComponents(clear > half, labels, 4, CV_32S);
   struct Place {
     size_t area = 0;
-    int widest = 0;
+    float widest = 0;
   };
-  std::vector<Place> places;
-  for (long s = 0; s < long(n); ++s) {
-    if (label[s] >= 0 || clear[s] <= half) continue;
-    const int id = static_cast<int>(places.size());
-    places.push_back({});
-    std::deque<long> queue{s};
-    label[s] = id;
-    while (!queue.empty()) {
-      const long p = queue.front();
-      queue.pop_front();
-      places[id].area += 1;
-      places[id].widest = std::max(places[id].widest, clear[p]);
-      const int x = p % w, y = p / w;
-      for (auto [dx, dy] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
-        const int qx = x + dx, qy = y + dy;
-        if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
-        const long q = long(qy) * w + qx;
-        if (label[q] < 0 && clear[q] > half) label[q] = id, queue.push_back(q);
-      }
+  std::vector<Place> places(count);  // [0] is the background
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      Place& place = places[labels.at<int>(y, x)];
+      place.area += 1;
+      place.widest = std::max(place.widest, clear.at<float>(y, x));
     }
   }
   int corridor = -1;
   double most = 0;
-  for (size_t i = 0; i < places.size(); ++i) {
+  for (size_t i = 1; i < places.size(); ++i) {
     if (places[i].area * 50 < free_count) continue;  // under 2 % of the free space
     const double elongation =
         double(places[i].area) / (double(places[i].widest) * places[i].widest);
@@ -171,7 +136,7 @@ MapImage CorridorsOnly(const MapImage& map, int door_px) {
   std::vector<uint8_t> depth(n, 0);  // consecutive wall pixels walked
   std::deque<long> queue;
   for (long p = 0; p < long(n); ++p) {
-    if (label[p] == corridor) reach[p] = 0, queue.push_back(p);
+    if (labels.at<int>(int(p / w), int(p % w)) == corridor) reach[p] = 0, queue.push_back(p);
   }
   while (!queue.empty()) {
     const long p = queue.front();
