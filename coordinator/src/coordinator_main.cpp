@@ -79,10 +79,12 @@ int Run(const Args& args) {
     });
     TakeValid<mapalign_wire_AlignmentRequest, Request>(
         requests, limits, [&](Request&& r) { table.OnRequest(r, WallMs()); });
-    TakeValid<mapalign_wire_ArrangementSample, ArrangementIn>(
-        arrangements, limits, [&](ArrangementIn&& in) {
+    TakeArrangements(
+        arrangements, limits,
+        [&](ArrangementIn&& in) {
           table.OnArrangement(std::make_shared<const ArrangementIn>(std::move(in)));
-        });
+        },
+        [&](const ArrangementKey& key) { table.OnArrangementWithdrawn(key); });
     TakeValid<mapalign_wire_HypothesisBatch, Batch>(
         hypotheses, limits, [&](Batch&& b) { table.OnHypotheses(std::move(b), WallMs()); });
     TakeValid<mapalign_wire_ScoreBatch, Scores>(scores, limits,

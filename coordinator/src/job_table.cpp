@@ -7,6 +7,7 @@
 namespace mapalign::coordinator {
 
 using wire::ArrangementIn;
+using wire::ArrangementKey;
 using wire::Batch;
 using wire::kRefineRound;
 using wire::Request;
@@ -168,6 +169,8 @@ void JobTable::OnArrangement(std::shared_ptr<const ArrangementIn> arrangement) {
   }
   cache_.Add(std::move(arrangement));
 }
+
+void JobTable::OnArrangementWithdrawn(const ArrangementKey& key) { cache_.Erase(key); }
 
 void JobTable::OnHypotheses(Batch b, double now_ms) {
   now_ms_ = now_ms;

@@ -102,10 +102,12 @@ int Run(const Args& args) {
       const std::string id = q.job_id;
       jobs.emplace(id, std::move(job));
     });
-    TakeValid<mapalign_wire_ArrangementSample, ArrangementIn>(
-        arrangements, limits, [&](ArrangementIn&& in) {
+    TakeArrangements(
+        arrangements, limits,
+        [&](ArrangementIn&& in) {
           cache.Add(std::make_shared<const ArrangementIn>(std::move(in)));
-        });
+        },
+        [&](const ArrangementKey& key) { cache.Erase(key); });
     TakeValid<mapalign_wire_AlignmentResultSample, Result>(results, limits, [&](Result&& r) {
       // A result for another client reusing the job id (its rejection) ends nothing here.
       const auto waiting = jobs.find(r.job_id);

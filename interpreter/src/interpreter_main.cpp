@@ -65,12 +65,20 @@ int Run(const Args& args) {
   std::vector<std::future<void>> running;
   RecentKeys<std::pair<std::string, uint64_t>> map_order(kMapCache);  // by request or arrival
   RecentKeys<ArrangementKey> published(kPublishedKept);
-  // Unregisters what falls out of `published`: a late joiner does not get it, and a request
-  // for it has it interpreted and sent again.
+  NewestPerMap newest(kVersionsPerMap);
+  // Unregisters what falls out of `published` (a late joiner does not get it, readers keep
+  // their copies) and withdraws a map's versions beyond its newest (readers drop them too); a
+  // request for either has it interpreted and sent again.
   auto note_published = [&](const ArrangementKey& key) {
     if (const std::optional<ArrangementKey> old = published.Insert(key)) {
+      newest.Forget(*old);
       ArrangementOut gone(*old, std::string());
       arrangements.Unregister(gone.sample());
+    }
+    if (const std::optional<ArrangementKey> superseded = newest.Note(key)) {
+      published.Erase(*superseded);
+      ArrangementOut gone(*superseded, std::string());
+      arrangements.Dispose(gone.sample());
     }
   };
   std::deque<Pending> pending;

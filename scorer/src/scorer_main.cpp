@@ -143,10 +143,12 @@ int Run(const Args& args) {
       status.Write(announce.sample());
       announced_ms = NowMs();
     }
-    TakeValid<mapalign_wire_ArrangementSample, ArrangementIn>(
-        arrangements, limits, [&](ArrangementIn&& in) {
+    TakeArrangements(
+        arrangements, limits,
+        [&](ArrangementIn&& in) {
           cache.Add(std::make_shared<const ArrangementIn>(std::move(in)));
-        });
+        },
+        [&](const ArrangementKey& key) { cache.Erase(key); });
     work.TakeEach<mapalign_wire_HypothesisBatch>([&](const auto& s, const dds_sample_info_t& info) {
       if (!info.valid_data) {
         // The coordinator withdrew the batch in this slot (job over, or it is gone).

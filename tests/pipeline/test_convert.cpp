@@ -462,6 +462,41 @@ TEST(WireConvert, ArrangementCacheKeepsWhatIsUsed) {
   EXPECT_NE(cache.Find({"robot@2", 1, 2}), nullptr);
 }
 
+TEST(WireConvert, ArrangementCacheDropsWhatItsWriterWithdrew) {
+  ArrangementCache cache(8);
+  auto in = std::make_shared<ArrangementIn>();
+  in->key = {"robot", 7, 2};
+  cache.Add(in);
+  std::shared_ptr<const ArrangementIn> held = cache.Find({"robot", 7, 2});
+  ASSERT_NE(held, nullptr);
+  cache.Erase({"robot", 7, 2});
+  cache.Erase({"robot", 8, 2});  // never held: nothing happens
+  EXPECT_EQ(cache.Find({"robot", 7, 2}), nullptr);
+  EXPECT_EQ(cache.size(), 0u);
+  EXPECT_EQ(held->key.version, 7u);  // work in progress keeps its copy
+}
+
+TEST(WireConvert, NewestPerMapPushesOutAMapsOldestVersionOnly) {
+  NewestPerMap newest(2);
+  EXPECT_FALSE(newest.Note({"robot", 1, 0}));
+  EXPECT_FALSE(newest.Note({"reference", 1, 0}));
+  EXPECT_FALSE(newest.Note({"robot", 2, 0}));
+  EXPECT_FALSE(newest.Note({"robot", 1, 0}));  // noted again: now the newest, nothing out
+  const std::optional<ArrangementKey> out = newest.Note({"robot", 3, 0});
+  ASSERT_TRUE(out);
+  EXPECT_EQ(*out, (ArrangementKey{"robot", 2, 0}));
+  // Another map's versions never push out the reference.
+  for (uint64_t v = 4; v < 20; ++v) {
+    const std::optional<ArrangementKey> o = newest.Note({"robot", v, 0});
+    ASSERT_TRUE(o);
+    EXPECT_EQ(o->map_id, "robot");
+  }
+  // A key forgotten (fallen out elsewhere) frees its place.
+  newest.Forget({"robot", 19, 0});
+  EXPECT_FALSE(newest.Note({"robot", 20, 0}));
+  EXPECT_TRUE(newest.Note({"robot", 21, 0}));
+}
+
 // Results: only a failed job has an error kind, only selection's answer a matrix.
 TEST(WireConvert, ResultsCarryAnErrorKindOnlyWhenFailedAndAMatrixOnlyWhenAnswered) {
   Result ok;

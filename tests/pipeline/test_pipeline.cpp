@@ -88,6 +88,39 @@ TEST(Pipeline, SubmitPrintsTheSameResultAsAlign) {
   EXPECT_EQ(WithoutTimes(batch.out.substr(newline + 1)), want_other);
 }
 
+// A map file rewritten again and again (a robot's growing map): the interpreter withdraws the
+// versions beyond the newest kVersionsPerMap, every node drops them, and a request for one of
+// them again has it interpreted and sent again instead of waiting for a copy nobody holds.
+TEST(Pipeline, AWithdrawnMapVersionAskedForAgainIsInterpretedAgain) {
+  Cluster c(50, "withdrawn_version");
+  std::vector<std::pair<std::string, std::string>> pairs;
+  for (int k = 0; k <= static_cast<int>(wire::kVersionsPerMap); ++k) {
+    pairs.push_back(WritePair(c.dir(), k));  // every k draws the same destination plan
+  }
+  const std::string robot = c.dir() + "/robot.png";
+  const std::string dst = pairs[0].second;
+  auto publish_version = [&](int k) {
+    std::ifstream in(pairs[k].first, std::ios::binary);
+    std::ofstream(robot, std::ios::binary) << in.rdbuf();
+  };
+  c.StartPipeline(1);
+  std::vector<std::string> want;
+  for (int k = 0; k < static_cast<int>(pairs.size()); ++k) {
+    publish_version(k);
+    want.push_back(Align(c, {robot, dst}));
+    const Finished got = c.RunCli(Submit(c, {robot, dst}, 30));
+    ASSERT_EQ(got.exit_code, 0) << "version " << k << ": " << got.err << c.Log("coordinator");
+    EXPECT_EQ(WithoutTimes(got.out), want[k]) << "version " << k;
+  }
+  publish_version(0);  // withdrawn by now: the newest kVersionsPerMap are 1..kVersionsPerMap
+  const Finished again = c.RunCli(Submit(c, {robot, dst}, 30));
+  ASSERT_EQ(again.exit_code, 0) << again.err << c.Log("coordinator");
+  EXPECT_EQ(WithoutTimes(again.out), want[0]);
+  const std::string log = c.Log("interpreter");
+  EXPECT_EQ(Count(log, "arrangement '" + robot + "'"), static_cast<int>(pairs.size()) + 1) << log;
+  EXPECT_EQ(Count(log, "arrangement '" + dst + "'"), 1) << log;
+}
+
 // ROS map YAML and SVG inputs through the pipeline: the same JSON as align, metric included,
 // and an SVG's drawn walls travel with its map.
 TEST(Pipeline, RosYamlAndSvgMapsGiveTheSameResultAsAlign) {

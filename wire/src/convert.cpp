@@ -300,6 +300,14 @@ void ArrangementOut::Point() {
   Borrow(&s_.wall_points, wall_points_);
 }
 
+bool KeyFromWire(const mapalign_wire_ArrangementSample& s, const Limits& limits,
+                 ArrangementKey* out, std::string* why) {
+  Checker c{why};
+  if (!c(GoodString(s.map_id, limits.max_string, true), "map_id empty or too long")) return false;
+  *out = {S(s.map_id), s.version, s.interpreter_config};
+  return true;
+}
+
 bool FromWire(const mapalign_wire_ArrangementSample& s, const Limits& limits, ArrangementIn* out,
               std::string* why) {
   Checker c{why};

@@ -257,6 +257,12 @@ void Writer::Unregister(const void* key_sample) {
   (void)dds_unregister_instance(entity_.get(), key_sample);
 }
 
+void Writer::Dispose(const void* key_sample) {
+  (void)dds_dispose(entity_.get(), key_sample);
+  // Unregistered too, or the writer would hold every instance it ever disposed.
+  (void)dds_unregister_instance(entity_.get(), key_sample);
+}
+
 uint32_t Writer::Matched() const {
   dds_publication_matched_status_t st{};
   if (dds_get_publication_matched_status(entity_.get(), &st) < 0) return 0;

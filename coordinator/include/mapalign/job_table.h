@@ -88,6 +88,8 @@ class JobTable {
   // not parse gets an error result at once.
   void OnRequest(const wire::Request& request, double now_ms);
   void OnArrangement(std::shared_ptr<const wire::ArrangementIn> arrangement);
+  // The interpreter withdrew it (a superseded map version): jobs holding it keep it.
+  void OnArrangementWithdrawn(const wire::ArrangementKey& key);
   // A round-0 batch from the hypothesizer (kept a while when its request is not here yet).
   void OnHypotheses(wire::Batch batch, double now_ms);
   // A scorer's answer to a work batch; a second answer to the same batch is ignored. An

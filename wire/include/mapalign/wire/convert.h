@@ -94,6 +94,9 @@ class ArrangementOut {
 };
 bool FromWire(const mapalign_wire_ArrangementSample& s, const Limits& limits, ArrangementIn* out,
               std::string* why);
+// The key fields alone (what an invalid sample, an instance state change, carries).
+bool KeyFromWire(const mapalign_wire_ArrangementSample& s, const Limits& limits,
+                 ArrangementKey* out, std::string* why);
 
 // ---- requests
 class RequestOut {

@@ -94,6 +94,9 @@ class Writer {
   void Write(const void* sample);
   // Forgets an instance (late joiners no longer get it). Errors are ignored.
   void Unregister(const void* key_sample);
+  // Withdraws an instance: readers see it disposed (and drop their copy), late joiners no
+  // longer get it. Errors are ignored.
+  void Dispose(const void* key_sample);
   // Readers currently matched.
   uint32_t Matched() const;
   // Waits until at least `count` readers match; false on timeout.

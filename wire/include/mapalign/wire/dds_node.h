@@ -122,4 +122,28 @@ int TakeValid(Reader& reader, const Limits& limits, F&& on) {
   });
 }
 
+// Takes every sample on an arrangements reader: each arrangement that converts goes to
+// on_arrangement(ArrangementIn&&), and the key of each one its writer disposed to
+// on_gone(const ArrangementKey&): the interpreter withdrew it (a superseded map version) and
+// never counts it as sent again, so a reader drops its copy. Bad samples are dropped as in
+// TakeValid; an instance merely left by its writer (a stopped interpreter) is kept.
+template <class F, class G>
+int TakeArrangements(Reader& reader, const Limits& limits, F&& on_arrangement, G&& on_gone) {
+  return reader.TakeEach<mapalign_wire_ArrangementSample>(
+      [&](const mapalign_wire_ArrangementSample& s, const dds_sample_info_t& info) {
+        Guarded(reader.topic(), [&] {
+          std::string why;
+          if (info.instance_state == DDS_IST_NOT_ALIVE_DISPOSED) {
+            ArrangementKey key;
+            if (!KeyFromWire(s, limits, &key, &why)) return Drop(reader.topic(), why);
+            return on_gone(key);
+          }
+          if (!info.valid_data) return;
+          ArrangementIn in;
+          if (!FromWire(s, limits, &in, &why)) return Drop(reader.topic(), why);
+          on_arrangement(std::move(in));
+        });
+      });
+}
+
 }  // namespace mapalign::wire

@@ -67,6 +67,13 @@ class RecentKeys {
     order_.splice(order_.begin(), order_, it->second);
     return true;
   }
+  // Forgets `key` if held.
+  void Erase(const Key& key) {
+    const auto it = where_.find(key);
+    if (it == where_.end()) return;
+    order_.erase(it->second);
+    where_.erase(it);
+  }
   // Holds `key` as the most recently used; returns the key this pushed out, if one was.
   std::optional<Key> Insert(const Key& key) {
     if (Use(key)) return std::nullopt;
@@ -85,8 +92,50 @@ class RecentKeys {
   std::map<Key, typename std::list<Key>::iterator> where_;
 };
 
-// The arrangements a node has received, the oldest forgotten beyond `capacity` keys (a newer
-// version of a key replaces it in place). Entries are shared so that work in progress keeps
+// How many arrangements of one map id (its versions, with any interpreter options) the
+// interpreter keeps published: a robot's map changes with every version and only its newest
+// are ever asked for again, so the older ones are withdrawn (Writer::Dispose) and every reader
+// drops them. Without this every reader held as many superseded versions as its cache took
+// (256), and memory rose through a fleet's first minutes.
+inline constexpr size_t kVersionsPerMap = 4;
+
+// The newest `per_map` keys of each map id, in the order they were noted.
+class NewestPerMap {
+ public:
+  explicit NewestPerMap(size_t per_map) : per_map_(per_map) {}
+  // Notes `key` as its map's newest; returns the key of that map this pushed out, if one was.
+  std::optional<ArrangementKey> Note(const ArrangementKey& key) {
+    std::deque<ArrangementKey>& keys = by_map_[key.map_id];
+    Remove(keys, key);
+    keys.push_back(key);
+    if (keys.size() <= per_map_) return std::nullopt;
+    ArrangementKey out = keys.front();
+    keys.pop_front();
+    return out;
+  }
+  void Forget(const ArrangementKey& key) {
+    const auto map = by_map_.find(key.map_id);
+    if (map == by_map_.end()) return;
+    Remove(map->second, key);
+    if (map->second.empty()) by_map_.erase(map);
+  }
+
+ private:
+  static void Remove(std::deque<ArrangementKey>& keys, const ArrangementKey& key) {
+    for (auto it = keys.begin(); it != keys.end(); ++it) {
+      if (*it == key) {
+        keys.erase(it);
+        return;
+      }
+    }
+  }
+
+  size_t per_map_;
+  std::map<std::string, std::deque<ArrangementKey>> by_map_;
+};
+
+// The arrangements a node has received, the least recently used forgotten beyond `capacity`
+// keys, and any its writer withdrew (Erase). Entries are shared so that work in progress keeps
 // its arrangements alive after eviction.
 class ArrangementCache {
  public:
@@ -116,6 +165,13 @@ class ArrangementCache {
     Touch(it->second);
     return it->second.in;
   }
+  void Erase(const ArrangementKey& key) {
+    const auto it = entries_.find(key);
+    if (it == entries_.end()) return;
+    order_.erase(it->second.at);
+    entries_.erase(it);
+  }
+  size_t size() const { return entries_.size(); }
 
  private:
   struct Entry {
