@@ -37,13 +37,19 @@ double CornerRms(const Transform& a, const Transform& b, int width, int height) 
   return std::sqrt(sum / 4);
 }
 
+// A map version's own frame -> its pixels (identity when to_own_frame cannot be inverted,
+// which a similarity from PixelToMetric always can).
+Transform FromOwnFrame(const RobotMap& map) {
+  Transform t;
+  return Invert(map.to_own_frame, &t) ? t : Transform{};
+}
+
 // Whether answers for two versions a and b of one robot's map place it alike: the corners of
 // b's raster, taken through the robot's own frame into a's pixels, land within `tolerance` px
 // RMS of where b's answer puts them. (A template: FleetTracker::Robot::Answer is private.)
 template <typename Answer>
 bool SamePlace(const Answer& a, const Answer& b, double tolerance) {
-  Transform a_from_own;
-  if (!Invert(a.map.to_own_frame, &a_from_own)) return false;
+  const Transform a_from_own = FromOwnFrame(a.map);
   const Transform via_a = Compose(a.placement.to_frame, Compose(a_from_own, b.map.to_own_frame));
   return CornerRms(via_a, b.placement.to_frame, b.map.width, b.map.height) <= tolerance;
 }
@@ -441,13 +447,20 @@ std::vector<Placement> FleetTracker::GraphPlacements() const {
   std::map<std::string, size_t> index;
   for (size_t i = 0; i < names.size(); ++i) index[names[i]] = i;
 
+  // An edge's answer aligned two particular versions; it relates the two robots' own frames
+  // (RobotMap::to_own_frame), where answers for different versions of one robot compose: a
+  // SLAM grid that grew between them may have moved its origin, and its pixels with it.
   struct Edge {
     const Unit* unit;
-    size_t a, b;  // src, dst node
+    size_t a, b;           // src, dst node
+    Transform own_to_own;  // src's own frame -> dst's own frame
   };
   std::vector<Edge> edges;
   for (const auto& [key, unit] : units_) {
-    if (unit.answered && unit.ok) edges.push_back({&unit, index.at(unit.src), index.at(unit.dst)});
+    if (!unit.answered || !unit.ok) continue;
+    const Transform own_to_own =
+        Compose(unit.done_dst.to_own_frame, Compose(unit.transform, FromOwnFrame(unit.done_src)));
+    edges.push_back({&unit, index.at(unit.src), index.at(unit.dst), own_to_own});
   }
   // Kruskal's order: most confident first, then best score, ties by names (the key order
   // units_ has).
@@ -496,8 +509,8 @@ std::vector<Placement> FleetTracker::GraphPlacements() const {
           seen[c] = true;
           root[c] = r, depth[c] = depth[p] + 1, parent_edge[c] = e;
           const Unit& u = *edges[e].unit;
-          Transform step = u.transform;  // c -> p when c is the edge's source
-          if (edges[e].a != c) Invert(u.transform, &step);
+          Transform step = edges[e].own_to_own;  // c -> p when c is the edge's source
+          if (edges[e].a != c) Invert(edges[e].own_to_own, &step);
           to_root[c] = Compose(to_root[p], step);
           path_score[c] = std::min(path_score[p], u.score);
           path_confidence[c] = path_confidence[p] * u.confidence;
@@ -522,8 +535,10 @@ std::vector<Placement> FleetTracker::GraphPlacements() const {
       const Edge& edge = edges[e];
       Transform from_b;
       Invert(to_root[edge.b], &from_b);
-      const Transform path = Compose(from_b, to_root[edge.a]);
+      // The tree's path between the edge's ends, in the pixels of the versions it aligned.
       const RobotMap& src = edge.unit->done_src;
+      const Transform path = Compose(FromOwnFrame(edge.unit->done_dst),
+                                     Compose(from_b, Compose(to_root[edge.a], src.to_own_frame)));
       if (CornerRms(path, edge.unit->transform, src.width, src.height) <=
           options_.cycle_tolerance_px) {
         continue;
@@ -561,6 +576,8 @@ std::vector<Placement> FleetTracker::GraphPlacements() const {
     }
   }
 
+  // Placements are into the pixels of the frame's newest version (the reference's only one).
+  const Transform into_frame = n == 0 ? Transform{} : FromOwnFrame(MapOf(names[frame]));
   std::vector<Placement> out;
   for (const auto& [id, robot] : robots_) {
     const size_t i = index.at(id);
@@ -571,16 +588,17 @@ std::vector<Placement> FleetTracker::GraphPlacements() const {
     if (n > 0 && root[i] == frame) {
       p.status = "ok";
       p.frame = names[frame];
-      p.to_frame = to_root[i];
       p.score = path_score[i];
       p.confidence = path_confidence[i];
+      const RobotMap* placed = &robot.map;
       if (i != frame) {
         // The version the edge that attaches it aligned.
         const Unit& u = *edges[parent_edge[i]].unit;
-        const RobotMap& m = u.src == id ? u.done_src : u.done_dst;
-        p.version = m.version;
-        p.stamp_s = m.stamp_s;
+        placed = u.src == id ? &u.done_src : &u.done_dst;
+        p.version = placed->version;
+        p.stamp_s = placed->stamp_s;
       }
+      p.to_frame = Compose(into_frame, Compose(to_root[i], placed->to_own_frame));
       out.push_back(p);
       continue;
     }

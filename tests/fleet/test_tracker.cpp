@@ -808,6 +808,34 @@ TEST_F(Pairwise, NewVersionsRealignTheirPairs) {
   EXPECT_EQ(jobs[1].src_version, 2u);
 }
 
+TEST_F(Pairwise, EdgesOnDifferentVersionsComposeInTheRobotsOwnFrames) {
+  FleetOptions o = Options();
+  o.pairwise = true;
+  FleetTracker tracker(o, std::nullopt);
+  for (const char* r : {"a", "b", "c"}) tracker.OnMap(Map(r, 1), 1, 0);
+  Answer(&tracker, 0, {{"a-b", 0.9}, {"b-c", 0.8}, {"a-c", 0.3}});
+  // b's version 2 grew by 30 px on the left and 40 px at the top (its pixel (x, y) is version
+  // 1's (x - 30, y - 40)), and the map is larger: only b-c is aligned again, with b@2.
+  const Transform grown = Similar(1, 0, -30, -40);
+  RobotMap b2 = Map("b", 2, 130, 120);
+  b2.to_own_frame = grown;
+  tracker.OnMap(b2, 0.5, 10);
+  for (const Job& job : tracker.JobsToStart(10)) {
+    ASSERT_EQ(job.src + "-" + job.dst, job.src == "a" ? "a-b" : "b-c");
+    if (job.src == "a") continue;  // a-b's new answer never comes: a's edge stays on b@1
+    const Transform b2_to_c = Compose(Truth("b", "c"), grown);
+    tracker.OnResult(Ok(job, b2_to_c, 0.8), 10);
+  }
+  // c hangs off b through the b@2 edge, b off a through the b@1 edge: composed in b's own
+  // frame, c lands where it is; composed in pixels it would be 50 px off.
+  const Placement c = PlacementOf(tracker, "c");
+  EXPECT_EQ(c.status, "ok");
+  EXPECT_EQ(c.frame, "a");
+  ExpectTransformNear(c.to_frame, Truth("c", "a"), 1e-9);
+  // The cycle a-b@1, b@2-c, a-c agrees: nothing was rejected for the origin's move.
+  EXPECT_EQ(c.score, 0.8);
+}
+
 TEST(ChangedFraction, CountsDifferingPixels) {
   MapImage a;
   a.width = 4, a.height = 2;
