@@ -113,8 +113,12 @@ def main():
                    a.journal or os.path.join(work, "journal.sqlite")]
     for kv in a.fleet_arg:
         launch_args += ["--fleet-arg", kv]
-    if a.bytes:  # the merged map (a few MB every merge period) is not re-alignment traffic
-        launch_args += ["--fleet-arg", "merge-period=100000"]
+    if a.bytes:
+        # The merged map (a few MB every merge period) is not re-alignment traffic; nor is what
+        # the machine's loopback carries while the fleet holds an answer below confirm-below
+        # for a later version to agree (15 s here, with the pipeline's topics silent but for
+        # status: `mapalign topics`): every answer is published at once.
+        launch_args += ["--fleet-arg", "merge-period=100000", "--fleet-arg", "confirm-below=0"]
     launch = subprocess.Popen(launch_args, env=env, stderr=log, stdout=log)
     time.sleep(2)
     results = subprocess.Popen([mapalign, "results", "--follow", "--domain", str(a.domain)],
@@ -133,18 +137,22 @@ def main():
         log.close()
 
 
-def wait_for_version(observer, robot, version, timeout_s):
+def wait_for_version(observer, robot, version, timeout_s, placed=True):
+    """Until the robot's version is placed (status ok), or with placed=False answered at all
+    (also no_alignment: aligned, just not confidently)."""
     end = time.monotonic() + timeout_s
     while time.monotonic() < end:
         for _, p in observer.lines:
-            if p.get("robot") == robot and p.get("version") == version and p.get("status") == "ok":
+            if p.get("robot") != robot or p.get("version") != version:
+                continue
+            if p.get("status") == "ok" or (not placed and p.get("status") != "pending"):
                 return True
         time.sleep(0.05)
     return False
 
 
 def measure_bytes(a, mapalign, env, maps_dir, observer):
-    """One robot: its first version aligned (the reference interpreted and cached), then the
+    """One robot: its first version answered (the reference interpreted and cached), then the
     loopback bytes while its second version is published, aligned and placed."""
     full = os.path.join(maps_dir, "F5_03.png")
     half_dir = tempfile.mkdtemp(prefix="fleet_bytes_")
@@ -157,8 +165,10 @@ def measure_bytes(a, mapalign, env, maps_dir, observer):
     while len(publisher.lines) < 1:
         time.sleep(0.05)
     first = publisher.lines[0][1]
-    if not wait_for_version(observer, first["robot"], first["version"], 60):
-        sys.exit("first version never placed")
+    # Answered is enough: the reference is interpreted and cached (half a map is often not
+    # placed: below the confidence threshold).
+    if not wait_for_version(observer, first["robot"], first["version"], 60, placed=False):
+        sys.exit("first version never answered")
     time.sleep(2)  # quiet again
     # What the idle processes send anyway (discovery, heartbeats), to tell apart.
     idle_start, t0 = lo_bytes(), time.monotonic()

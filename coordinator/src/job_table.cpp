@@ -543,7 +543,7 @@ void JobTable::Dispatch() {
       w.hypotheses = b.hypotheses;
       if (job.round == kRefineRound) {
         w.start_scores = b.start_scores;
-        w.options = job.request.config;
+        w.options = wire::RefinementToText(job.options.refinement());
       }
       if (b.attempt > 0) {
         Log("job '" + w.job_id + "' round " + std::to_string(w.round) + " batch " +

@@ -50,11 +50,11 @@ const RefinementContext* RefinerFor(PairContext& pc, const std::string& options_
                                     std::string* why) {
   auto it = pc.refiners.find(options_text);
   if (it != pc.refiners.end()) return it->second.get();
-  proto::AlignOptions options;
-  if (!OptionsFromText(options_text, &options, why)) return nullptr;
+  proto::RefinementOptions options;
+  if (!RefinementFromText(options_text, &options, why)) return nullptr;
   if (pc.refiners.size() >= kRefinersPerPair) pc.refiners.clear();
-  auto made = std::make_unique<RefinementContext>(pc.src->arrangement, pc.dst->arrangement,
-                                                  options.refinement());
+  auto made =
+      std::make_unique<RefinementContext>(pc.src->arrangement, pc.dst->arrangement, options);
   return pc.refiners.emplace(options_text, std::move(made)).first->second.get();
 }
 

@@ -410,8 +410,8 @@ TEST(JobTable, BadConfigGetsAnErrorResultAtOnce) {
   EXPECT_EQ(h.drops[0].rfind("mapalign/requests: request 'bad': ", 0), 0u);
 }
 
-// A request without a config gets the pipeline's defaults; the refinement work carries them
-// spelled out (a scorer refuses a refinement batch without options).
+// A request without a config gets the pipeline's defaults; the refinement work carries their
+// refinement part spelled out (a scorer refuses a refinement batch without options).
 TEST(JobTable, AnEmptyConfigMeansTheDefaults) {
   const World& w = World::Get();
   Harness h;
@@ -422,7 +422,7 @@ TEST(JobTable, AnEmptyConfigMeansTheDefaults) {
   r.config = "";
   h.table.OnRequest(r, h.now);
   for (Batch& b : Round0("plain", 1)) h.table.OnHypotheses(std::move(b), h.now);
-  const std::string defaults = wire::OptionsToText(DefaultOptions());
+  const std::string defaults = wire::RefinementToText(DefaultOptions().refinement());
   size_t refinement_batches = 0;
   for (int i = 0; i < 200 && h.results.empty(); ++i) {
     h.Tick();

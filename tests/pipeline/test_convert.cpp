@@ -62,6 +62,50 @@ TEST(WireConvert, ArrangementRoundTripIsBitExact) {
   EXPECT_TRUE(Same(b.wall_points[0], a.wall_points[0]));
 }
 
+// Wall points travel as exact fractions when every one is one (the interpreter's are means of
+// a few pixels), else all as doubles; both ways bit for bit and in order.
+TEST(WireConvert, WallPointsTravelAsExactFractionsOrAllAsDoubles) {
+  Arrangement a = SomeArrangement();
+  a.wall_points = {{1.0 / 3, 2.0 / 3}, {1597.0 / 16, 11.0 / 7}, {0.1, -3}, {5, 6}};
+  for (const bool fractions : {true, false}) {
+    if (!fractions) a.wall_points.push_back({M_PI, 2});
+    ArrangementOut out({"m", 1, 2}, a, 0);
+    const auto& s = *out.sample();
+    EXPECT_EQ(s.wall_point_counts._length, fractions ? a.wall_points.size() : 0u);
+    EXPECT_EQ(s.wall_points._length, fractions ? 0u : a.wall_points.size());
+    ArrangementIn in;
+    std::string why;
+    ASSERT_TRUE(FromWire(s, Limits(), &in, &why)) << why;
+    ASSERT_EQ(in.arrangement.wall_points.size(), a.wall_points.size());
+    for (size_t i = 0; i < a.wall_points.size(); ++i) {
+      EXPECT_TRUE(Same(in.arrangement.wall_points[i], a.wall_points[i])) << i;
+    }
+  }
+}
+
+TEST(WireConvert, RefusesMalformedWallPointFractions) {
+  Arrangement a = SomeArrangement();
+  ArrangementOut out({"m", 1, 2}, a, 0);
+  mapalign_wire_ArrangementSample s = *out.sample();
+  ASSERT_EQ(s.wall_point_counts._length, 2u);
+  ArrangementIn in;
+  std::string why;
+  s.wall_point_sums._length = 3;
+  EXPECT_FALSE(FromWire(s, Limits(), &in, &why));
+  EXPECT_NE(why.find("two per count"), std::string::npos) << why;
+  s = *out.sample();
+  uint8_t zero[2] = {0, 0};
+  s.wall_point_counts._buffer = zero;
+  EXPECT_FALSE(FromWire(s, Limits(), &in, &why));
+  EXPECT_NE(why.find("count 0"), std::string::npos) << why;
+  s = *out.sample();
+  mapalign_wire_Point2 extra{1, 1};
+  s.wall_points._buffer = &extra;
+  s.wall_points._length = 1;
+  EXPECT_FALSE(FromWire(s, Limits(), &in, &why));
+  EXPECT_NE(why.find("both"), std::string::npos) << why;
+}
+
 TEST(WireConvert, OptionsTextRoundTripRestoresEveryField) {
   proto::AlignOptions o = DefaultOptions();
   o.mutable_selection()->set_dbscan_eps(0.1 + 0.2);  // not exactly representable in decimal
@@ -291,7 +335,7 @@ TEST(WireConvert, RefinementBatchAndRefinedCandidatesRoundTripBitExact) {
   b.hypotheses[0].id = 17;
   b.hypotheses[0].transform.m = {0.1, 0.2, 1.0 / 3, -0.2, 0.1, 7.25};
   b.start_scores = {0.1 + 0.2};
-  b.options = OptionsToText(DefaultOptions());
+  b.options = RefinementToText(DefaultOptions().refinement());
   b.slot = 41;
   BatchOut out(b);
   Batch in;
@@ -331,7 +375,7 @@ TEST(WireConvert, RefusesBadRefinementSamplesWithAReason) {
   b.round = kRefineRound;
   b.src_map_id = b.dst_map_id = "m";
   b.hypotheses.resize(1);
-  b.options = OptionsToText(DefaultOptions());
+  b.options = RefinementToText(DefaultOptions().refinement());
   {
     BatchOut out(b);  // no start score for the candidate
     Batch in;
@@ -444,6 +488,22 @@ TEST(WireConvert, BadOccupancyGridsAreRefusedWithAReason) {
   grid.cells[3] = 101;
   OccupancyGridOut out(grid, {});
   EXPECT_NE(refused(*out.sample()).find("outside -1..100"), std::string::npos);
+}
+
+TEST(WireConvert, RefinementOptionsRoundTripAndAreValidated) {
+  proto::RefinementOptions o = DefaultOptions().refinement();
+  o.set_gate_px(o.gate_px() + 1.0 / 3);
+  const std::string text = RefinementToText(o);
+  EXPECT_LT(text.size(), OptionsToText(DefaultOptions()).size() / 4);
+  proto::RefinementOptions back;
+  std::string why;
+  ASSERT_TRUE(RefinementFromText(text, &back, &why)) << why;
+  EXPECT_EQ(back.gate_px(), o.gate_px());
+  EXPECT_EQ(RefinementToText(back), text);
+  EXPECT_FALSE(RefinementFromText("gate_px: -1", &back, &why));
+  EXPECT_EQ(why.rfind("refinement options", 0), 0u) << why;
+  EXPECT_FALSE(RefinementFromText("refinement { gate_px: 2 }", &back, &why));
+  EXPECT_NE(why.find("not text-format RefinementOptions"), std::string::npos) << why;
 }
 
 TEST(WireConvert, ArrangementCacheKeepsWhatIsUsed) {

@@ -90,7 +90,7 @@ TEST(Faults, PoisonSamplesOnEveryTopicLeaveEveryNodeAnswering) {
   // apart it would still ask a scorer's refinement for a huge grid, and the stage code must cope.
   proto::AlignOptions tiny = defaults;
   tiny.mutable_refinement()->set_gate_px(0.01);
-  std::string tiny_gate = wire::OptionsToText(tiny);
+  std::string tiny_gate = wire::RefinementToText(tiny.refinement());
   const double nan = std::nan("");
 
   // mapalign/maps: fewer pixels than declared; a size beyond the limit; a drawn wall far out.

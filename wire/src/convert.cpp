@@ -253,12 +253,41 @@ bool FromWire(const mapalign_wire_MapSample& s, const Limits& limits, MapImage* 
 }
 
 // ---- arrangements
+namespace {
+// A point as two numerators over one count, exactly: the same double division on the reader's
+// side gives back the same bits. The smallest count in 1..255 that does; false when none does.
+bool AsFractions(const Point& p, int32_t* x, int32_t* y, uint8_t* count) {
+  for (int n = 1; n <= 255; ++n) {
+    const double sx = p.x * n, sy = p.y * n;
+    if (!(std::fabs(sx) < 2147483647.0 && std::fabs(sy) < 2147483647.0)) return false;
+    if (sx != std::round(sx) || sy != std::round(sy)) continue;
+    const auto kx = static_cast<int32_t>(sx), ky = static_cast<int32_t>(sy);
+    if (static_cast<double>(kx) / n != p.x || static_cast<double>(ky) / n != p.y) continue;
+    *x = kx, *y = ky, *count = static_cast<uint8_t>(n);
+    return true;
+  }
+  return false;
+}
+}  // namespace
+
 ArrangementOut::ArrangementOut(const ArrangementKey& key, const Arrangement& a, double interpret_ms)
     : id_(key.map_id) {
   orientations_ = a.orientations_deg;
   for (const auto& l : a.lines) lines_.push_back({P(l.a), P(l.b)});
   for (const auto& w : a.walls) walls_.push_back({P(w.a), P(w.b)});
-  for (const auto& p : a.wall_points) wall_points_.push_back(P(p));
+  for (const mapalign::Point& p : a.wall_points) {
+    int32_t x = 0, y = 0;
+    uint8_t n = 0;
+    if (!AsFractions(p, &x, &y, &n)) {
+      wall_point_sums_.clear();
+      wall_point_counts_.clear();
+      for (const mapalign::Point& q : a.wall_points) wall_points_.push_back(P(q));
+      break;
+    }
+    wall_point_sums_.push_back(x);
+    wall_point_sums_.push_back(y);
+    wall_point_counts_.push_back(n);
+  }
   polygons_.resize(a.faces.size());
   neighbors_.resize(a.faces.size());
   faces_.resize(a.faces.size());
@@ -297,6 +326,8 @@ void ArrangementOut::Point() {
   Borrow(&s_.lines, lines_);
   Borrow(&s_.walls, walls_);
   Borrow(&s_.faces, faces_);
+  Borrow(&s_.wall_point_sums, wall_point_sums_);
+  Borrow(&s_.wall_point_counts, wall_point_counts_);
   Borrow(&s_.wall_points, wall_points_);
 }
 
@@ -326,8 +357,13 @@ bool FromWire(const mapalign_wire_ArrangementSample& s, const Limits& limits, Ar
     where + ": image size out of range");
   c(s.faces._length <= limits.max_faces, where + ": too many faces");
   c(s.lines._length <= limits.max_points && s.walls._length <= limits.max_points &&
-        s.wall_points._length <= limits.max_points && s.orientations_deg._length <= 1000,
+        s.wall_points._length <= limits.max_points &&
+        s.wall_point_counts._length <= limits.max_points && s.orientations_deg._length <= 1000,
     where + ": too many lines/walls/points");
+  c(s.wall_point_sums._length == 2 * uint64_t(s.wall_point_counts._length),
+    where + ": wall point sums are not two per count");
+  c(s.wall_point_counts._length == 0 || s.wall_points._length == 0,
+    where + ": wall points both as fractions and as points");
   c(Finite(s.interpret_ms), where + ": interpret_ms not finite");
   if (!c.ok) return false;
   // Every coordinate lies near the image: the stages size grids by the extent of what they
@@ -358,7 +394,15 @@ bool FromWire(const mapalign_wire_ArrangementSample& s, const Limits& limits, Ar
     return true;
   };
   if (!segments(s.lines, &a.lines, "line") || !segments(s.walls, &a.walls, "wall")) return false;
-  a.wall_points.reserve(s.wall_points._length);
+  a.wall_points.reserve(s.wall_points._length + s.wall_point_counts._length);
+  for (uint32_t i = 0; i < s.wall_point_counts._length; ++i) {
+    const uint8_t n = s.wall_point_counts._buffer[i];
+    if (!c(n > 0, where + ": wall point with count 0")) return false;
+    const mapalign_wire_Point2 p{static_cast<double>(s.wall_point_sums._buffer[2 * i]) / n,
+                                 static_cast<double>(s.wall_point_sums._buffer[2 * i + 1]) / n};
+    if (!c(near(p), where + ": wall point" + beyond)) return false;
+    a.wall_points.push_back(P(p));
+  }
   for (uint32_t i = 0; i < s.wall_points._length; ++i) {
     if (!c(near(s.wall_points._buffer[i]), where + ": wall point" + beyond)) return false;
     a.wall_points.push_back(P(s.wall_points._buffer[i]));

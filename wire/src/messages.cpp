@@ -92,4 +92,31 @@ bool OptionsFromText(const std::string& text, proto::AlignOptions* out, std::str
   return true;
 }
 
+std::string RefinementToText(const proto::RefinementOptions& options) {
+  std::string text;
+  google::protobuf::TextFormat::PrintToString(options, &text);
+  return text;
+}
+
+bool RefinementFromText(const std::string& text, proto::RefinementOptions* out, std::string* why) {
+  proto::AlignOptions whole = DefaultOptions();
+  proto::RefinementOptions& parsed = *whole.mutable_refinement();
+  parsed.Clear();
+  google::protobuf::TextFormat::Parser parser;
+  FirstError errors;
+  parser.RecordErrorsTo(&errors);
+  if (!parser.ParseFromString(text, &parsed)) {
+    *why = "refinement options: not text-format RefinementOptions: " + errors.text;
+    return false;
+  }
+  try {
+    ValidateOptions(whole, "refinement options");
+  } catch (const Error& e) {
+    *why = e.what();
+    return false;
+  }
+  *out = parsed;
+  return true;
+}
+
 }  // namespace mapalign::wire

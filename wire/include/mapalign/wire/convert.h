@@ -86,6 +86,8 @@ class ArrangementOut {
   std::string id_, error_;
   std::vector<double> orientations_;
   std::vector<mapalign_wire_Segment2> lines_, walls_;
+  std::vector<int32_t> wall_point_sums_;
+  std::vector<uint8_t> wall_point_counts_;
   std::vector<mapalign_wire_Point2> wall_points_;
   std::vector<std::vector<mapalign_wire_Point2>> polygons_;
   std::vector<std::vector<int32_t>> neighbors_;

@@ -45,6 +45,11 @@ struct ArrangementKey {
 // (DefaultOptions). False with the reason on bad text; the reason starts "request config: ".
 std::string OptionsToText(const proto::AlignOptions& options);
 bool OptionsFromText(const std::string& text, proto::AlignOptions* out, std::string* why);
+// The same for the refinement options alone (what a refinement batch carries: the rest of a
+// job's options, ~2 KB a batch, is of no use to a scorer). Parsing validates them as part of
+// the defaults; the reason starts "refinement options: ".
+std::string RefinementToText(const proto::RefinementOptions& options);
+bool RefinementFromText(const std::string& text, proto::RefinementOptions* out, std::string* why);
 
 // ---- arrangements
 // An arrangement as received: either the arrangement or why interpretation failed.
@@ -216,7 +221,7 @@ struct Batch {
   std::string error;
   std::vector<Hypothesis> hypotheses;  // src/dst faces sent only in round 0
   // Round 3 only: each candidate's match score (the start of its refinement, in the order of
-  // `hypotheses`) and the job's options in text format (OptionsToText).
+  // `hypotheses`) and the job's refinement options in text format (RefinementToText).
   std::vector<double> start_scores;
   std::string options;
   uint64_t incarnation = 0;  // work batches: the coordinator process that wrote it
