@@ -144,21 +144,11 @@ class NewestPerMap {
 // its arrangements alive after eviction.
 class ArrangementCache {
  public:
-  explicit ArrangementCache(size_t capacity) : capacity_(capacity) {}
+  explicit ArrangementCache(size_t capacity) : order_(capacity) {}
   void Add(std::shared_ptr<const ArrangementIn> in) {
     const ArrangementKey key = in->key;
-    auto it = entries_.find(key);
-    if (it != entries_.end()) {
-      it->second.in = std::move(in);
-      Touch(it->second);
-      return;
-    }
-    order_.push_front(key);
-    entries_[key] = {std::move(in), order_.begin()};
-    if (entries_.size() > capacity_) {
-      entries_.erase(order_.back());
-      order_.pop_back();
-    }
+    entries_[key] = std::move(in);
+    if (const std::optional<ArrangementKey> out = order_.Insert(key)) entries_.erase(*out);
   }
   // Finding an entry makes it the most recently used: what every job needs (a fleet's
   // reference map) stays while one-off robot versions pass through (the least recently used
@@ -167,27 +157,18 @@ class ArrangementCache {
   std::shared_ptr<const ArrangementIn> Find(const ArrangementKey& key) {
     const auto it = entries_.find(key);
     if (it == entries_.end()) return nullptr;
-    Touch(it->second);
-    return it->second.in;
+    order_.Use(key);
+    return it->second;
   }
   void Erase(const ArrangementKey& key) {
-    const auto it = entries_.find(key);
-    if (it == entries_.end()) return;
-    order_.erase(it->second.at);
-    entries_.erase(it);
+    entries_.erase(key);
+    order_.Erase(key);
   }
   size_t size() const { return entries_.size(); }
 
  private:
-  struct Entry {
-    std::shared_ptr<const ArrangementIn> in;
-    std::list<ArrangementKey>::iterator at;
-  };
-  void Touch(Entry& e) { order_.splice(order_.begin(), order_, e.at); }
-
-  size_t capacity_;
-  std::map<ArrangementKey, Entry> entries_;
-  std::list<ArrangementKey> order_;  // most recently used first
+  std::map<ArrangementKey, std::shared_ptr<const ArrangementIn>> entries_;
+  RecentKeys<ArrangementKey> order_;
 };
 
 // ---- requests
