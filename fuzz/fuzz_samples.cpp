@@ -54,7 +54,9 @@ void Consume(const mapalign_wire_ArrangementSample& s) {
   if (!wire::FromWire(s, kLimits, &a, &why) || !a.error.empty()) return;
   // Hypotheses grow with the square of the faces: the stage code runs on small arrangements
   // (FromWire above has checked the whole sample against kLimits).
-  if (a.arrangement.faces.size() > 32 || a.arrangement.wall_points.size() > 2000) return;
+  if (a.arrangement.faces.size() > 32 || a.arrangement.wall_points.size() > 2000 ||
+      a.arrangement.free_points.size() > 2000)
+    return;
   // What a hypothesizer and a scorer do with it: hypotheses, match scores, refinement.
   fuzz::ExpectRefusalOrSuccess([&] {
     const HypothesisSet hs = Hypothesize(a.arrangement, a.arrangement, kOptions.hypothesizer());
@@ -89,6 +91,7 @@ Arrangement Square() {
   for (size_t i = 0; i < room.size(); ++i) a.walls.push_back({room[i], room[(i + 1) % 4]});
   a.lines = a.walls;
   for (int k = 4; k <= 28; k += 4) a.wall_points.push_back({double(k), 4});
+  for (int k = 8; k <= 24; k += 8) a.free_points.push_back({double(k), 16});
   a.orientations_deg = {0, 90};
   return a;
 }

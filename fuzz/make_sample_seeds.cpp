@@ -41,6 +41,7 @@ Arrangement Square() {
   for (size_t i = 0; i < room.size(); ++i) a.walls.push_back({room[i], room[(i + 1) % 4]});
   a.lines = a.walls;
   for (int k = 4; k <= 28; k += 4) a.wall_points.push_back({double(k), 4});
+  for (int k = 8; k <= 24; k += 8) a.free_points.push_back({double(k), 16});
   a.orientations_deg = {0, 90};
   return a;
 }

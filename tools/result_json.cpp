@@ -220,6 +220,7 @@ std::string ArrangementJson(const Arrangement& a, const std::string& map_path) {
                   ArrayJson(f.neighbors, [](int n) { return std::to_string(n); }) + "}";
          });
   out += ",\"wall_points\":" + std::to_string(a.wall_points.size());
+  out += ",\"free_points\":" + std::to_string(a.free_points.size());
   return out + "}";
 }
 

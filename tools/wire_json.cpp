@@ -104,7 +104,8 @@ std::string ArrangementSampleJson(const void* p, bool full) {
   out += ",\"orientations_deg\":" +
          Array(a.orientations_deg.data(), a.orientations_deg.size(), [](double v) { return N(v); });
   out += ",\"lines\":" + U(a.lines.size()) + ",\"walls\":" + U(a.walls.size()) +
-         ",\"faces\":" + U(a.faces.size()) + ",\"wall_points\":" + U(a.wall_points.size());
+         ",\"faces\":" + U(a.faces.size()) + ",\"wall_points\":" + U(a.wall_points.size()) +
+         ",\"free_points\":" + U(a.free_points.size());
   out += ",\"hash\":\"" + HashHex(text.data(), text.size()) + "\"";
   return out + "}";
 }
@@ -194,7 +195,8 @@ std::string ScoresJson(const void* p, bool full) {
     out += ",\"refined\":" +
            Array(sc.refined.data(), sc.refined.size(), [](const RefinedCandidate& r) {
              return "{\"id\":" + U(r.hypothesis_id) + ",\"score\":" + N(r.score) +
-                    ",\"quality\":" + N(r.quality) + ",\"matrix\":" + MatrixRow(r.transform) + "}";
+                    ",\"quality\":" + N(r.quality) + ",\"conflict\":" + N(r.conflict) +
+                    ",\"matrix\":" + MatrixRow(r.transform) + "}";
            });
   } else if (full) {
     out += ",\"scores\":" + Array(sc.scores.data(), sc.scores.size(), [](const MatchScore& m) {

@@ -281,8 +281,39 @@ void ApplyConfidence(const Arrangement& src, const Arrangement& dst, const Ranki
   }
 }
 
-// The candidate of best quality wins (ties -> the better ranked); candidates without a refined
-// result are skipped, and with none the unrefined argmax stands.
+// Near-ties in quality go to the placement whose source open space lies least on destination
+// walls: of the candidates other than `best` (beyond four times the distinct tolerance) whose
+// quality is within free_tie of its, the one of least conflict (ties -> the better quality,
+// then the earlier), if that is under free_tie_ratio x the best's. Candidates are in ranking
+// order. A sensor map's open space meets a plan's walls a little at the right place too.
+const RefinedCandidate* BreakNearTie(const Arrangement& src,
+                                     const std::vector<const RefinedCandidate*>& considered,
+                                     const RefinedCandidate* best,
+                                     const proto::RefinementOptions& options) {
+  if (best == nullptr || !(options.free_tie() > 0) || !(best->quality > 0)) return best;
+  const std::array<Point, 4> probes = ProbePoints(src);
+  proto::RefinementOptions near = options;
+  near.set_distinct_px(4 * options.distinct_px());
+  near.set_distinct_deg(4 * options.distinct_deg());
+  const double floor = (1 - options.free_tie()) * best->quality;
+  const double ceiling = options.free_tie_ratio() * best->conflict;
+  const RefinedCandidate* chosen = best;
+  for (const RefinedCandidate* c : considered) {
+    if (!(c->quality >= floor) || !(c->conflict < ceiling) ||
+        SameCandidate(c->transform, best->transform, probes, near)) {
+      continue;
+    }
+    if (c->conflict < chosen->conflict ||
+        (c->conflict == chosen->conflict && chosen != best && c->quality > chosen->quality)) {
+      chosen = c;
+    }
+  }
+  return chosen;
+}
+
+// The candidate of best quality wins (ties -> the better ranked), but for near-ties broken by
+// BreakNearTie; candidates without a refined result are skipped, and with none the unrefined
+// argmax stands.
 AlignmentResult ApplyRefined(const Arrangement& src, const Arrangement& dst, Ranking r,
                              const std::vector<MatchScore>& candidates,
                              const std::vector<RefinedCandidate>& refined,
@@ -290,13 +321,16 @@ AlignmentResult ApplyRefined(const Arrangement& src, const Arrangement& dst, Ran
   std::map<uint32_t, const RefinedCandidate*> refined_of;
   for (const RefinedCandidate& c : refined) refined_of.emplace(c.hypothesis_id, &c);
   const RefinedCandidate* best = nullptr;
-  std::vector<RefinedCandidate> considered;
+  std::vector<const RefinedCandidate*> ranked;
   for (const MatchScore& c : candidates) {
     const auto it = refined_of.find(c.hypothesis_id);
     if (it == refined_of.end()) continue;
-    considered.push_back(*it->second);
+    ranked.push_back(it->second);
     if (best == nullptr || it->second->quality > best->quality) best = it->second;
   }
+  best = BreakNearTie(src, ranked, best, options.refinement());
+  std::vector<RefinedCandidate> considered;
+  for (const RefinedCandidate* c : ranked) considered.push_back(*c);
   AlignmentResult result = r.result;
   if (best != nullptr) {
     result.hypothesis_id = best->hypothesis_id;

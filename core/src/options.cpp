@@ -50,6 +50,8 @@ proto::AlignOptions DefaultOptions() {
   in->set_orientation_refine_deg(1.0);
   in->set_clutter_max_extent(0.03);
   in->set_frontier_lines(true);
+  in->set_free_point_spacing(8);
+  in->set_free_point_margin(3);
 
   auto* hy = o.mutable_hypothesizer();
   hy->set_max_axis_scale_mismatch(0.3);
@@ -75,6 +77,9 @@ proto::AlignOptions DefaultOptions() {
   re->set_reverse_check(true);
   re->set_wall_pool(48);
   re->set_wall_candidates(4);
+  re->set_free_tie(0.1);
+  re->set_free_conflict_px(2);
+  re->set_free_tie_ratio(0.5);
 
   auto* fo = o.mutable_formats();
   fo->set_min_side_px(8);
@@ -200,6 +205,11 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
           "interpreter.orientation_refine_deg", "must be in [0, 45]");
   Require(in.clutter_max_extent() >= 0 && in.clutter_max_extent() <= 0.5, where,
           "interpreter.clutter_max_extent", "must be in [0, 0.5]");
+  Require(in.free_point_spacing() == 0 ||
+              (in.free_point_spacing() >= 1 && in.free_point_spacing() <= 10000),
+          where, "interpreter.free_point_spacing", "must be 0 or in [1, 10000]");
+  Require(in.free_point_margin() >= 0 && in.free_point_margin() <= 1000, where,
+          "interpreter.free_point_margin", "must be in [0, 1000]");
 
   const auto& hy = o.hypothesizer();
   Require(hy.max_axis_scale_mismatch() > 0 && hy.max_axis_scale_mismatch() <= 10, where,
@@ -234,6 +244,12 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
           "must be in [0, 180]");
   Require(re.wall_pool() <= 10000, where, "refinement.wall_pool", "must be <= 10000");
   Require(re.wall_candidates() <= 1000, where, "refinement.wall_candidates", "must be <= 1000");
+  Require(re.free_tie() >= 0 && re.free_tie() < 1, where, "refinement.free_tie",
+          "must be in [0, 1)");
+  Require(re.free_conflict_px() >= 0 && re.free_conflict_px() <= 10000, where,
+          "refinement.free_conflict_px", "must be in [0, 10000]");
+  Require(re.free_tie_ratio() > 0 && re.free_tie_ratio() <= 1, where, "refinement.free_tie_ratio",
+          "must be in (0, 1]");
 
   Require(o.coordinator().journal().size() <= 4096, where, "coordinator.journal",
           "must be at most 4096 characters");

@@ -558,6 +558,37 @@ std::vector<Point> SampleWallPoints(const std::vector<WallPixel>& wall_pixels, i
   return out;
 }
 
+// One point per `spacing` px cell of which at least half the pixels are free (>= free_from)
+// with every pixel within `margin` free too (the map's own pixels: furniture is not open
+// space), at those pixels' centroid.
+std::vector<Point> SampleFreePoints(const cv::Mat& gray, double free_from, double spacing,
+                                    double margin) {
+  std::vector<Point> out;
+  if (!(spacing >= 1)) return out;
+  const cv::Mat free = gray >= free_from;
+  cv::Mat core;
+  const int m = std::max(0, static_cast<int>(std::lround(margin)));
+  // Outside the image counts as not free: a map cut at its border saw nothing beyond.
+  cv::erode(free, core, cv::getStructuringElement(cv::MORPH_RECT, {2 * m + 1, 2 * m + 1}), {-1, -1},
+            1, cv::BORDER_CONSTANT, cv::Scalar(0));
+  const int cell = static_cast<int>(spacing);
+  for (int y0 = 0; y0 < core.rows; y0 += cell) {
+    for (int x0 = 0; x0 < core.cols; x0 += cell) {
+      const int y1 = std::min(core.rows, y0 + cell), x1 = std::min(core.cols, x0 + cell);
+      double sx = 0, sy = 0;
+      int count = 0;
+      for (int y = y0; y < y1; ++y) {
+        const uint8_t* row = core.ptr<uint8_t>(y);
+        for (int x = x0; x < x1; ++x) {
+          if (row[x]) sx += x, sy += y, ++count;
+        }
+      }
+      if (count > 0 && 2 * count >= cell * cell) out.push_back({sx / count, sy / count});
+    }
+  }
+  return out;
+}
+
 // Occupied blobs (8-connected, < occupied_below) whose bounding box is smaller than
 // `max_extent` px both ways become free: walls are long connected structures, furniture and
 // sensor speckle are not. A blob touching a wall is part of the wall's component and stays.
@@ -590,6 +621,8 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
     throw Error(Error::Kind::kInput, "map image has inconsistent size");
   }
   cv::Mat gray = AsMat(map);
+  arrangement.free_points =
+      SampleFreePoints(gray, o.occupied_below(), o.free_point_spacing(), o.free_point_margin());
   if (o.clutter_max_extent() > 0) {
     gray = gray.clone();  // the map's own pixels stay as they are
     RemoveClutter(o.clutter_max_extent() * std::max(map.width, map.height), o.occupied_below(),

@@ -214,6 +214,21 @@ double ReverseWallAgreement(const std::vector<Point>& dst_points, const PointGri
   return tested == 0 ? 0.0 : static_cast<double>(agreeing) / static_cast<double>(tested);
 }
 
+// Among source free points that land inside the destination image, the fraction within
+// `radius` of a destination wall point.
+double FreeOnWalls(const std::vector<Point>& free_points, const PointGrid& dst_grid,
+                   const Arrangement& dst, const Transform& t, double radius) {
+  uint64_t inside = 0, on_wall = 0;
+  for (const Point& p : free_points) {
+    const Point q = t.Apply(p);
+    if (q.x < 0 || q.y < 0 || q.x >= dst.image_width || q.y >= dst.image_height) continue;
+    ++inside;
+    double d2 = 0;
+    if (dst_grid.Nearest(q, radius, &d2) >= 0) ++on_wall;
+  }
+  return inside == 0 ? 0.0 : static_cast<double>(on_wall) / static_cast<double>(inside);
+}
+
 }  // namespace
 
 struct RefinementContext::Impl {
@@ -251,6 +266,7 @@ RefinedCandidate RefinementContext::Refine(const ScoringContext& scoring, uint32
   const double agreement = c.options.reverse_check() ? fit.forward * fit.reverse : fit.forward;
   // The better of the two scores: refinement on walls may trade region overlap for wall fit.
   out.quality = std::max(start_score, out.score) * agreement;
+  if (c.options.free_tie() > 0) out.conflict = OpenSpaceOnWalls(out.transform);
   return out;
 }
 
@@ -267,6 +283,14 @@ RefinementContext::WallFit RefinementContext::MeasureWalls(const Transform& t) c
   fit.reverse = ReverseWallAgreement(c.dst.wall_points, c.src_grid, c.src_rooms, t,
                                      radius / std::max(scale, 1e-9));
   return fit;
+}
+
+double RefinementContext::OpenSpaceOnWalls(const Transform& t) const {
+  const Impl& c = *impl_;
+  // The point grid finds neighbours within its cell size (gate_px) only.
+  const double radius = std::min(c.options.free_conflict_px(), c.options.gate_px());
+  if (!(radius > 0)) return 0;
+  return FreeOnWalls(c.src.free_points, c.dst_grid, c.dst, t, radius);
 }
 
 }  // namespace mapalign

@@ -1,8 +1,12 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <utility>
+
 #include "arrangement_builders.h"
 #include "mapalign/coordinator.h"
 #include "mapalign/options.h"
+#include "mapalign/scorer.h"
 
 namespace mapalign {
 namespace {
@@ -72,6 +76,80 @@ TEST(Select, ScoresOfUnknownIdsAreIgnored) {
   ASSERT_TRUE(r.aligned);
   EXPECT_EQ(r.hypothesis_id, 3u);
   EXPECT_EQ(r.hypotheses_scored, 1u);
+}
+
+// Points every `step` px along a wall from a to b.
+void AddWall(Point a, Point b, double step, std::vector<Point>* out) {
+  const double length = std::hypot(b.x - a.x, b.y - a.y);
+  for (double d = 0; d <= length; d += step) {
+    out->push_back({a.x + (b.x - a.x) * d / length, a.y + (b.y - a.y) * d / length});
+  }
+}
+
+// A corridor end seen open (source: walls left, top and bottom, open space to x = 140) and a
+// plan of a closed room 0..96 beside a long one 96..288. At x = 0 and at x = 96 the source's
+// walls all lie on the plan's; at x = 0 its open end crosses the wall at x = 96, at x = 96 it
+// runs on into the long room. With equal quality the open placement wins, whichever is ranked
+// first; a real difference in quality (beyond free_tie) still decides, and so does a conflict
+// not clearly less (above free_tie_ratio x the other's); free_tie 0 is the ranking alone.
+TEST(SelectRefined, NearTieGoesToThePlacementWhoseOpenSpaceMeetsNoWall) {
+  Arrangement src = MakeArrangement(150, 100, {RectFace(0, 0, 140, 96)});
+  AddWall({0, 0}, {140, 0}, 4, &src.wall_points);
+  AddWall({0, 96}, {140, 96}, 4, &src.wall_points);
+  AddWall({0, 0}, {0, 96}, 4, &src.wall_points);
+  for (double y = 8; y < 90; y += 8) {
+    for (double x = 8; x <= 136; x += 8) src.free_points.push_back({x, y});
+  }
+  Arrangement dst = MakeArrangement(300, 100, {RectFace(0, 0, 96, 96), RectFace(96, 0, 288, 96)});
+  AddWall({0, 0}, {288, 0}, 4, &dst.wall_points);
+  AddWall({0, 96}, {288, 96}, 4, &dst.wall_points);
+  for (double x : {0.0, 96.0, 288.0}) AddWall({x, 0}, {x, 96}, 4, &dst.wall_points);
+
+  proto::AlignOptions options = DefaultOptions();
+  options.mutable_confidence()->set_threshold(0);
+  const double tie = options.refinement().free_tie();
+  ASSERT_GT(tie, 0);
+  const std::vector<Hypothesis> hs = {MakeHypothesis(1, 0), MakeHypothesis(2, 96)};
+  const RefinementContext walls(src, dst, options.refinement());
+  const RefinementContext::WallFit closed = walls.MeasureWalls(hs[0].transform);
+  const RefinementContext::WallFit open = walls.MeasureWalls(hs[1].transform);
+  ASSERT_EQ(closed.forward, 1.0);
+  ASSERT_EQ(open.forward, 1.0);
+  auto refined = [&](const Hypothesis& h, double quality) {
+    RefinedCandidate c;
+    c.hypothesis_id = h.id;
+    c.transform = h.transform;
+    c.score = 0.8;
+    c.quality = quality;
+    c.conflict = walls.OpenSpaceOnWalls(h.transform);
+    return c;
+  };
+  const double crossing = refined(hs[0], 1).conflict;
+  ASSERT_GT(crossing, 0.04);
+  ASSERT_EQ(refined(hs[1], 1).conflict, 0.0);
+  // `open_conflict` < 0: as measured (none).
+  auto winner = [&](double quality_closed, double quality_open, const proto::AlignOptions& o,
+                    double open_conflict = -1) {
+    const std::vector<MatchScore> scores = {{1, 0.8}, {2, 0.8}};
+    const RefinedCandidate closed = refined(hs[0], quality_closed);
+    RefinedCandidate open = refined(hs[1], quality_open);
+    if (open_conflict >= 0) open.conflict = open_conflict;
+    const AlignmentResult ab = SelectRefined(src, dst, hs, scores, {closed, open}, walls, o);
+    const AlignmentResult ba = SelectRefined(src, dst, hs, scores, {open, closed}, walls, o);
+    EXPECT_TRUE(ab.aligned);
+    EXPECT_EQ(ab.hypothesis_id, ba.hypothesis_id);
+    return ab.hypothesis_id;
+  };
+  EXPECT_EQ(winner(0.6, 0.6, options), 2u);
+  EXPECT_EQ(winner(0.6, 0.6 * (1 - tie / 2), options), 2u);
+  EXPECT_EQ(winner(0.6, 0.6 * (1 - 2 * tie), options), 1u);
+  // Open space on walls at both places, not clearly less at the other: the ranking stands.
+  const double ratio = options.refinement().free_tie_ratio();
+  EXPECT_EQ(winner(0.6, 0.6, options, crossing * ratio * 0.9), 2u);
+  EXPECT_EQ(winner(0.6, 0.6, options, crossing * ratio * 1.1), 1u);
+  proto::AlignOptions off = options;
+  off.mutable_refinement()->set_free_tie(0);
+  EXPECT_EQ(winner(0.6, 0.6, off), 1u);  // equal quality: the better ranked
 }
 
 }  // namespace

@@ -149,6 +149,33 @@ TEST(InterpreterTest, WallPointsLieOnWalls) {
   }
 }
 
+// Free points stand in open space: every pixel within the margin of one is free (not a wall,
+// not furniture, not unknown), and there are about as many as cells of such space.
+TEST(InterpreterTest, FreePointsLieInOpenSpaceAwayFromAnythingElse) {
+  MapImage map = testing::Draw(testing::TwoRoomPlan());
+  for (int y = 120; y < 140; ++y) {  // a table in the left room
+    for (int x = 100; x < 130; ++x) map.pixels[size_t(y) * map.width + x] = 0;
+  }
+  const proto::InterpreterOptions o = Options();
+  ASSERT_GT(o.free_point_spacing(), 0);
+  const Arrangement a = Interpret(map, o);
+  ASSERT_GT(a.free_points.size(), 200u);
+  const int reach = static_cast<int>(o.free_point_margin()) - 1;
+  for (const Point& p : a.free_points) {
+    const int px = static_cast<int>(std::lround(p.x)), py = static_cast<int>(std::lround(p.y));
+    for (int y = py - reach; y <= py + reach; ++y) {
+      for (int x = px - reach; x <= px + reach; ++x) {
+        ASSERT_TRUE(x >= 0 && y >= 0 && x < map.width && y < map.height) << p.x << "," << p.y;
+        ASSERT_EQ(map.at(x, y), 255)
+            << "free point " << p.x << "," << p.y << " near " << x << "," << y;
+      }
+    }
+  }
+  proto::InterpreterOptions none = o;
+  none.set_free_point_spacing(0);
+  EXPECT_TRUE(Interpret(map, none).free_points.empty());
+}
+
 TEST(InterpreterTest, DegenerateMapsGiveNoFacesAndNoError) {
   MapImage tiny{1, 1, {255}, {}};
   EXPECT_TRUE(Interpret(tiny, Options()).faces.empty());

@@ -22,6 +22,7 @@ Arrangement SomeArrangement() {
   a.lines = {{{0.1, 0.2}, {300.3, 0.2}}};
   a.walls = {{{1, 2}, {3, 4}}, {{5, 6}, {7, 8}}};
   a.wall_points = {{1.0 / 3, 2.0 / 3}, {5, 6}};
+  a.free_points = {{20.25, 30.5}, {0.1, 479.9}, {639.5, 2.0 / 3}};
   Face f;
   f.polygon = {{0, 0}, {10, 0}, {10, 10}, {0, 10.000000000000002}};
   f.area = 100;
@@ -60,6 +61,10 @@ TEST(WireConvert, ArrangementRoundTripIsBitExact) {
     EXPECT_EQ(b.faces[i].area_weight, a.faces[i].area_weight);
   }
   EXPECT_TRUE(Same(b.wall_points[0], a.wall_points[0]));
+  ASSERT_EQ(b.free_points.size(), a.free_points.size());
+  for (size_t i = 0; i < a.free_points.size(); ++i) {
+    EXPECT_TRUE(Same(b.free_points[i], a.free_points[i]));
+  }
 }
 
 // Wall points travel as exact fractions when every one is one (the interpreter's are means of
@@ -202,6 +207,9 @@ TEST(WireConvert, RefusesFiniteValuesTheStagesCannotTake) {
   a = SomeArrangement();
   a.wall_points[1] = {1e12, 3};
   refused(a, "wall point not finite or beyond 4x the image size");
+  a = SomeArrangement();
+  a.free_points[2] = {std::nan(""), 3};
+  refused(a, "free point not finite or beyond 4x the image size");
   a = SomeArrangement();
   a.faces[1].polygon[0] = {-1e9, 0};
   refused(a, "face 1: vertex not finite or beyond");
@@ -356,6 +364,7 @@ TEST(WireConvert, RefinementBatchAndRefinedCandidatesRoundTripBitExact) {
   r.transform.m = {1.0 / 7, 0, 3, 0, 1.0 / 7, -4};
   r.score = 0.7;
   r.quality = 0.1 + 0.7;
+  r.conflict = 1.0 / 3;
   sc.refined = {r};
   ScoresOut sout(sc);
   Scores back;
@@ -366,6 +375,7 @@ TEST(WireConvert, RefinementBatchAndRefinedCandidatesRoundTripBitExact) {
   EXPECT_EQ(back.refined[0].transform.m, r.transform.m);
   EXPECT_EQ(back.refined[0].score, r.score);
   EXPECT_EQ(back.refined[0].quality, r.quality);
+  EXPECT_EQ(back.refined[0].conflict, r.conflict);
 }
 
 TEST(WireConvert, RefusesBadRefinementSamplesWithAReason) {
@@ -402,6 +412,14 @@ TEST(WireConvert, RefusesBadRefinementSamplesWithAReason) {
     Scores in;
     EXPECT_FALSE(FromWire(*out.sample(), Limits(), &in, &why));
     EXPECT_NE(why.find("not finite"), std::string::npos) << why;
+  }
+  sc.refined[0].quality = 0.5;
+  sc.refined[0].conflict = 1.5;  // a fraction beyond 1 would win every near-tie
+  {
+    ScoresOut out(sc);
+    Scores in;
+    EXPECT_FALSE(FromWire(*out.sample(), Limits(), &in, &why));
+    EXPECT_NE(why.find("refined candidate 0"), std::string::npos) << why;
   }
   // Plain scores claiming round 3 come without matrices or qualities.
   sc.refined.clear();

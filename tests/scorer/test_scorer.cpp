@@ -73,5 +73,51 @@ TEST(ScoreAll, DoesNotDependOnThreadCount) {
   }
 }
 
+// Points every `step` px along a wall from a to b.
+void AddWall(Point a, Point b, double step, std::vector<Point>* out) {
+  const double length = std::hypot(b.x - a.x, b.y - a.y);
+  for (double d = 0; d <= length; d += step) {
+    out->push_back({a.x + (b.x - a.x) * d / length, a.y + (b.y - a.y) * d / length});
+  }
+}
+
+// A square room 0..96 seen free inside (source), and a destination with the same walls: with
+// one more wall across the room at x = 50 the source's open space lies on it. That is the
+// candidate's conflict; its quality (what selection ranks by) does not change.
+TEST(Refinement, OpenSpaceOnADestinationWallIsTheConflict) {
+  Arrangement src = MakeArrangement(100, 100, {RectFace(0, 0, 96, 96)});
+  for (const auto& [a, b] : std::vector<std::pair<Point, Point>>{
+           {{0, 0}, {96, 0}}, {{96, 0}, {96, 96}}, {{96, 96}, {0, 96}}, {{0, 96}, {0, 0}}}) {
+    AddWall(a, b, 4, &src.wall_points);
+  }
+  for (double y = 8; y < 90; y += 8) {
+    for (double x = 10; x < 90; x += 8) src.free_points.push_back({x, y});
+  }
+  Arrangement dst = src;
+  dst.free_points.clear();
+  Arrangement crossed = dst;
+  AddWall({50, 0}, {50, 96}, 4, &crossed.wall_points);
+
+  proto::RefinementOptions o = DefaultOptions().refinement();
+  ASSERT_GT(o.free_tie(), 0);
+  o.set_free_conflict_px(2);
+  const Transform identity;
+  const RefinementContext clear(src, dst, o), blocked(src, crossed, o);
+  EXPECT_EQ(clear.OpenSpaceOnWalls(identity), 0.0);
+  // One column of the ten (x = 50) is on the new wall.
+  EXPECT_NEAR(blocked.OpenSpaceOnWalls(identity), 0.1, 1e-9);
+
+  const ScoringContext blocked_scoring(src, crossed);
+  const RefinedCandidate walled = blocked.Refine(blocked_scoring, 1, identity, 1.0);
+  EXPECT_NEAR(walled.conflict, blocked.OpenSpaceOnWalls(walled.transform), 1e-12);
+  EXPECT_GT(walled.conflict, 0.05);
+  o.set_free_tie(0);  // off: no conflict measured, the same quality
+  const RefinementContext off(src, crossed, o);
+  const RefinedCandidate plain = off.Refine(blocked_scoring, 1, identity, 1.0);
+  EXPECT_EQ(plain.conflict, 0.0);
+  EXPECT_EQ(plain.quality, walled.quality);
+  EXPECT_EQ(plain.transform.m, walled.transform.m);
+}
+
 }  // namespace
 }  // namespace mapalign

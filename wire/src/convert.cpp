@@ -288,6 +288,7 @@ ArrangementOut::ArrangementOut(const ArrangementKey& key, const Arrangement& a, 
     wall_point_sums_.push_back(y);
     wall_point_counts_.push_back(n);
   }
+  for (const auto& p : a.free_points) free_points_.push_back(P(p));
   polygons_.resize(a.faces.size());
   neighbors_.resize(a.faces.size());
   faces_.resize(a.faces.size());
@@ -329,6 +330,7 @@ void ArrangementOut::Point() {
   Borrow(&s_.wall_point_sums, wall_point_sums_);
   Borrow(&s_.wall_point_counts, wall_point_counts_);
   Borrow(&s_.wall_points, wall_points_);
+  Borrow(&s_.free_points, free_points_);
 }
 
 bool KeyFromWire(const mapalign_wire_ArrangementSample& s, const Limits& limits,
@@ -358,7 +360,8 @@ bool FromWire(const mapalign_wire_ArrangementSample& s, const Limits& limits, Ar
   c(s.faces._length <= limits.max_faces, where + ": too many faces");
   c(s.lines._length <= limits.max_points && s.walls._length <= limits.max_points &&
         s.wall_points._length <= limits.max_points &&
-        s.wall_point_counts._length <= limits.max_points && s.orientations_deg._length <= 1000,
+        s.wall_point_counts._length <= limits.max_points &&
+        s.free_points._length <= limits.max_points && s.orientations_deg._length <= 1000,
     where + ": too many lines/walls/points");
   c(s.wall_point_sums._length == 2 * uint64_t(s.wall_point_counts._length),
     where + ": wall point sums are not two per count");
@@ -406,6 +409,11 @@ bool FromWire(const mapalign_wire_ArrangementSample& s, const Limits& limits, Ar
   for (uint32_t i = 0; i < s.wall_points._length; ++i) {
     if (!c(near(s.wall_points._buffer[i]), where + ": wall point" + beyond)) return false;
     a.wall_points.push_back(P(s.wall_points._buffer[i]));
+  }
+  a.free_points.reserve(s.free_points._length);
+  for (uint32_t i = 0; i < s.free_points._length; ++i) {
+    if (!c(near(s.free_points._buffer[i]), where + ": free point" + beyond)) return false;
+    a.free_points.push_back(P(s.free_points._buffer[i]));
   }
   const uint32_t nf = s.faces._length;
   uint64_t vertices = 0;
@@ -619,6 +627,7 @@ ScoresOut::ScoresOut(const Scores& sc) : sc_(sc) {
     values_.push_back(r.score);
     matrices_.insert(matrices_.end(), r.transform.m.begin(), r.transform.m.end());
     qualities_.push_back(r.quality);
+    conflicts_.push_back(r.conflict);
   }
   s_.job_id = Str(sc_.job_id);
   s_.round = sc_.round;
@@ -631,6 +640,7 @@ ScoresOut::ScoresOut(const Scores& sc) : sc_(sc) {
   Borrow(&s_.scores, values_);
   Borrow(&s_.refined_matrices, matrices_);
   Borrow(&s_.qualities, qualities_);
+  Borrow(&s_.conflicts, conflicts_);
 }
 
 bool FromWire(const mapalign_wire_ScoreBatch& s, const Limits& limits, Scores* out,
@@ -647,9 +657,10 @@ bool FromWire(const mapalign_wire_ScoreBatch& s, const Limits& limits, Scores* o
         " scores");
   const bool refine = s.round == kRefineRound;
   const uint64_t n = refine ? s.ids._length : 0;
-  c(s.refined_matrices._length == 6 * n && s.qualities._length == n,
-    where + ": " + std::to_string(s.refined_matrices._length) + " matrix numbers and " +
-        std::to_string(s.qualities._length) + " qualities for " + std::to_string(n) +
+  c(s.refined_matrices._length == 6 * n && s.qualities._length == n && s.conflicts._length == n,
+    where + ": " + std::to_string(s.refined_matrices._length) + " matrix numbers, " +
+        std::to_string(s.qualities._length) + " qualities and " +
+        std::to_string(s.conflicts._length) + " conflicts for " + std::to_string(n) +
         " refined candidates");
   if (!c.ok) return false;
   Scores sc;
@@ -667,7 +678,9 @@ bool FromWire(const mapalign_wire_ScoreBatch& s, const Limits& limits, Scores* o
       r.hypothesis_id = s.ids._buffer[i];
       r.score = s.scores._buffer[i];
       r.quality = s.qualities._buffer[i];
-      bool finite = Finite(r.score) && Finite(r.quality);
+      r.conflict = s.conflicts._buffer[i];
+      // A fraction: outside [0, 1] it would win every near-tie (or none).
+      bool finite = Finite(r.score) && Finite(r.quality) && r.conflict >= 0 && r.conflict <= 1;
       for (int k = 0; k < 6; ++k) {
         r.transform.m[k] = s.refined_matrices._buffer[6 * static_cast<size_t>(i) + k];
         finite = finite && Finite(r.transform.m[k]) &&

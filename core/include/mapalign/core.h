@@ -60,6 +60,7 @@ struct Arrangement {
   std::vector<Segment> walls;            // arrangement edges kept after pruning
   std::vector<Face> faces;               // bounded faces, in a deterministic order
   std::vector<Point> wall_points;        // sampled wall pixels, for refinement/verification
+  std::vector<Point> free_points;        // sampled open space away from anything seen there
 };
 
 // A 2D affine transform, row-major 2x3: [a b tx; c d ty].

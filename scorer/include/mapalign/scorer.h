@@ -43,6 +43,10 @@ struct RefinedCandidate {
   Transform transform;  // refined
   double score = 0;     // match score of the refined transform
   double quality = 0;   // max(score before, after) x wall agreement: what selection ranks by
+  // Source free points within free_conflict_px of a destination wall point, of those that land
+  // inside the destination image (0 without free points): open space seen where the
+  // destination has a wall. Selection breaks near-ties in quality by it.
+  double conflict = 0;
 };
 
 class RefinementContext {
@@ -65,6 +69,9 @@ class RefinementContext {
     double inside = 0;   // source wall points that land inside the destination image
   };
   WallFit MeasureWalls(const Transform& t) const;
+
+  // RefinedCandidate::conflict of `t`.
+  double OpenSpaceOnWalls(const Transform& t) const;
 
  private:
   struct Impl;

@@ -89,6 +89,7 @@ class ArrangementOut {
   std::vector<int32_t> wall_point_sums_;
   std::vector<uint8_t> wall_point_counts_;
   std::vector<mapalign_wire_Point2> wall_points_;
+  std::vector<mapalign_wire_Point2> free_points_;
   std::vector<std::vector<mapalign_wire_Point2>> polygons_;
   std::vector<std::vector<int32_t>> neighbors_;
   std::vector<mapalign_wire_FaceWire> faces_;
@@ -145,7 +146,7 @@ class ScoresOut {
  private:
   Scores sc_;
   std::vector<uint32_t> ids_;
-  std::vector<double> values_, matrices_, qualities_;
+  std::vector<double> values_, matrices_, qualities_, conflicts_;
   mapalign_wire_ScoreBatch s_{};
 };
 bool FromWire(const mapalign_wire_ScoreBatch& s, const Limits& limits, Scores* out,
