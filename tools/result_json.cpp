@@ -29,6 +29,15 @@ std::string ArrayJson(const T& items, F item_json) {
   return out + "]";
 }
 
+// The indices of a face's open box sides (Face::open_sides), ascending.
+std::vector<int> OpenSideList(const Face& f) {
+  std::vector<int> out;
+  for (int s = 0; s < 4; ++s) {
+    if (f.open_sides & (1u << s)) out.push_back(s);
+  }
+  return out;
+}
+
 }  // namespace
 
 std::string JsonNumber(double value) {
@@ -211,14 +220,16 @@ std::string ArrangementJson(const Arrangement& a, const std::string& map_path) {
   out += ",\"orientations_deg\":" + ArrayJson(a.orientations_deg, JsonNumber);
   out += ",\"lines\":" + ArrayJson(a.lines, SegmentJson);
   out += ",\"walls\":" + ArrayJson(a.walls, SegmentJson);
-  out += ",\"faces\":" + ArrayJson(a.faces, [](const Face& f) {
-           return "{\"polygon\":" + ArrayJson(f.polygon, PointJson) +
-                  ",\"area\":" + JsonNumber(f.area) + ",\"occupancy\":" + JsonNumber(f.occupancy) +
-                  ",\"center\":" + PointJson(f.center) +
-                  ",\"ombb\":" + ArrayJson(f.ombb, PointJson) +
-                  ",\"weight\":" + JsonNumber(f.area_weight) + ",\"neighbors\":" +
-                  ArrayJson(f.neighbors, [](int n) { return std::to_string(n); }) + "}";
-         });
+  out +=
+      ",\"faces\":" + ArrayJson(a.faces, [](const Face& f) {
+        return "{\"polygon\":" + ArrayJson(f.polygon, PointJson) +
+               ",\"area\":" + JsonNumber(f.area) + ",\"occupancy\":" + JsonNumber(f.occupancy) +
+               ",\"center\":" + PointJson(f.center) + ",\"ombb\":" + ArrayJson(f.ombb, PointJson) +
+               ",\"weight\":" + JsonNumber(f.area_weight) +
+               ",\"neighbors\":" + ArrayJson(f.neighbors, [](int n) { return std::to_string(n); }) +
+               ",\"open_sides\":" +
+               ArrayJson(OpenSideList(f), [](int n) { return std::to_string(n); }) + "}";
+      });
   out += ",\"wall_points\":" + std::to_string(a.wall_points.size());
   out += ",\"free_points\":" + std::to_string(a.free_points.size());
   return out + "}";

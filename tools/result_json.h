@@ -55,7 +55,8 @@ proto::AlignmentRecord AlignmentRecordOf(const AlignmentResult& result, const Re
 std::string AlignmentRecordJson(const AlignmentResult& result, const ResultMaps& maps);
 
 // The arrangement `mapalign interpret` prints: image size, orientations, lines, walls, faces
-// (polygon, area, occupancy, center, ombb, weight, neighbors), and the wall point count.
+// (polygon, area, occupancy, center, ombb, weight, neighbors, open_sides: the indices of the
+// ombb sides that end where the explored map does), and the wall point count.
 std::string ArrangementJson(const Arrangement& arrangement, const std::string& map_path);
 
 }  // namespace mapalign::cli

@@ -52,12 +52,16 @@ proto::AlignOptions DefaultOptions() {
   in->set_frontier_lines(true);
   in->set_free_point_spacing(8);
   in->set_free_point_margin(3);
+  in->set_open_side_probe_px(20);
+  in->set_open_side_fraction(0.5);
 
   auto* hy = o.mutable_hypothesizer();
   hy->set_max_axis_scale_mismatch(0.3);
   hy->set_min_scale(0.5);
   hy->set_max_scale(2.0);
   hy->set_model(proto::HypothesizerOptions::AFFINE);
+  hy->set_cut_faces(true);
+  hy->set_cut_slack(0.1);
 
   o.mutable_scorer()->set_threads(0);
 
@@ -210,6 +214,10 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
           where, "interpreter.free_point_spacing", "must be 0 or in [1, 10000]");
   Require(in.free_point_margin() >= 0 && in.free_point_margin() <= 1000, where,
           "interpreter.free_point_margin", "must be in [0, 1000]");
+  Require(in.open_side_probe_px() >= 0 && in.open_side_probe_px() <= 100, where,
+          "interpreter.open_side_probe_px", "must be in [0, 100]");
+  Require(in.open_side_fraction() > 0 && in.open_side_fraction() <= 1, where,
+          "interpreter.open_side_fraction", "must be in (0, 1]");
 
   const auto& hy = o.hypothesizer();
   Require(hy.max_axis_scale_mismatch() > 0 && hy.max_axis_scale_mismatch() <= 10, where,
@@ -219,6 +227,8 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
   Require(hy.max_scale() <= 1000, where, "hypothesizer.max_scale", "must be <= 1000");
   Require(proto::HypothesizerOptions::Model_IsValid(hy.model()), where, "hypothesizer.model",
           "must be AFFINE or SIMILARITY");
+  Require(hy.cut_slack() >= 0 && hy.cut_slack() <= 1, where, "hypothesizer.cut_slack",
+          "must be in [0, 1]");
 
   Require(o.scorer().threads() <= 256, where, "scorer.threads", "must be <= 256");
 

@@ -65,6 +65,36 @@ bool QuadIntersectsRect(const std::array<Point, 4>& quad, double w, double h) {
   return true;
 }
 
+// The face's one open side, or -1 when it has none or several (then no side of its box is
+// known to run wall to wall with the other side cut: a corner of a crop, a strip through it).
+int SoleOpenSide(const Face& f) {
+  switch (f.open_sides) {
+    case 1:
+      return 0;
+    case 2:
+      return 1;
+    case 4:
+      return 2;
+    case 8:
+      return 3;
+    default:
+      return -1;
+  }
+}
+
+double Distance(const Point& a, const Point& b) { return std::hypot(b.x - a.x, b.y - a.y); }
+
+// The similarity mapping the segment p0 p1 onto q0 q1 exactly (false when p0 == p1).
+bool SegmentSimilarity(const Point& p0, const Point& p1, const Point& q0, const Point& q1,
+                       Transform* out) {
+  const double ux = p1.x - p0.x, uy = p1.y - p0.y, vx = q1.x - q0.x, vy = q1.y - q0.y;
+  const double uu = ux * ux + uy * uy;
+  if (!(uu > 0)) return false;
+  const double a = (vx * ux + vy * uy) / uu, b = (vy * ux - vx * uy) / uu;  // v / u, complex
+  *out = Transform{{a, -b, q0.x - (a * p0.x - b * p0.y), b, a, q0.y - (b * p0.x + a * p0.y)}};
+  return Finite(*out);
+}
+
 void CheckOptions(const proto::HypothesizerOptions& o) {
   if (!(o.max_axis_scale_mismatch() > 0)) {
     throw Error(Error::Kind::kConfig, "hypothesizer.max_axis_scale_mismatch must be > 0, got " +
@@ -116,7 +146,7 @@ HypothesisSet Hypothesize(const Arrangement& src, const Arrangement& dst,
   CheckArrangement(src, "source");
   CheckArrangement(dst, "destination");
   const uint64_t ns = src.faces.size(), nd = dst.faces.size();
-  if (ns * nd * 4 > std::numeric_limits<uint32_t>::max()) {
+  if (ns * nd * kSlotsPerFacePair > std::numeric_limits<uint32_t>::max()) {
     throw Error(Error::Kind::kInput, "hypothesizer: too many face pairs (" + std::to_string(ns) +
                                          " x " + std::to_string(nd) +
                                          ") for 32-bit hypothesis ids");
@@ -127,6 +157,20 @@ HypothesisSet Hypothesize(const Arrangement& src, const Arrangement& dst,
 
   HypothesisSet set;
   std::vector<Point> from(4), to(4);
+  // Kept when its scale is within bounds and the source image lands on the destination's.
+  auto keep = [&](const Transform& t, double scale, uint64_t i, uint64_t j, uint32_t slot) {
+    if (scale < options.min_scale() || scale > options.max_scale()) return;
+    std::array<Point, 4> quad;
+    for (int n = 0; n < 4; ++n) quad[n] = t.Apply(src_rect[n]);
+    if (!QuadIntersectsRect(quad, dst_w, dst_h)) return;
+    Hypothesis h;
+    h.id = static_cast<uint32_t>((i * nd + j) * kSlotsPerFacePair + slot);
+    h.transform = t;
+    h.src_face = static_cast<int>(i);
+    h.dst_face = static_cast<int>(j);
+    set.hypotheses.push_back(h);
+  };
+  const double slack = 1 + options.cut_slack(), max_mismatch = options.max_axis_scale_mismatch();
   for (uint64_t i = 0; i < ns; ++i) {
     const Face& fs = src.faces[i];
     for (uint64_t j = 0; j < nd; ++j) {
@@ -144,16 +188,30 @@ HypothesisSet Hypothesize(const Arrangement& src, const Arrangement& dst,
         const double sx = std::hypot(m[0], m[3]), sy = std::hypot(m[1], m[4]);
         const double mean = 0.5 * (sx + sy);
         if (!(std::abs(sx - sy) / mean < options.max_axis_scale_mismatch())) continue;
-        if (mean < options.min_scale() || mean > options.max_scale()) continue;
-        std::array<Point, 4> quad;
-        for (int n = 0; n < 4; ++n) quad[n] = t.Apply(src_rect[n]);
-        if (!QuadIntersectsRect(quad, dst_w, dst_h)) continue;
-        Hypothesis h;
-        h.id = static_cast<uint32_t>((i * nd + j) * 4 + k);
-        h.transform = t;
-        h.src_face = static_cast<int>(i);
-        h.dst_face = static_cast<int>(j);
-        set.hypotheses.push_back(h);
+        keep(t, mean, i, j, k);
+      }
+      // A cut source face (one open side) in a whole destination face: the box side opposite
+      // the open one runs wall to wall; it goes onto the destination box's side, for each shift.
+      const int open = SoleOpenSide(fs);
+      if (!options.cut_faces() || open < 0 || fd.open_sides != 0) continue;
+      const int w = (open + 2) % 4;
+      for (uint32_t k = 0; k < 4; ++k) {
+        ++set.generated;
+        const uint32_t dw = (w + 4 - k) % 4;  // the destination side source side w lands on
+        Transform t;
+        if (!SegmentSimilarity(fs.ombb[w], fs.ombb[(w + 1) % 4], fd.ombb[dw], fd.ombb[(dw + 1) % 4],
+                               &t)) {
+          continue;
+        }
+        const double scale = std::hypot(t.m[0], t.m[3]);
+        // Across the wall-to-wall side the cut box must fit in the destination's (be shorter);
+        // boxes alike across too are left to the box fit of this shift.
+        const double src_across = scale * Distance(fs.ombb[(w + 1) % 4], fs.ombb[(w + 2) % 4]);
+        const double dst_across = Distance(fd.ombb[(dw + 1) % 4], fd.ombb[(dw + 2) % 4]);
+        if (!(src_across <= slack * dst_across)) continue;
+        const double mean = 0.5 * (src_across + dst_across);
+        if (std::abs(src_across - dst_across) < max_mismatch * mean) continue;
+        keep(t, scale, i, j, 4 + k);
       }
     }
   }

@@ -511,6 +511,55 @@ double FaceOccupancy(const Polygon& polygon, const cv::Mat& gray, uint32_t occup
   return inside > 0 ? double(occupied) / inside : 1.0;
 }
 
+// The sides of a face's box along which the explored part of the map ends (Face::open_sides).
+// Sampled every pixel along the side's middle 80 %: from prune_edge_radius inside the box
+// outwards up to open_side_probe_px beyond the side, the first wall pixel makes the sample a
+// wall, the first unknown pixel (or the image's end) an open one; free all the way (a doorway,
+// an edge through a room) is neither. The side is open when open_side_fraction of its samples
+// are. A frontier line can lie well inside the free pixels' end (a wall line nearby wins the
+// peak), hence the reach.
+uint8_t OpenSides(const std::array<Point, 4>& box, const cv::Mat& gray,
+                  const proto::InterpreterOptions& o) {
+  const double reach = o.open_side_probe_px();
+  if (!(reach > 0)) return 0;
+  const double wall_below = o.wall_below(), occupied_below = o.occupied_below();
+  const Point mid = VertexMean(Polygon(box.begin(), box.end()));
+  const int from = -static_cast<int>(std::floor(o.prune_edge_radius()));
+  const int to = static_cast<int>(std::floor(reach));
+  uint8_t open = 0;
+  for (int s = 0; s < 4; ++s) {
+    const Point& a = box[s];
+    const Point& b = box[(s + 1) % 4];
+    const double dx = b.x - a.x, dy = b.y - a.y;
+    const double length = std::hypot(dx, dy);
+    if (!(length >= 1)) continue;
+    const double ux = dx / length, uy = dy / length;
+    double nx = -uy, ny = ux;  // across the side, outwards
+    if (nx * (0.5 * (a.x + b.x) - mid.x) + ny * (0.5 * (a.y + b.y) - mid.y) < 0) nx = -nx, ny = -ny;
+    long samples = 0, unknown = 0;
+    for (double t = 0.1 * length; t <= 0.9 * length; t += 1) {
+      const double px = a.x + t * ux, py = a.y + t * uy;
+      ++samples;
+      for (int k = from; k <= to; ++k) {
+        const int x = static_cast<int>(std::lround(px + k * nx));
+        const int y = static_cast<int>(std::lround(py + k * ny));
+        if (x < 0 || y < 0 || x >= gray.cols || y >= gray.rows) {
+          ++unknown;
+          break;
+        }
+        const uint8_t v = gray.at<uint8_t>(y, x);
+        if (v < wall_below) break;
+        if (v < occupied_below) {
+          ++unknown;
+          break;
+        }
+      }
+    }
+    if (samples > 0 && unknown >= o.open_side_fraction() * samples) open |= uint8_t(1u << s);
+  }
+  return open;
+}
+
 // A point inside the face: the vertex mean when it is inside, otherwise the point of the face's
 // raster farthest from its boundary (deterministic: the first maximum in row-major order).
 Point InteriorPoint(const Polygon& polygon) {
@@ -685,6 +734,7 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
     if (!(face.area > 0)) continue;
     face.occupancy = face_occupancy;
     face.ombb = internal::OrientedMinimumBoundingBox(polygon);
+    face.open_sides = OpenSides(face.ombb, gray, o);
     face.center = o.center() == proto::InterpreterOptions::INTERIOR_POINT ? InteriorPoint(polygon)
                                                                           : VertexMean(polygon);
     kept_index[i] = static_cast<int>(arrangement.faces.size());

@@ -172,6 +172,7 @@ TEST(Confidence, TheThresholdDecidesWhatIsOk) {
 TEST(Selection, WallScreenedCandidatesPlaceRoomsCutUpByFurnitureAndCrops) {
   proto::AlignOptions screened = DefaultOptions();
   screened.mutable_interpreter()->set_frontier_lines(false);
+  screened.mutable_hypothesizer()->set_cut_faces(false);  // places one more pair by itself
   proto::AlignOptions plain = screened;
   plain.mutable_refinement()->set_wall_candidates(0);
   proto::AlignOptions frontier = plain;

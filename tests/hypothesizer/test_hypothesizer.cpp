@@ -72,7 +72,7 @@ TEST(Hypothesize, RejectsByScaleMismatchBoundsAndImageOverlap) {
 
 TEST(Hypothesize, IdIsPositionInGenerationOrder) {
   const HypothesisSet set = Hypothesize(Source(), Destination(), DefaultOptions().hypothesizer());
-  const std::vector<uint32_t> expected = {0, 1, 2, 3, 20, 21, 22, 23};
+  const std::vector<uint32_t> expected = {0, 1, 2, 3, 40, 41, 42, 43};  // 8 slots per face pair
   ASSERT_EQ(set.hypotheses.size(), expected.size());
   for (size_t n = 0; n < expected.size(); ++n) {
     EXPECT_EQ(set.hypotheses[n].id, expected[n]);
@@ -118,7 +118,87 @@ TEST(Hypothesize, IdsAreStableAcrossRunsAndIndependentOfRejections) {
     if (n > 0) {
       EXPECT_LT(first.hypotheses[n - 1].id, h.id);
     }
-    EXPECT_EQ(h.id / 4, static_cast<uint32_t>(h.src_face) * nd + static_cast<uint32_t>(h.dst_face));
+    EXPECT_EQ(h.id / kSlotsPerFacePair,
+              static_cast<uint32_t>(h.src_face) * nd + static_cast<uint32_t>(h.dst_face));
+  }
+}
+
+// A room of the destination, 200 x 100, and the part of it a cropped source shows (the source
+// in the destination's frame: the right hypothesis is the identity): its left 80 px, the right
+// side of its box (side 1, corners 1 -> 2) where the crop ends.
+Arrangement Room() { return MakeArrangement(400, 300, {RectFace(100, 100, 300, 200)}); }
+Arrangement CutPartOfRoom(uint8_t open_sides) {
+  Arrangement a = MakeArrangement(400, 300, {RectFace(100, 100, 180, 200)});
+  a.faces[0].open_sides = open_sides;
+  return a;
+}
+
+bool HasIdentity(const HypothesisSet& set, uint32_t* id) {
+  for (const Hypothesis& h : set.hypotheses) {
+    bool near = true;
+    for (int k = 0; k < 6; ++k) near = near && std::abs(h.transform.m[k] - Transform{}.m[k]) < 1e-9;
+    if (near) {
+      *id = h.id;
+      return true;
+    }
+  }
+  return false;
+}
+
+TEST(Hypothesize, CutFaceGivesTheRoomsTransformFromItsWallToWallSide) {
+  proto::HypothesizerOptions options = DefaultOptions().hypothesizer();
+  uint32_t id = 0;
+  // Not known to be cut: its box fits give scales 0.4 and 1 across, and no right hypothesis.
+  EXPECT_FALSE(HasIdentity(Hypothesize(CutPartOfRoom(0), Room(), options), &id));
+  const HypothesisSet cut = Hypothesize(CutPartOfRoom(1u << 1), Room(), options);
+  ASSERT_TRUE(HasIdentity(cut, &id));
+  EXPECT_EQ(id, 4u);  // face pair 0, the cut-face fit of shift 0
+  for (const Hypothesis& h : cut.hypotheses) EXPECT_GE(h.id % kSlotsPerFacePair, 4u);
+  // Off: only the box fits.
+  options.set_cut_faces(false);
+  EXPECT_FALSE(HasIdentity(Hypothesize(CutPartOfRoom(1u << 1), Room(), options), &id));
+}
+
+TEST(Hypothesize, CutFaceFitsOnlyWhereTheCutBoxFitsInTheRoom) {
+  const proto::HypothesizerOptions options = DefaultOptions().hypothesizer();
+  // A room 60 px wide: the cut part, 80 px wide, cannot be part of it (beyond 10 % slack), so
+  // its 100 px wall-to-wall side is not mapped onto the room's 100 px sides (scale 1); onto the
+  // 60 px sides (scale 0.6, 48 px across in a room 100 px high) it is.
+  const Arrangement narrow = MakeArrangement(400, 300, {RectFace(100, 100, 160, 200)});
+  int cut_fits = 0;
+  for (const Hypothesis& h : Hypothesize(CutPartOfRoom(1u << 1), narrow, options).hypotheses) {
+    if (h.id % kSlotsPerFacePair < 4) continue;
+    ++cut_fits;
+    EXPECT_NEAR(ToSimilarity(h.transform).scale, 0.6, 1e-9);
+  }
+  EXPECT_EQ(cut_fits, 2);
+}
+
+TEST(Hypothesize, OnlyCutSourceFacesInWholeDestinationFacesGetCutFits) {
+  // The other way round (the destination shows part of the room) the box fits alone stand:
+  // a destination's open sides are often the building's end (a window, an outer wall not seen).
+  uint32_t id = 0;
+  const proto::HypothesizerOptions options = DefaultOptions().hypothesizer();
+  EXPECT_FALSE(HasIdentity(Hypothesize(Room(), CutPartOfRoom(1u << 1), options), &id));
+  Arrangement cut_room = Room();
+  cut_room.faces[0].open_sides = 1u << 3;
+  EXPECT_FALSE(HasIdentity(Hypothesize(CutPartOfRoom(1u << 1), cut_room, options), &id));
+  // Two open sides (a corner of a crop): no side is known to run wall to wall.
+  EXPECT_FALSE(HasIdentity(Hypothesize(CutPartOfRoom(0b0110), Room(), options), &id));
+}
+
+TEST(Hypothesize, FacesWithoutOpenSidesGiveTheBoxFitsOnly) {
+  const Arrangement a = OfficeArrangement(30);
+  const Arrangement b =
+      testing::TransformArrangement(a, FromSimilarity({1.2, 10, 30, 20}), 900, 700);
+  proto::HypothesizerOptions off = DefaultOptions().hypothesizer();
+  off.set_cut_faces(false);
+  const HypothesisSet with = Hypothesize(a, b, DefaultOptions().hypothesizer());
+  const HypothesisSet without = Hypothesize(a, b, off);
+  EXPECT_EQ(with.generated, without.generated);
+  ASSERT_EQ(with.hypotheses.size(), without.hypotheses.size());
+  for (size_t n = 0; n < with.hypotheses.size(); ++n) {
+    EXPECT_EQ(with.hypotheses[n].id, without.hypotheses[n].id);
   }
 }
 

@@ -87,6 +87,37 @@ TEST(InterpreterTest, RoomCutByTheEndOfTheExploredPartIsACutRegion) {
   EXPECT_EQ(face_at(Interpret(map, walls_only)), nullptr);
 }
 
+// The cut region knows which side of its box is the frontier: the one at the crop, not its
+// walls (with unexplored space behind the outer ones) nor the door to the other room.
+TEST(InterpreterTest, CutRegionsOpenSideIsTheFrontier) {
+  MapImage map = testing::Draw(testing::TwoRoomPlan());
+  const int cut = 280;
+  for (int y = 0; y < map.height; ++y) {
+    for (int x = cut; x < map.width; ++x) map.pixels[size_t(y) * map.width + x] = 127;
+  }
+  const Arrangement a = Interpret(map, Options());
+  int cut_faces = 0;
+  for (const Face& f : a.faces) {
+    if (!Contains(f.polygon, {240, 150})) {
+      EXPECT_EQ(f.open_sides, 0) << "the uncut room";
+      continue;
+    }
+    ++cut_faces;
+    ASSERT_NE(f.open_sides, 0);
+    for (int s = 0; s < 4; ++s) {
+      if (!(f.open_sides & (1u << s))) continue;
+      const Point& p = f.ombb[s];
+      const Point& q = f.ombb[(s + 1) % 4];
+      EXPECT_NEAR(p.x, cut, 10) << "side " << s;  // the frontier line lies a few px inside
+      EXPECT_NEAR(q.x, cut, 10) << "side " << s;
+    }
+  }
+  EXPECT_EQ(cut_faces, 1);
+  proto::InterpreterOptions off = Options();
+  off.set_open_side_probe_px(0);
+  for (const Face& f : Interpret(map, off).faces) EXPECT_EQ(f.open_sides, 0);
+}
+
 // The office plan turned by 20 degrees onto a canvas of the given size.
 MapImage RotatedOffice(int width, int height) {
   testing::Distortion d;

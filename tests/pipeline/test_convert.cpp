@@ -34,6 +34,7 @@ Arrangement SomeArrangement() {
   Face g = f;
   g.neighbors = {0};
   g.area_weight = 0.3;
+  g.open_sides = 0b1010;
   a.faces = {f, g};
   return a;
 }
@@ -59,6 +60,7 @@ TEST(WireConvert, ArrangementRoundTripIsBitExact) {
     }
     EXPECT_EQ(b.faces[i].neighbors, a.faces[i].neighbors);
     EXPECT_EQ(b.faces[i].area_weight, a.faces[i].area_weight);
+    EXPECT_EQ(b.faces[i].open_sides, a.faces[i].open_sides);
   }
   EXPECT_TRUE(Same(b.wall_points[0], a.wall_points[0]));
   ASSERT_EQ(b.free_points.size(), a.free_points.size());
@@ -219,6 +221,9 @@ TEST(WireConvert, RefusesFiniteValuesTheStagesCannotTake) {
   a = SomeArrangement();
   a.faces[0].ombb[2] = {1e7, 0};
   refused(a, "face 0: ombb corner");
+  a = SomeArrangement();
+  a.faces[1].open_sides = 16;
+  refused(a, "face 1: open_sides 16");
   a = SomeArrangement();
   a.walls[0].b = {3, -1e10};
   refused(a, "wall not finite or beyond");

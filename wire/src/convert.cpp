@@ -304,6 +304,7 @@ ArrangementOut::ArrangementOut(const ArrangementKey& key, const Arrangement& a, 
     for (int k = 0; k < 4; ++k) w.ombb[k] = P(f.ombb[k]);
     w.center = P(f.center);
     w.area_weight = f.area_weight;
+    w.open_sides = f.open_sides;
   }
   s_.version = key.version;
   s_.interpreter_config = key.interpreter_config;
@@ -439,6 +440,8 @@ bool FromWire(const mapalign_wire_ArrangementSample& s, const Limits& limits, Ar
       fw + ": occupancy " + std::to_string(w.occupancy) + " not in [0, 1]");
     c(near(w.center), fw + ": center" + beyond);
     c(w.neighbors._length <= nf, fw + ": too many neighbors");
+    c(w.open_sides < 16,
+      fw + ": open_sides " + std::to_string(w.open_sides) + " names a box side beyond the 4th");
     if (!c.ok) return false;
     Face& f = a.faces[i];
     for (uint32_t k = 0; k < w.polygon._length; ++k) {
@@ -459,6 +462,7 @@ bool FromWire(const mapalign_wire_ArrangementSample& s, const Limits& limits, Ar
     f.occupancy = w.occupancy;
     f.center = P(w.center);
     f.area_weight = w.area_weight;
+    f.open_sides = w.open_sides;
   }
   out->arrangement = std::move(a);
   return true;

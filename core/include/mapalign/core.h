@@ -49,6 +49,10 @@ struct Face {
   Point center;                 // a representative point used for association
   double area_weight = 0;       // area / total area of all faces of the arrangement
   std::vector<int> neighbors;   // indices of faces sharing an edge, ascending
+  // Sides of `ombb` (bit s: from ombb[s] to ombb[(s + 1) % 4]) along which the face ends where
+  // the explored part of the map ends (a crop, a frontier) rather than at a wall: the room
+  // goes on beyond them, so the box is shorter than the room across them.
+  uint8_t open_sides = 0;
 };
 
 // A map interpreted as regions: the pruned 2D arrangement of its wall lines.

@@ -14,8 +14,13 @@ struct HypothesisSet {
 };
 
 // Every pair (source face, destination face) x 4 cyclic shifts of the OMBB corners, fitted by
-// least squares, then rejected as method-notes.md section 2 says. Ids follow the generation
-// order (src face, dst face, shift), so they are stable.
+// least squares, then rejected as method-notes.md section 2 says; with `cut_faces`, when the
+// source face has one open side (Face::open_sides) and the destination face none, also per
+// shift the similarity of the side opposite it onto the destination box's side (mapalign.proto,
+// HypothesizerOptions). Ids follow the
+// generation order: (src face * destination faces + dst face) * kSlotsPerFacePair + slot,
+// slot = shift for box fits and 4 + shift for cut-face fits, so they are stable and unique.
+inline constexpr uint32_t kSlotsPerFacePair = 8;
 HypothesisSet Hypothesize(const Arrangement& src, const Arrangement& dst,
                           const proto::HypothesizerOptions& options);
 
