@@ -74,12 +74,15 @@ TEST(WireConvert, ArrangementRoundTripIsBitExact) {
 TEST(WireConvert, WallPointsTravelAsExactFractionsOrAllAsDoubles) {
   Arrangement a = SomeArrangement();
   a.wall_points = {{1.0 / 3, 2.0 / 3}, {1597.0 / 16, 11.0 / 7}, {0.1, -3}, {5, 6}};
+  // Means of many pixels, as the interpreter's free points are (x * n rounds off the sum).
+  for (int sum = 100000; sum < 100400; sum += 7)
+    a.wall_points.push_back({sum / 61.0, (sum + 13) / 61.0});
   for (const bool fractions : {true, false}) {
     if (!fractions) a.wall_points.push_back({M_PI, 2});
     ArrangementOut out({"m", 1, 2}, a, 0);
     const auto& s = *out.sample();
-    EXPECT_EQ(s.wall_point_counts._length, fractions ? a.wall_points.size() : 0u);
-    EXPECT_EQ(s.wall_points._length, fractions ? 0u : a.wall_points.size());
+    EXPECT_EQ(s.wall_points.count, fractions ? a.wall_points.size() : 0u);
+    EXPECT_EQ(s.wall_points.points._length, fractions ? 0u : a.wall_points.size());
     ArrangementIn in;
     std::string why;
     ASSERT_TRUE(FromWire(s, Limits(), &in, &why)) << why;
@@ -94,21 +97,22 @@ TEST(WireConvert, RefusesMalformedWallPointFractions) {
   Arrangement a = SomeArrangement();
   ArrangementOut out({"m", 1, 2}, a, 0);
   mapalign_wire_ArrangementSample s = *out.sample();
-  ASSERT_EQ(s.wall_point_counts._length, 2u);
+  ASSERT_EQ(s.wall_points.count, 2u);
   ArrangementIn in;
   std::string why;
-  s.wall_point_sums._length = 3;
+  s.wall_points.count = 3;  // more than the records hold
   EXPECT_FALSE(FromWire(s, Limits(), &in, &why));
-  EXPECT_NE(why.find("two per count"), std::string::npos) << why;
+  EXPECT_NE(why.find("not 3 of 9 bytes"), std::string::npos) << why;
   s = *out.sample();
-  uint8_t zero[2] = {0, 0};
-  s.wall_point_counts._buffer = zero;
+  uint8_t garbage[4] = {1, 2, 3, 4};
+  s.wall_points.deflated._buffer = garbage;
+  s.wall_points.deflated._length = 4;
   EXPECT_FALSE(FromWire(s, Limits(), &in, &why));
-  EXPECT_NE(why.find("count 0"), std::string::npos) << why;
+  EXPECT_NE(why.find("corrupt"), std::string::npos) << why;
   s = *out.sample();
   mapalign_wire_Point2 extra{1, 1};
-  s.wall_points._buffer = &extra;
-  s.wall_points._length = 1;
+  s.wall_points.points._buffer = &extra;
+  s.wall_points.points._length = 1;
   EXPECT_FALSE(FromWire(s, Limits(), &in, &why));
   EXPECT_NE(why.find("both"), std::string::npos) << why;
 }

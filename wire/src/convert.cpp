@@ -75,14 +75,24 @@ constexpr double kMaxLinear = 1e4, kMaxTranslation = 1e9;
 
 // Occupancy maps are long runs of three gray levels: deflate shrinks a 1585 x 1585 map from
 // 2.5 MB to tens of KB, which is what makes a map cheap to send to every interpreter.
-std::vector<uint8_t> Deflate(const std::vector<uint8_t>& pixels) {
-  uLongf size = compressBound(pixels.size());
+std::vector<uint8_t> Deflate(const std::vector<uint8_t>& bytes) {
+  uLongf size = compressBound(bytes.size());
   std::vector<uint8_t> out(size);
-  if (compress2(out.data(), &size, pixels.data(), pixels.size(), 6) != Z_OK) {
-    throw Error(Error::Kind::kInternal, "zlib: cannot compress a map");
+  if (compress2(out.data(), &size, bytes.data(), bytes.size(), 6) != Z_OK) {
+    throw Error(Error::Kind::kInternal, "zlib: cannot compress");
   }
   out.resize(size);
   return out;
+}
+
+// Exactly `expected` bytes inflated from `data`; false when they are corrupt, fewer or more.
+// Never writes past `expected` bytes.
+bool Inflate(const uint8_t* data, uint32_t length, uint64_t expected, std::vector<uint8_t>* out,
+             int* rc) {
+  out->resize(expected);
+  uLongf size = static_cast<uLongf>(expected);
+  *rc = uncompress(out->data(), &size, data, length);
+  return *rc == Z_OK && size == expected;
 }
 
 // The pixels of an encoded sample, exactly `expected` of them (the sample's width x height);
@@ -101,10 +111,8 @@ bool Decode(uint8_t encoding, const uint8_t* data, uint32_t length, uint64_t exp
     *why = "unknown pixel encoding " + std::to_string(encoding);
     return false;
   }
-  pixels->resize(expected);
-  uLongf size = static_cast<uLongf>(expected);
-  const int rc = uncompress(pixels->data(), &size, data, length);
-  if (rc != Z_OK || size != expected) {
+  int rc = Z_OK;
+  if (!Inflate(data, length, expected, pixels, &rc)) {
     *why = rc == Z_BUF_ERROR ? "compressed pixels inflate to more than width*height"
                              : "compressed pixels are corrupt or fewer than width*height";
     return false;
@@ -260,8 +268,10 @@ bool AsFractions(const Point& p, int32_t* x, int32_t* y, uint8_t* count) {
   for (int n = 1; n <= 255; ++n) {
     const double sx = p.x * n, sy = p.y * n;
     if (!(std::fabs(sx) < 2147483647.0 && std::fabs(sy) < 2147483647.0)) return false;
-    if (sx != std::round(sx) || sy != std::round(sy)) continue;
-    const auto kx = static_cast<int32_t>(sx), ky = static_cast<int32_t>(sy);
+    // x * n of a mean of n pixels may round off the integer sum it came from: the nearest
+    // integer is the candidate, and it counts only if dividing gives back the same bits.
+    const auto kx = static_cast<int32_t>(std::lround(sx)),
+               ky = static_cast<int32_t>(std::lround(sy));
     if (static_cast<double>(kx) / n != p.x || static_cast<double>(ky) / n != p.y) continue;
     *x = kx, *y = ky, *count = static_cast<uint8_t>(n);
     return true;
@@ -270,25 +280,40 @@ bool AsFractions(const Point& p, int32_t* x, int32_t* y, uint8_t* count) {
 }
 }  // namespace
 
+// The PointSet record (IDL): 9 bytes, int32 little-endian deltas and the count.
+constexpr size_t kPointRecord = 9;
+
+void ArrangementOut::Encode(const std::vector<mapalign::Point>& in, Points* out) {
+  std::vector<uint8_t> records;
+  records.reserve(in.size() * kPointRecord);
+  uint32_t last_x = 0, last_y = 0;
+  for (const mapalign::Point& p : in) {
+    int32_t x = 0, y = 0;
+    uint8_t n = 0;
+    if (!AsFractions(p, &x, &y, &n)) {
+      *out = Points();
+      for (const mapalign::Point& q : in) out->points.push_back(P(q));
+      return;
+    }
+    // Deltas in unsigned arithmetic: they wrap, and unwrap exactly on the reader's side.
+    const uint32_t dx = static_cast<uint32_t>(x) - last_x, dy = static_cast<uint32_t>(y) - last_y;
+    last_x = static_cast<uint32_t>(x), last_y = static_cast<uint32_t>(y);
+    for (const uint32_t v : {dx, dy}) {
+      for (int b = 0; b < 4; ++b) records.push_back(static_cast<uint8_t>(v >> (8 * b)));
+    }
+    records.push_back(n);
+  }
+  out->count = static_cast<uint32_t>(in.size());
+  if (!in.empty()) out->deflated = Deflate(records);
+}
+
 ArrangementOut::ArrangementOut(const ArrangementKey& key, const Arrangement& a, double interpret_ms)
     : id_(key.map_id) {
   orientations_ = a.orientations_deg;
   for (const auto& l : a.lines) lines_.push_back({P(l.a), P(l.b)});
   for (const auto& w : a.walls) walls_.push_back({P(w.a), P(w.b)});
-  for (const mapalign::Point& p : a.wall_points) {
-    int32_t x = 0, y = 0;
-    uint8_t n = 0;
-    if (!AsFractions(p, &x, &y, &n)) {
-      wall_point_sums_.clear();
-      wall_point_counts_.clear();
-      for (const mapalign::Point& q : a.wall_points) wall_points_.push_back(P(q));
-      break;
-    }
-    wall_point_sums_.push_back(x);
-    wall_point_sums_.push_back(y);
-    wall_point_counts_.push_back(n);
-  }
-  for (const auto& p : a.free_points) free_points_.push_back(P(p));
+  Encode(a.wall_points, &wall_points_);
+  Encode(a.free_points, &free_points_);
   polygons_.resize(a.faces.size());
   neighbors_.resize(a.faces.size());
   faces_.resize(a.faces.size());
@@ -328,10 +353,12 @@ void ArrangementOut::Point() {
   Borrow(&s_.lines, lines_);
   Borrow(&s_.walls, walls_);
   Borrow(&s_.faces, faces_);
-  Borrow(&s_.wall_point_sums, wall_point_sums_);
-  Borrow(&s_.wall_point_counts, wall_point_counts_);
-  Borrow(&s_.wall_points, wall_points_);
-  Borrow(&s_.free_points, free_points_);
+  for (auto [set, points] :
+       {std::pair{&s_.wall_points, &wall_points_}, std::pair{&s_.free_points, &free_points_}}) {
+    set->count = points->count;
+    Borrow(&set->deflated, points->deflated);
+    Borrow(&set->points, points->points);
+  }
 }
 
 bool KeyFromWire(const mapalign_wire_ArrangementSample& s, const Limits& limits,
@@ -360,14 +387,8 @@ bool FromWire(const mapalign_wire_ArrangementSample& s, const Limits& limits, Ar
     where + ": image size out of range");
   c(s.faces._length <= limits.max_faces, where + ": too many faces");
   c(s.lines._length <= limits.max_points && s.walls._length <= limits.max_points &&
-        s.wall_points._length <= limits.max_points &&
-        s.wall_point_counts._length <= limits.max_points &&
-        s.free_points._length <= limits.max_points && s.orientations_deg._length <= 1000,
-    where + ": too many lines/walls/points");
-  c(s.wall_point_sums._length == 2 * uint64_t(s.wall_point_counts._length),
-    where + ": wall point sums are not two per count");
-  c(s.wall_point_counts._length == 0 || s.wall_points._length == 0,
-    where + ": wall points both as fractions and as points");
+        s.orientations_deg._length <= 1000,
+    where + ": too many lines/walls/orientations");
   c(Finite(s.interpret_ms), where + ": interpret_ms not finite");
   if (!c.ok) return false;
   // Every coordinate lies near the image: the stages size grids by the extent of what they
@@ -398,23 +419,49 @@ bool FromWire(const mapalign_wire_ArrangementSample& s, const Limits& limits, Ar
     return true;
   };
   if (!segments(s.lines, &a.lines, "line") || !segments(s.walls, &a.walls, "wall")) return false;
-  a.wall_points.reserve(s.wall_points._length + s.wall_point_counts._length);
-  for (uint32_t i = 0; i < s.wall_point_counts._length; ++i) {
-    const uint8_t n = s.wall_point_counts._buffer[i];
-    if (!c(n > 0, where + ": wall point with count 0")) return false;
-    const mapalign_wire_Point2 p{static_cast<double>(s.wall_point_sums._buffer[2 * i]) / n,
-                                 static_cast<double>(s.wall_point_sums._buffer[2 * i + 1]) / n};
-    if (!c(near(p), where + ": wall point" + beyond)) return false;
-    a.wall_points.push_back(P(p));
-  }
-  for (uint32_t i = 0; i < s.wall_points._length; ++i) {
-    if (!c(near(s.wall_points._buffer[i]), where + ": wall point" + beyond)) return false;
-    a.wall_points.push_back(P(s.wall_points._buffer[i]));
-  }
-  a.free_points.reserve(s.free_points._length);
-  for (uint32_t i = 0; i < s.free_points._length; ++i) {
-    if (!c(near(s.free_points._buffer[i]), where + ": free point" + beyond)) return false;
-    a.free_points.push_back(P(s.free_points._buffer[i]));
+  // A PointSet (IDL): fractions or doubles, in order, never both.
+  auto points = [&](const mapalign_wire_PointSet& set, std::vector<Point>* v, const char* what) {
+    const uint32_t n = set.count;
+    if (!c(n <= limits.max_points && set.points._length <= limits.max_points,
+           where + ": too many " + what + "s") ||
+        !c(n == 0 || set.points._length == 0,
+           where + ": " + what + "s both as fractions and as points")) {
+      return false;
+    }
+    std::vector<uint8_t> records;
+    int rc = Z_OK;
+    if (n > 0 &&
+        !c(Inflate(set.deflated._buffer, set.deflated._length, n * kPointRecord, &records, &rc),
+           where + ": " + what + "s: deflated records corrupt or not " + std::to_string(n) +
+               " of 9 bytes")) {
+      return false;
+    }
+    v->reserve(n + set.points._length);
+    uint32_t x = 0, y = 0;
+    for (uint32_t i = 0; i < n; ++i) {
+      const uint8_t* r = records.data() + i * kPointRecord;
+      uint32_t dx = 0, dy = 0;
+      for (int b = 0; b < 4; ++b) {
+        dx |= uint32_t(r[b]) << (8 * b);
+        dy |= uint32_t(r[4 + b]) << (8 * b);
+      }
+      x += dx, y += dy;
+      const uint8_t k = r[8];
+      if (!c(k > 0, where + ": " + what + " with count 0")) return false;
+      const mapalign_wire_Point2 p{static_cast<double>(static_cast<int32_t>(x)) / k,
+                                   static_cast<double>(static_cast<int32_t>(y)) / k};
+      if (!c(near(p), where + ": " + what + beyond)) return false;
+      v->push_back(P(p));
+    }
+    for (uint32_t i = 0; i < set.points._length; ++i) {
+      if (!c(near(set.points._buffer[i]), where + ": " + what + beyond)) return false;
+      v->push_back(P(set.points._buffer[i]));
+    }
+    return true;
+  };
+  if (!points(s.wall_points, &a.wall_points, "wall point") ||
+      !points(s.free_points, &a.free_points, "free point")) {
+    return false;
   }
   const uint32_t nf = s.faces._length;
   uint64_t vertices = 0;

@@ -82,14 +82,18 @@ class ArrangementOut {
   const mapalign_wire_ArrangementSample* sample() const { return &s_; }
 
  private:
+  // The storage a PointSet sample borrows.
+  struct Points {
+    uint32_t count = 0;
+    std::vector<uint8_t> deflated;
+    std::vector<mapalign_wire_Point2> points;
+  };
+  static void Encode(const std::vector<mapalign::Point>& in, Points* out);
   void Point();
   std::string id_, error_;
   std::vector<double> orientations_;
   std::vector<mapalign_wire_Segment2> lines_, walls_;
-  std::vector<int32_t> wall_point_sums_;
-  std::vector<uint8_t> wall_point_counts_;
-  std::vector<mapalign_wire_Point2> wall_points_;
-  std::vector<mapalign_wire_Point2> free_points_;
+  Points wall_points_, free_points_;
   std::vector<std::vector<mapalign_wire_Point2>> polygons_;
   std::vector<std::vector<int32_t>> neighbors_;
   std::vector<mapalign_wire_FaceWire> faces_;
