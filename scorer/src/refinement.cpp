@@ -144,9 +144,10 @@ Transform RefineByWalls(const std::vector<Point>& src_points, const PointGrid& d
   return current;
 }
 
-// Among source wall points that land inside the destination image (how many: *inside), the
-// fraction within `radius` of a destination wall point: how well the walls coincide where both
-// maps can be compared.
+// Among source points that land inside the destination image (how many: *inside), the
+// fraction within `radius` of a destination wall point: for wall points, how well the walls
+// coincide where both maps can be compared; for free points, how much seen open space lies on
+// the destination's walls.
 double WallAgreement(const std::vector<Point>& src_points, const PointGrid& dst_grid,
                      const Arrangement& dst, const Transform& t, double radius,
                      uint64_t* inside_count = nullptr) {
@@ -214,21 +215,6 @@ double ReverseWallAgreement(const std::vector<Point>& dst_points, const PointGri
   return tested == 0 ? 0.0 : static_cast<double>(agreeing) / static_cast<double>(tested);
 }
 
-// Among source free points that land inside the destination image, the fraction within
-// `radius` of a destination wall point.
-double FreeOnWalls(const std::vector<Point>& free_points, const PointGrid& dst_grid,
-                   const Arrangement& dst, const Transform& t, double radius) {
-  uint64_t inside = 0, on_wall = 0;
-  for (const Point& p : free_points) {
-    const Point q = t.Apply(p);
-    if (q.x < 0 || q.y < 0 || q.x >= dst.image_width || q.y >= dst.image_height) continue;
-    ++inside;
-    double d2 = 0;
-    if (dst_grid.Nearest(q, radius, &d2) >= 0) ++on_wall;
-  }
-  return inside == 0 ? 0.0 : static_cast<double>(on_wall) / static_cast<double>(inside);
-}
-
 }  // namespace
 
 struct RefinementContext::Impl {
@@ -290,7 +276,7 @@ double RefinementContext::OpenSpaceOnWalls(const Transform& t) const {
   // The point grid finds neighbours within its cell size (gate_px) only.
   const double radius = std::min(c.options.free_conflict_px(), c.options.gate_px());
   if (!(radius > 0)) return 0;
-  return FreeOnWalls(c.src.free_points, c.dst_grid, c.dst, t, radius);
+  return WallAgreement(c.src.free_points, c.dst_grid, c.dst, t, radius);
 }
 
 }  // namespace mapalign

@@ -66,6 +66,28 @@ class FirstError : public google::protobuf::io::ErrorCollector {
   }
   std::string text;
 };
+
+// Parses `text` into `out` (cleared first: fields it leaves out are zero), then validates
+// `whole` (which holds `out`) as `where`; false with the reason, starting with `where`.
+bool ParseAndValidate(const std::string& text, google::protobuf::Message* out,
+                      const proto::AlignOptions& whole, const std::string& where,
+                      std::string* why) {
+  out->Clear();
+  google::protobuf::TextFormat::Parser parser;
+  FirstError errors;
+  parser.RecordErrorsTo(&errors);
+  if (!parser.ParseFromString(text, out)) {
+    *why = where + ": not text-format " + out->GetDescriptor()->name() + ": " + errors.text;
+    return false;
+  }
+  try {
+    ValidateOptions(whole, where);
+  } catch (const Error& e) {
+    *why = e.what();
+    return false;
+  }
+  return true;
+}
 }  // namespace
 
 bool OptionsFromText(const std::string& text, proto::AlignOptions* out, std::string* why) {
@@ -75,19 +97,7 @@ bool OptionsFromText(const std::string& text, proto::AlignOptions* out, std::str
     return true;
   }
   proto::AlignOptions parsed;
-  google::protobuf::TextFormat::Parser parser;
-  FirstError errors;
-  parser.RecordErrorsTo(&errors);
-  if (!parser.ParseFromString(text, &parsed)) {
-    *why = "request config: not text-format AlignOptions: " + errors.text;
-    return false;
-  }
-  try {
-    ValidateOptions(parsed, "request config");
-  } catch (const Error& e) {
-    *why = e.what();
-    return false;
-  }
+  if (!ParseAndValidate(text, &parsed, parsed, "request config", why)) return false;
   *out = parsed;
   return true;
 }
@@ -100,22 +110,10 @@ std::string RefinementToText(const proto::RefinementOptions& options) {
 
 bool RefinementFromText(const std::string& text, proto::RefinementOptions* out, std::string* why) {
   proto::AlignOptions whole = DefaultOptions();
-  proto::RefinementOptions& parsed = *whole.mutable_refinement();
-  parsed.Clear();
-  google::protobuf::TextFormat::Parser parser;
-  FirstError errors;
-  parser.RecordErrorsTo(&errors);
-  if (!parser.ParseFromString(text, &parsed)) {
-    *why = "refinement options: not text-format RefinementOptions: " + errors.text;
+  if (!ParseAndValidate(text, whole.mutable_refinement(), whole, "refinement options", why)) {
     return false;
   }
-  try {
-    ValidateOptions(whole, "refinement options");
-  } catch (const Error& e) {
-    *why = e.what();
-    return false;
-  }
-  *out = parsed;
+  *out = whole.refinement();
   return true;
 }
 
