@@ -2,7 +2,7 @@
 """Fits the confidence model (ConfidenceOptions.weights) on `mapalign eval --out` files.
 
 usage: fit_confidence.py --fit A.jsonl [B.jsonl ...] [--check C.jsonl ...] [--l2 0.01]
-                         [--threshold 0.5]
+                         [--threshold 0.5 | --precision 0.99 [--precision-on A.jsonl ...]]
 
 Each line of an eval --out file carries the pair's ConfidenceFeatures ("features", core.h
 order) and whether its estimate passed the strict criterion ("success"). A logistic
@@ -39,6 +39,9 @@ def load(paths):
                 if "features" not in r:
                     raise SystemExit(f"{path}:{n}: no features (an eval --out file of an older mapalign?)")
                 x = r["features"]
+                if len(x) != len(NAMES) - 1:
+                    raise SystemExit(f"{path}:{n}: {len(x)} features, not {len(NAMES) - 1} "
+                                     "(an eval --out file of an older mapalign?)")
                 rows.append((x + [near_tie(x[2])] if any(x) else x + [0.0], bool(r["success"]),
                              r.get("env", "")))
     return rows
@@ -159,11 +162,14 @@ def main():
     ap.add_argument("--threshold", type=float, default=None,
                     help="default: the lowest at which --precision of the fitted ok are right")
     ap.add_argument("--precision", type=float, default=0.99)
+    ap.add_argument("--precision-on", nargs="*", default=None,
+                    help="the fitted files the threshold is chosen on (default: all of them)")
     a = ap.parse_args()
     rows = load(a.fit)
     w = fit([r for r in rows if any(r[0])], a.l2)
     if a.threshold is None:
-        a.threshold = lowest_threshold(rows, w, a.precision)
+        a.threshold = lowest_threshold(load(a.precision_on) if a.precision_on else rows, w,
+                                       a.precision)
     report("fitted on", rows, w, a.threshold)
     for path in a.check:
         report(f"check {path}", load([path]), w, a.threshold)

@@ -62,6 +62,7 @@ proto::AlignOptions DefaultOptions() {
   hy->set_model(proto::HypothesizerOptions::AFFINE);
   hy->set_cut_faces(true);
   hy->set_cut_slack(0.1);
+  hy->set_side_fit_max_pairs(100);
 
   o.mutable_scorer()->set_threads(0);
 
@@ -229,6 +230,8 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
           "must be AFFINE or SIMILARITY");
   Require(hy.cut_slack() >= 0 && hy.cut_slack() <= 1, where, "hypothesizer.cut_slack",
           "must be in [0, 1]");
+  Require(hy.side_fit_max_pairs() <= 100000, where, "hypothesizer.side_fit_max_pairs",
+          "must be <= 100000");
 
   Require(o.scorer().threads() <= 256, where, "scorer.threads", "must be <= 256");
 

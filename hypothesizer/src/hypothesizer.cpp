@@ -95,6 +95,11 @@ bool SegmentSimilarity(const Point& p0, const Point& p1, const Point& q0, const 
   return Finite(*out);
 }
 
+// How far a face's box reaches across its side `side` (to the opposite side).
+double Across(const Face& f, uint32_t side) {
+  return Distance(f.ombb[(side + 1) % 4], f.ombb[(side + 2) % 4]);
+}
+
 void CheckOptions(const proto::HypothesizerOptions& o) {
   if (!(o.max_axis_scale_mismatch() > 0)) {
     throw Error(Error::Kind::kConfig, "hypothesizer.max_axis_scale_mismatch must be > 0, got " +
@@ -171,6 +176,7 @@ HypothesisSet Hypothesize(const Arrangement& src, const Arrangement& dst,
     set.hypotheses.push_back(h);
   };
   const double slack = 1 + options.cut_slack(), max_mismatch = options.max_axis_scale_mismatch();
+  const bool side_fits = ns * nd <= options.side_fit_max_pairs();
   for (uint64_t i = 0; i < ns; ++i) {
     const Face& fs = src.faces[i];
     for (uint64_t j = 0; j < nd; ++j) {
@@ -193,9 +199,9 @@ HypothesisSet Hypothesize(const Arrangement& src, const Arrangement& dst,
       // A cut source face (one open side) in a whole destination face: the box side opposite
       // the open one runs wall to wall; it goes onto the destination box's side, for each shift.
       const int open = SoleOpenSide(fs);
-      if (!options.cut_faces() || open < 0 || fd.open_sides != 0) continue;
-      const int w = (open + 2) % 4;
-      for (uint32_t k = 0; k < 4; ++k) {
+      const bool cut = options.cut_faces() && open >= 0 && fd.open_sides == 0;
+      const uint32_t w = cut ? (open + 2) % 4 : 0;
+      for (uint32_t k = 0; cut && k < 4; ++k) {
         ++set.generated;
         const uint32_t dw = (w + 4 - k) % 4;  // the destination side source side w lands on
         Transform t;
@@ -206,12 +212,28 @@ HypothesisSet Hypothesize(const Arrangement& src, const Arrangement& dst,
         const double scale = std::hypot(t.m[0], t.m[3]);
         // Across the wall-to-wall side the cut box must fit in the destination's (be shorter);
         // boxes alike across too are left to the box fit of this shift.
-        const double src_across = scale * Distance(fs.ombb[(w + 1) % 4], fs.ombb[(w + 2) % 4]);
-        const double dst_across = Distance(fd.ombb[(dw + 1) % 4], fd.ombb[(dw + 2) % 4]);
+        const double src_across = scale * Across(fs, w), dst_across = Across(fd, dw);
         if (!(src_across <= slack * dst_across)) continue;
         const double mean = 0.5 * (src_across + dst_across);
         if (std::abs(src_across - dst_across) < max_mismatch * mean) continue;
         keep(t, scale, i, j, 4 + k);
+      }
+      // Few regions: each box side end to end onto each of the destination box, when the
+      // source box then fits across (a room cut short keeps one side wall to wall).
+      if (side_fits) {
+        for (uint32_t a = 0; a < 4; ++a) {
+          for (uint32_t b = 0; b < 4; ++b) {
+            ++set.generated;
+            Transform t;
+            if (!SegmentSimilarity(fs.ombb[a], fs.ombb[(a + 1) % 4], fd.ombb[b],
+                                   fd.ombb[(b + 1) % 4], &t)) {
+              continue;
+            }
+            const double scale = std::hypot(t.m[0], t.m[3]);
+            if (!(scale * Across(fs, a) <= slack * Across(fd, b))) continue;
+            keep(t, scale, i, j, 8 + a * 4 + b);
+          }
+        }
       }
     }
   }

@@ -105,6 +105,9 @@ int Run(const Args& args) {
     TakeArrangements(
         arrangements, limits,
         [&](ArrangementIn&& in) {
+          // Hypotheses come from faces and image sizes alone; the points are most of the bytes.
+          std::vector<Point>().swap(in.arrangement.wall_points);
+          std::vector<Point>().swap(in.arrangement.free_points);
           cache.Add(std::make_shared<const ArrangementIn>(std::move(in)));
         },
         [&](const ArrangementKey& key) { cache.Erase(key); });

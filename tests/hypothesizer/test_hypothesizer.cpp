@@ -46,6 +46,13 @@ TEST(FitSimilarity, RecoversASimilarityFromFourExactCorrespondences) {
   ExpectNear(fit, truth, 1e-9);
 }
 
+// The box and cut-face fits alone: these small arrangements would get side fits too.
+proto::HypothesizerOptions WithoutSideFits() {
+  proto::HypothesizerOptions options = DefaultOptions().hypothesizer();
+  options.set_side_fit_max_pairs(0);
+  return options;
+}
+
 // Source: one 100 x 100 room. Destination faces, one per rejection rule plus two accepted.
 Arrangement Source() { return MakeArrangement(200, 200, {RectFace(50, 50, 150, 150)}); }
 Arrangement Destination() {
@@ -61,7 +68,7 @@ Arrangement Destination() {
 }
 
 TEST(Hypothesize, RejectsByScaleMismatchBoundsAndImageOverlap) {
-  const HypothesisSet set = Hypothesize(Source(), Destination(), DefaultOptions().hypothesizer());
+  const HypothesisSet set = Hypothesize(Source(), Destination(), WithoutSideFits());
   EXPECT_EQ(set.generated, 24u);  // 1 x 6 faces x 4 shifts
   ASSERT_EQ(set.hypotheses.size(), 8u);
   for (size_t n = 0; n < 4; ++n) {
@@ -71,8 +78,8 @@ TEST(Hypothesize, RejectsByScaleMismatchBoundsAndImageOverlap) {
 }
 
 TEST(Hypothesize, IdIsPositionInGenerationOrder) {
-  const HypothesisSet set = Hypothesize(Source(), Destination(), DefaultOptions().hypothesizer());
-  const std::vector<uint32_t> expected = {0, 1, 2, 3, 40, 41, 42, 43};  // 8 slots per face pair
+  const HypothesisSet set = Hypothesize(Source(), Destination(), WithoutSideFits());
+  const std::vector<uint32_t> expected = {0, 1, 2, 3, 120, 121, 122, 123};  // 24 slots a pair
   ASSERT_EQ(set.hypotheses.size(), expected.size());
   for (size_t n = 0; n < expected.size(); ++n) {
     EXPECT_EQ(set.hypotheses[n].id, expected[n]);
@@ -96,7 +103,7 @@ TEST(Hypothesize, FirstShiftMatchesCornersInOrder) {
 }
 
 TEST(Hypothesize, ScaleBoundsAreConfigurable) {
-  proto::HypothesizerOptions options = DefaultOptions().hypothesizer();
+  proto::HypothesizerOptions options = WithoutSideFits();
   options.set_max_scale(3.5);
   const HypothesisSet set = Hypothesize(Source(), Destination(), options);
   EXPECT_EQ(set.hypotheses.size(), 12u);  // face 1 (scale 3) now kept too
@@ -146,7 +153,7 @@ bool HasIdentity(const HypothesisSet& set, uint32_t* id) {
 }
 
 TEST(Hypothesize, CutFaceGivesTheRoomsTransformFromItsWallToWallSide) {
-  proto::HypothesizerOptions options = DefaultOptions().hypothesizer();
+  proto::HypothesizerOptions options = WithoutSideFits();
   uint32_t id = 0;
   // Not known to be cut: its box fits give scales 0.4 and 1 across, and no right hypothesis.
   EXPECT_FALSE(HasIdentity(Hypothesize(CutPartOfRoom(0), Room(), options), &id));
@@ -160,7 +167,7 @@ TEST(Hypothesize, CutFaceGivesTheRoomsTransformFromItsWallToWallSide) {
 }
 
 TEST(Hypothesize, CutFaceFitsOnlyWhereTheCutBoxFitsInTheRoom) {
-  const proto::HypothesizerOptions options = DefaultOptions().hypothesizer();
+  const proto::HypothesizerOptions options = WithoutSideFits();
   // A room 60 px wide: the cut part, 80 px wide, cannot be part of it (beyond 10 % slack), so
   // its 100 px wall-to-wall side is not mapped onto the room's 100 px sides (scale 1); onto the
   // 60 px sides (scale 0.6, 48 px across in a room 100 px high) it is.
@@ -178,7 +185,7 @@ TEST(Hypothesize, OnlyCutSourceFacesInWholeDestinationFacesGetCutFits) {
   // The other way round (the destination shows part of the room) the box fits alone stand:
   // a destination's open sides are often the building's end (a window, an outer wall not seen).
   uint32_t id = 0;
-  const proto::HypothesizerOptions options = DefaultOptions().hypothesizer();
+  const proto::HypothesizerOptions options = WithoutSideFits();
   EXPECT_FALSE(HasIdentity(Hypothesize(Room(), CutPartOfRoom(1u << 1), options), &id));
   Arrangement cut_room = Room();
   cut_room.faces[0].open_sides = 1u << 3;
@@ -200,6 +207,41 @@ TEST(Hypothesize, FacesWithoutOpenSidesGiveTheBoxFitsOnly) {
   for (size_t n = 0; n < with.hypotheses.size(); ++n) {
     EXPECT_EQ(with.hypotheses[n].id, without.hypotheses[n].id);
   }
+}
+
+TEST(Hypothesize, SideFitsPlaceARoomCutShortWhateverItsOpenSides) {
+  // Cut by furniture, not by the crop: no open side, and the box fits give scales 0.4 and 1.
+  uint32_t id = 0;
+  const proto::HypothesizerOptions options = DefaultOptions().hypothesizer();
+  const HypothesisSet set = Hypothesize(CutPartOfRoom(0), Room(), options);
+  ASSERT_TRUE(HasIdentity(set, &id));
+  // Face pair 0, source side 3 (its left, corners 3 -> 0) onto the room's left side.
+  EXPECT_EQ(id, 8u + 4 * 3 + 3);
+  // Every side fit keeps the cut box within the room's box across (10 % slack).
+  for (const Hypothesis& h : set.hypotheses) {
+    if (h.id % kSlotsPerFacePair < 8) continue;
+    const Point far = h.transform.Apply({180, 200});
+    EXPECT_TRUE(far.x >= 80 && far.x <= 320 && far.y >= 80 && far.y <= 220)
+        << "hypothesis " << h.id << " puts the box corner at " << far.x << ", " << far.y;
+  }
+  EXPECT_FALSE(HasIdentity(Hypothesize(CutPartOfRoom(0), Room(), WithoutSideFits()), &id));
+}
+
+TEST(Hypothesize, SideFitsOnlyForMapsOfFewRegions) {
+  proto::HypothesizerOptions options = DefaultOptions().hypothesizer();
+  const Arrangement a = OfficeArrangement(30);
+  const Arrangement b =
+      testing::TransformArrangement(a, FromSimilarity({1.2, 10, 30, 20}), 900, 700);
+  ASSERT_GT(a.faces.size() * b.faces.size(), options.side_fit_max_pairs());
+  for (const Hypothesis& h : Hypothesize(a, b, options).hypotheses) {
+    EXPECT_LT(h.id % kSlotsPerFacePair, 8u);
+  }
+  options.set_side_fit_max_pairs(a.faces.size() * b.faces.size());
+  size_t side_fits = 0;
+  for (const Hypothesis& h : Hypothesize(a, b, options).hypotheses) {
+    side_fits += h.id % kSlotsPerFacePair >= 8;
+  }
+  EXPECT_GT(side_fits, 0u);
 }
 
 TEST(Hypothesize, NoFacesGiveNoHypotheses) {

@@ -19,8 +19,9 @@ struct HypothesisSet {
 // shift the similarity of the side opposite it onto the destination box's side (mapalign.proto,
 // HypothesizerOptions). Ids follow the
 // generation order: (src face * destination faces + dst face) * kSlotsPerFacePair + slot,
-// slot = shift for box fits and 4 + shift for cut-face fits, so they are stable and unique.
-inline constexpr uint32_t kSlotsPerFacePair = 8;
+// slot = shift for box fits, 4 + shift for cut-face fits and, with side_fit_max_pairs, 8 +
+// 4 x source side + destination side for side fits, so they are stable and unique.
+inline constexpr uint32_t kSlotsPerFacePair = 24;
 HypothesisSet Hypothesize(const Arrangement& src, const Arrangement& dst,
                           const proto::HypothesizerOptions& options);
 
