@@ -588,23 +588,43 @@ Point InteriorPoint(const Polygon& polygon) {
   return {double(best.x + ox), double(best.y + oy)};
 }
 
+// Pixels summed per cell of a `cell` px grid, for one point per cell at their mean.
+class CellMeans {
+ public:
+  CellMeans(int width, int height, int cell)
+      : cell_(std::max(1, cell)),
+        cols_((width + cell_ - 1) / cell_),
+        sx_(size_t(cols_) * ((height + cell_ - 1) / cell_), 0),
+        sy_(sx_.size(), 0),
+        count_(sx_.size(), 0) {}
+  void Add(int x, int y) {
+    const size_t c = size_t(y / cell_) * cols_ + x / cell_;
+    sx_[c] += x, sy_[c] += y, ++count_[c];
+  }
+  // The mean of every cell of at least `min_count` pixels (and one), cells row by row.
+  std::vector<Point> Means(int min_count) const {
+    std::vector<Point> out;
+    for (size_t c = 0; c < count_.size(); ++c) {
+      if (count_[c] > 0 && count_[c] >= min_count)
+        out.push_back({sx_[c] / count_[c], sy_[c] / count_[c]});
+    }
+    return out;
+  }
+  int cell() const { return cell_; }
+
+ private:
+  int cell_, cols_;
+  std::vector<double> sx_, sy_;
+  std::vector<int> count_;
+};
+
 // One point per cell of a `spacing` grid holding wall pixels: the mean of those pixels. Thin
 // (layout) and thick (sensor) walls both become a line of points about `spacing` apart.
 std::vector<Point> SampleWallPoints(const std::vector<WallPixel>& wall_pixels, int width,
                                     int height, double spacing) {
-  const int cell = std::max(1, static_cast<int>(spacing));
-  const int cw = (width + cell - 1) / cell, ch = (height + cell - 1) / cell;
-  std::vector<double> sx(size_t(cw) * ch, 0), sy(size_t(cw) * ch, 0);
-  std::vector<int> count(size_t(cw) * ch, 0);
-  for (const WallPixel& p : wall_pixels) {
-    const size_t c = size_t(p.y / cell) * cw + p.x / cell;
-    sx[c] += p.x, sy[c] += p.y, ++count[c];
-  }
-  std::vector<Point> out;
-  for (size_t c = 0; c < count.size(); ++c) {
-    if (count[c] > 0) out.push_back({sx[c] / count[c], sy[c] / count[c]});
-  }
-  return out;
+  CellMeans cells(width, height, static_cast<int>(spacing));
+  for (const WallPixel& p : wall_pixels) cells.Add(p.x, p.y);
+  return cells.Means(1);
 }
 
 // One point per `spacing` px cell of which at least half the pixels are free (>= free_from)
@@ -612,30 +632,21 @@ std::vector<Point> SampleWallPoints(const std::vector<WallPixel>& wall_pixels, i
 // space), at those pixels' centroid.
 std::vector<Point> SampleFreePoints(const cv::Mat& gray, double free_from, double spacing,
                                     double margin) {
-  std::vector<Point> out;
-  if (!(spacing >= 1)) return out;
+  if (!(spacing >= 1)) return {};
   const cv::Mat free = gray >= free_from;
   cv::Mat core;
   const int m = std::max(0, static_cast<int>(std::lround(margin)));
   // Outside the image counts as not free: a map cut at its border saw nothing beyond.
   cv::erode(free, core, cv::getStructuringElement(cv::MORPH_RECT, {2 * m + 1, 2 * m + 1}), {-1, -1},
             1, cv::BORDER_CONSTANT, cv::Scalar(0));
-  const int cell = static_cast<int>(spacing);
-  for (int y0 = 0; y0 < core.rows; y0 += cell) {
-    for (int x0 = 0; x0 < core.cols; x0 += cell) {
-      const int y1 = std::min(core.rows, y0 + cell), x1 = std::min(core.cols, x0 + cell);
-      double sx = 0, sy = 0;
-      int count = 0;
-      for (int y = y0; y < y1; ++y) {
-        const uint8_t* row = core.ptr<uint8_t>(y);
-        for (int x = x0; x < x1; ++x) {
-          if (row[x]) sx += x, sy += y, ++count;
-        }
-      }
-      if (count > 0 && 2 * count >= cell * cell) out.push_back({sx / count, sy / count});
+  CellMeans cells(core.cols, core.rows, static_cast<int>(spacing));
+  for (int y = 0; y < core.rows; ++y) {
+    const uint8_t* row = core.ptr<uint8_t>(y);
+    for (int x = 0; x < core.cols; ++x) {
+      if (row[x]) cells.Add(x, y);
     }
   }
-  return out;
+  return cells.Means((cells.cell() * cells.cell() + 1) / 2);
 }
 
 // Occupied blobs (8-connected, < occupied_below) whose bounding box is smaller than
