@@ -218,7 +218,7 @@ HypothesisSet Hypothesize(const Arrangement& src, const Arrangement& dst,
         if (std::abs(src_across - dst_across) < max_mismatch * mean) continue;
         keep(t, scale, i, j, 4 + k);
       }
-      // Few regions: each box side end to end onto each of the destination box, when the
+      // Few regions: each box side end to end onto each side of the destination box, when the
       // source box then fits across (a room cut short keeps one side wall to wall).
       if (side_fits) {
         for (uint32_t a = 0; a < 4; ++a) {

@@ -603,10 +603,10 @@ class CellMeans {
   }
   // The mean of every cell of at least `min_count` pixels (and one), cells row by row.
   std::vector<Point> Means(int min_count) const {
+    min_count = std::max(1, min_count);
     std::vector<Point> out;
     for (size_t c = 0; c < count_.size(); ++c) {
-      if (count_[c] > 0 && count_[c] >= min_count)
-        out.push_back({sx_[c] / count_[c], sy_[c] / count_[c]});
+      if (count_[c] >= min_count) out.push_back({sx_[c] / count_[c], sy_[c] / count_[c]});
     }
     return out;
   }
