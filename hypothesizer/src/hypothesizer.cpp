@@ -222,6 +222,7 @@ HypothesisSet Hypothesize(const Arrangement& src, const Arrangement& dst,
       // source box then fits across (a room cut short keeps one side wall to wall).
       if (side_fits) {
         for (uint32_t a = 0; a < 4; ++a) {
+          if (cut && a == w) continue;  // the cut fits above map that side already
           for (uint32_t b = 0; b < 4; ++b) {
             ++set.generated;
             Transform t;

@@ -227,6 +227,18 @@ TEST(Hypothesize, SideFitsPlaceARoomCutShortWhateverItsOpenSides) {
   EXPECT_FALSE(HasIdentity(Hypothesize(CutPartOfRoom(0), Room(), WithoutSideFits()), &id));
 }
 
+TEST(Hypothesize, SideFitsDoNotRepeatTheCutFits) {
+  // A cut face's wall-to-wall side goes onto every destination side by the cut fits already.
+  const HypothesisSet set =
+      Hypothesize(CutPartOfRoom(1u << 1), Room(), DefaultOptions().hypothesizer());
+  for (size_t a = 0; a < set.hypotheses.size(); ++a) {
+    for (size_t b = a + 1; b < set.hypotheses.size(); ++b) {
+      EXPECT_NE(set.hypotheses[a].transform.m, set.hypotheses[b].transform.m)
+          << "hypotheses " << set.hypotheses[a].id << " and " << set.hypotheses[b].id;
+    }
+  }
+}
+
 TEST(Hypothesize, SideFitsOnlyForMapsOfFewRegions) {
   proto::HypothesizerOptions options = DefaultOptions().hypothesizer();
   const Arrangement a = OfficeArrangement(30);
