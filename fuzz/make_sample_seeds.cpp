@@ -33,8 +33,9 @@ Arrangement Square() {
   const Polygon room{{4, 4}, {28, 4}, {28, 28}, {4, 28}};
   Face f;
   f.polygon = room;
-  f.center = {16, 16};
-  f.area = 24 * 24;
+  f.holes = {{{12, 12}, {20, 12}, {20, 20}, {12, 20}}};  // an island in the room
+  f.center = {8, 16};
+  f.area = 24 * 24 - 8 * 8;
   f.area_weight = 1;
   f.ombb = {room[0], room[1], room[2], room[3]};
   a.faces.push_back(f);

@@ -183,9 +183,14 @@ void WriteArrangementPng(const MapImage& map, const Arrangement& arrangement,
     cv::Mat bgr;
     cv::cvtColor(hsv, bgr, cv::COLOR_HSV2BGR);
     const cv::Vec3b c = bgr.at<cv::Vec3b>(0, 0);
-    std::vector<cv::Point> pts;
-    for (const Point& p : arrangement.faces[i].polygon) pts.push_back(Px(p));
-    cv::fillPoly(fill, std::vector<std::vector<cv::Point>>{pts}, cv::Scalar(c[0], c[1], c[2]));
+    // fillPoly fills the rings even-odd: the face's holes stay unfilled.
+    std::vector<std::vector<cv::Point>> rings(1);
+    for (const Point& p : arrangement.faces[i].polygon) rings[0].push_back(Px(p));
+    for (const Polygon& hole : arrangement.faces[i].holes) {
+      rings.emplace_back();
+      for (const Point& p : hole) rings.back().push_back(Px(p));
+    }
+    cv::fillPoly(fill, rings, cv::Scalar(c[0], c[1], c[2]));
   }
   cv::addWeighted(canvas, 0.45, fill, 0.55, 0, canvas);
   const cv::Scalar kLine(160, 160, 160), kWall(0, 0, 200), kLabel(0, 0, 0);

@@ -222,7 +222,8 @@ std::string ArrangementJson(const Arrangement& a, const std::string& map_path) {
   out += ",\"walls\":" + ArrayJson(a.walls, SegmentJson);
   out +=
       ",\"faces\":" + ArrayJson(a.faces, [](const Face& f) {
-        return "{\"polygon\":" + ArrayJson(f.polygon, PointJson) +
+        return "{\"polygon\":" + ArrayJson(f.polygon, PointJson) + ",\"holes\":" +
+               ArrayJson(f.holes, [](const Polygon& h) { return ArrayJson(h, PointJson); }) +
                ",\"area\":" + JsonNumber(f.area) + ",\"occupancy\":" + JsonNumber(f.occupancy) +
                ",\"center\":" + PointJson(f.center) + ",\"ombb\":" + ArrayJson(f.ombb, PointJson) +
                ",\"weight\":" + JsonNumber(f.area_weight) +

@@ -75,6 +75,14 @@ bool Contains(const Polygon& poly, Point p) {
   return inside;
 }
 
+bool Contains(const Face& face, Point p) {
+  if (!Contains(face.polygon, p)) return false;
+  for (const Polygon& hole : face.holes) {
+    if (Contains(hole, p)) return false;
+  }
+  return true;
+}
+
 Point VertexMean(const Polygon& poly) {
   Point c;
   if (poly.empty()) return c;

@@ -5,6 +5,7 @@
 #include <CGAL/Arrangement_2.h>
 #include <CGAL/Exact_predicates_exact_constructions_kernel.h>
 
+#include <algorithm>
 #include <unordered_map>
 
 namespace mapalign::internal {
@@ -23,10 +24,11 @@ Segment ToSegment(const Arr::Halfedge_const_handle& he) {
 
 bool Dangling(const Arr::Halfedge_const_handle& he) { return he->face() == he->twin()->face(); }
 
-// The outer boundary of a bounded face without its straight-through vertices.
-Polygon OuterBoundary(const Arr::Face_const_handle& face) {
+// A boundary cycle of a face without its straight-through vertices, in the cycle's order (an
+// outer boundary runs counter-clockwise, an inner one clockwise).
+Polygon Boundary(Arr::Ccb_halfedge_const_circulator first) {
   std::vector<KPoint> ring;
-  Arr::Ccb_halfedge_const_circulator first = face->outer_ccb(), he = first;
+  Arr::Ccb_halfedge_const_circulator he = first;
   do {
     ring.push_back(he->target()->point());
   } while (++he != first);
@@ -77,9 +79,14 @@ Subdivision BuildSubdivision(const std::vector<Segment>& segments,
   for (Arr::Face_const_iterator f = arr.faces_begin(); f != arr.faces_end(); ++f) {
     if (f->is_unbounded() || f->is_fictitious() || !f->has_outer_ccb()) continue;
     index[&*f] = static_cast<int>(out.faces.size());
-    out.faces.push_back(OuterBoundary(f));
-    out.holes.push_back(
-        static_cast<int>(std::distance(f->inner_ccbs_begin(), f->inner_ccbs_end())));
+    out.faces.push_back(Boundary(f->outer_ccb()));
+    std::vector<Polygon> holes;
+    for (auto hole = f->inner_ccbs_begin(); hole != f->inner_ccbs_end(); ++hole) {
+      Polygon outline = Boundary(*hole);
+      std::reverse(outline.begin(), outline.end());
+      if (outline.size() >= 3) holes.push_back(std::move(outline));
+    }
+    out.holes.push_back(std::move(holes));
   }
   auto face_index = [&index](const Arr::Face_const_handle& f) {
     if (f->is_unbounded()) return -1;

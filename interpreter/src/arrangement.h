@@ -18,8 +18,9 @@ struct SubdivisionEdge {
 struct Subdivision {
   // Bounded faces: outer boundaries with positive shoelace area, no collinear vertices.
   std::vector<Polygon> faces;
-  // Number of holes (inner boundaries) of each face; the polygon above ignores them.
-  std::vector<int> holes;
+  // Per face, the outlines of the islands inside it (walls connected to nothing outside
+  // them), counter-clockwise like the faces: the face is its polygon minus these.
+  std::vector<std::vector<Polygon>> holes;
   // Edges left after pruning and after removing dangling edges.
   std::vector<SubdivisionEdge> edges;
 };

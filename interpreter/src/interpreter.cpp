@@ -480,25 +480,31 @@ double MeanDistanceAlong(const cv::Mat& distance, const Segment& s, double radiu
   return count ? sum / count : 0;
 }
 
-// Occupancy of a face over its in-image pixels (pixel centers inside its outer boundary), by
-// scanlines; 1 when the face covers no pixel of the image (beyond the map nothing is free).
-double FaceOccupancy(const Polygon& polygon, const cv::Mat& gray, uint32_t occupied_below) {
+// Occupancy of a face over its in-image pixels (pixel centers inside its polygon and outside its
+// holes: even-odd scanlines over all its rings); 1 when the face covers no pixel of the image
+// (beyond the map nothing is free).
+double FaceOccupancy(const Polygon& polygon, const std::vector<Polygon>& holes, const cv::Mat& gray,
+                     uint32_t occupied_below) {
   double y_min = 1e300, y_max = -1e300;
   for (const Point& p : polygon) y_min = std::min(y_min, p.y), y_max = std::max(y_max, p.y);
   const int y0 = std::max(0, static_cast<int>(std::ceil(y_min)));
   const int y1 = std::min(gray.rows - 1, static_cast<int>(std::floor(y_max)));
   long inside = 0, occupied = 0;
   std::vector<double> crossings;
-  const size_t n = polygon.size();
   for (int y = y0; y <= y1; ++y) {
     crossings.clear();
-    for (size_t i = 0; i < n; ++i) {
-      const Point& a = polygon[i];
-      const Point& b = polygon[(i + 1) % n];
-      if ((a.y <= y && y < b.y) || (b.y <= y && y < a.y)) {
-        crossings.push_back(a.x + (y - a.y) * (b.x - a.x) / (b.y - a.y));
+    auto cross = [&](const Polygon& ring) {
+      const size_t n = ring.size();
+      for (size_t i = 0; i < n; ++i) {
+        const Point& a = ring[i];
+        const Point& b = ring[(i + 1) % n];
+        if ((a.y <= y && y < b.y) || (b.y <= y && y < a.y)) {
+          crossings.push_back(a.x + (y - a.y) * (b.x - a.x) / (b.y - a.y));
+        }
       }
-    }
+    };
+    cross(polygon);
+    for (const Polygon& hole : holes) cross(hole);
     std::sort(crossings.begin(), crossings.end());
     const uint8_t* row = gray.ptr<uint8_t>(y);
     for (size_t k = 0; k + 1 < crossings.size(); k += 2) {
@@ -560,11 +566,13 @@ uint8_t OpenSides(const std::array<Point, 4>& box, const cv::Mat& gray,
   return open;
 }
 
-// A point inside the face: the vertex mean when it is inside, otherwise the point of the face's
-// raster farthest from its boundary (deterministic: the first maximum in row-major order).
-Point InteriorPoint(const Polygon& polygon) {
+// A point inside the face: the vertex mean when it is inside (not in a hole), otherwise the point
+// of the face's raster farthest from its boundary, holes' outlines included (deterministic: the
+// first maximum in row-major order).
+Point InteriorPoint(const Face& face) {
+  const Polygon& polygon = face.polygon;
   const Point mean = VertexMean(polygon);
-  if (Contains(polygon, mean)) return mean;
+  if (Contains(face, mean)) return mean;
   double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
   for (const Point& p : polygon) {
     x0 = std::min(x0, p.x), y0 = std::min(y0, p.y), x1 = std::max(x1, p.x), y1 = std::max(y1, p.y);
@@ -573,12 +581,20 @@ Point InteriorPoint(const Polygon& polygon) {
   const int w = static_cast<int>(std::ceil(x1)) - ox + 2,
             h = static_cast<int>(std::ceil(y1)) - oy + 2;
   cv::Mat mask(h, w, CV_8U, cv::Scalar(0));
-  std::vector<cv::Point> pts;
-  for (const Point& p : polygon) {
-    pts.emplace_back(static_cast<int>(std::lround(p.x)) - ox,
-                     static_cast<int>(std::lround(p.y)) - oy);
+  auto pixels = [&](const Polygon& ring) {
+    std::vector<cv::Point> pts;
+    for (const Point& p : ring) {
+      pts.emplace_back(static_cast<int>(std::lround(p.x)) - ox,
+                       static_cast<int>(std::lround(p.y)) - oy);
+    }
+    return pts;
+  };
+  cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{pixels(polygon)}, cv::Scalar(255));
+  for (const Polygon& hole : face.holes) {
+    const std::vector<cv::Point> pts = pixels(hole);
+    cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{pts}, cv::Scalar(0));
+    cv::polylines(mask, std::vector<std::vector<cv::Point>>{pts}, true, cv::Scalar(0));
   }
-  cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{pts}, cv::Scalar(255));
   cv::Mat distance;
   cv::distanceTransform(mask, distance, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
   cv::Point best;
@@ -737,17 +753,23 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
   for (size_t i = 0; i < subdivision.faces.size(); ++i) {
     const Polygon& polygon = subdivision.faces[i];
     if (polygon.size() < 3) continue;
-    const double face_occupancy = FaceOccupancy(polygon, gray, o.occupied_below());
+    const std::vector<Polygon>& holes = subdivision.holes[i];
+    const double face_occupancy = FaceOccupancy(polygon, holes, gray, o.occupied_below());
     if (face_occupancy >= o.max_face_occupancy()) continue;
     Face face;
     face.polygon = polygon;
+    face.holes = holes;
     face.area = SignedArea(polygon);
+    for (const Polygon& hole : holes) face.area -= SignedArea(hole);
     if (!(face.area > 0)) continue;
     face.occupancy = face_occupancy;
     face.ombb = internal::OrientedMinimumBoundingBox(polygon);
     face.open_sides = OpenSides(face.ombb, gray, o);
-    face.center = o.center() == proto::InterpreterOptions::INTERIOR_POINT ? InteriorPoint(polygon)
-                                                                          : VertexMean(polygon);
+    // The vertex mean of a face around an island most likely falls in the island, where no
+    // face could be associated with it: such a face always gets a point of its own.
+    const bool interior =
+        o.center() == proto::InterpreterOptions::INTERIOR_POINT || !face.holes.empty();
+    face.center = interior ? InteriorPoint(face) : VertexMean(polygon);
     kept_index[i] = static_cast<int>(arrangement.faces.size());
     kept_area += face.area;
     arrangement.faces.push_back(std::move(face));

@@ -180,7 +180,7 @@ class ExploredRegion {
     for (size_t i = 0; i < faces_.size(); ++i) {
       const Box& b = boxes_[i];
       if (p.x < b.x0 || p.y < b.y0 || p.x > b.x1 || p.y > b.y1) continue;
-      if (mapalign::Contains(faces_[i].polygon, p)) return true;
+      if (mapalign::Contains(faces_[i], p)) return true;
     }
     return false;
   }

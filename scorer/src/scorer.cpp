@@ -12,24 +12,28 @@ namespace mapalign {
 namespace {
 
 struct SourceFace {
-  Polygon polygon;  // simplified, positive area
-  double area = 0;
+  Polygon polygon;             // simplified, positive area
+  std::vector<Polygon> holes;  // simplified, positive area
+  double area = 0;             // of the polygon minus its holes
   double weight = 0;
   Point center;
 };
 
 struct DestinationFace {
   Polygon polygon;
+  std::vector<Polygon> holes;
   clip::Box box;
-  double area = 0;
+  double area = 0;  // of the polygon minus its holes
   double weight = 0;
   Point center;
   std::vector<clip::ConvexPiece> pieces;
+  std::vector<clip::ConvexPiece> hole_pieces;  // of all holes (they are disjoint)
 };
 
 // Buffers reused across hypotheses by one thread.
 struct Scratch {
   Polygon transformed;
+  Polygon transformed_hole;
   Polygon clip_a;
   Polygon clip_b;
 };
@@ -42,9 +46,33 @@ void CheckFace(const Face& f, const char* which, size_t index) {
   for (const Point& p : f.polygon) {
     if (!std::isfinite(p.x) || !std::isfinite(p.y)) fail("non-finite polygon vertex");
   }
+  for (const Polygon& hole : f.holes) {
+    for (const Point& p : hole) {
+      if (!std::isfinite(p.x) || !std::isfinite(p.y)) fail("non-finite hole vertex");
+    }
+  }
   if (!std::isfinite(f.center.x) || !std::isfinite(f.center.y)) fail("non-finite center");
   if (!std::isfinite(f.area_weight) || f.area_weight < 0) {
     fail("area_weight must be finite and >= 0, got " + std::to_string(f.area_weight));
+  }
+}
+
+bool InHole(const std::vector<Polygon>& holes, Point p) {
+  for (const Polygon& hole : holes) {
+    if (Contains(hole, p)) return true;
+  }
+  return false;
+}
+
+// The face's polygon simplified and its holes those of positive area; its area net of them.
+void SimplifyFace(const Face& f, Polygon* polygon, std::vector<Polygon>* holes, double* area) {
+  *polygon = clip::Simplify(f.polygon);
+  *area = polygon->size() >= 3 ? SignedArea(*polygon) : 0;
+  for (const Polygon& h : f.holes) {
+    Polygon hole = clip::Simplify(h);
+    if (hole.size() < 3) continue;
+    *area -= SignedArea(hole);
+    holes->push_back(std::move(hole));
   }
 }
 
@@ -63,7 +91,42 @@ struct ScoringContext::Impl {
 
   void BuildGrid();
   double Score(const Transform& t, Scratch* scratch) const;
+  static bool InSourceHole(const SourceFace& s, const Transform& t, Point p, Scratch* scratch);
+  static double Intersection(const SourceFace& s, const Transform& t, const clip::Box& tbox,
+                             const DestinationFace& d, Scratch* scratch);
 };
+
+bool ScoringContext::Impl::InSourceHole(const SourceFace& s, const Transform& t, Point p,
+                                        Scratch* scratch) {
+  for (const Polygon& hole : s.holes) {
+    scratch->transformed_hole.resize(hole.size());
+    for (size_t v = 0; v < hole.size(); ++v) scratch->transformed_hole[v] = t.Apply(hole[v]);
+    if (Contains(scratch->transformed_hole, p)) return true;
+  }
+  return false;
+}
+
+// Area of T(s) intersected with d, holes taken out (inclusion-exclusion: each face's holes lie
+// inside its polygon and apart from each other). scratch->transformed holds T(s.polygon).
+double ScoringContext::Impl::Intersection(const SourceFace& s, const Transform& t,
+                                          const clip::Box& tbox, const DestinationFace& d,
+                                          Scratch* scratch) {
+  auto area = [&](const Polygon& subject, const clip::Box& box,
+                  const std::vector<clip::ConvexPiece>& pieces) {
+    return clip::IntersectionArea(subject, box, pieces, &scratch->clip_a, &scratch->clip_b);
+  };
+  double inter = area(scratch->transformed, tbox, d.pieces);
+  if (!d.hole_pieces.empty()) inter -= area(scratch->transformed, tbox, d.hole_pieces);
+  for (const Polygon& hole : s.holes) {
+    scratch->transformed_hole.resize(hole.size());
+    for (size_t v = 0; v < hole.size(); ++v) scratch->transformed_hole[v] = t.Apply(hole[v]);
+    const clip::Box hbox = clip::BoundingBox(scratch->transformed_hole);
+    if (!hbox.Overlaps(d.box)) continue;
+    inter -= area(scratch->transformed_hole, hbox, d.pieces);
+    if (!d.hole_pieces.empty()) inter += area(scratch->transformed_hole, hbox, d.hole_pieces);
+  }
+  return std::max(0.0, inter);
+}
 
 void ScoringContext::Impl::BuildGrid() {
   clip::Box all{HUGE_VAL, HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
@@ -125,7 +188,7 @@ double ScoringContext::Impl::Score(const Transform& t, Scratch* scratch) const {
     for (uint32_t k = cell_start[cell]; k < cell_start[cell + 1]; ++k) {
       const uint32_t j = cell_faces[k];
       const DestinationFace& d = dst[j];
-      if (!d.box.Contains(tc) || !Contains(d.polygon, tc)) continue;
+      if (!d.box.Contains(tc) || !Contains(d.polygon, tc) || InHole(d.holes, tc)) continue;
       if (!transformed) {
         scratch->transformed.resize(s.polygon.size());
         for (size_t v = 0; v < s.polygon.size(); ++v)
@@ -134,6 +197,7 @@ double ScoringContext::Impl::Score(const Transform& t, Scratch* scratch) const {
         transformed = true;
       }
       if (!tbox.Contains(d.center) || !Contains(scratch->transformed, d.center)) continue;
+      if (!s.holes.empty() && InSourceHole(s, t, d.center, scratch)) continue;
       const double diff = std::abs(area_t - d.area);
       if (best < 0 || diff < best_diff) {
         best = static_cast<int>(j);
@@ -142,9 +206,7 @@ double ScoringContext::Impl::Score(const Transform& t, Scratch* scratch) const {
     }
     if (best < 0) continue;
     const DestinationFace& d = dst[best];
-    const double inter = std::min(clip::IntersectionArea(scratch->transformed, tbox, d.pieces,
-                                                         &scratch->clip_a, &scratch->clip_b),
-                                  std::min(area_t, d.area));
+    const double inter = std::min(Intersection(s, t, tbox, d, scratch), std::min(area_t, d.area));
     const double uni = area_t + d.area - inter;
     const double iou = uni > 0 ? inter / uni : 0;
     score += std::min(s.weight, d.weight) * (std::expm1(iou) / shape_norm);
@@ -158,8 +220,7 @@ ScoringContext::ScoringContext(const Arrangement& src, const Arrangement& dst) :
       const Face& f = src.faces[i];
       CheckFace(f, "source", i);
       SourceFace s;
-      s.polygon = clip::Simplify(f.polygon);
-      s.area = s.polygon.size() >= 3 ? SignedArea(s.polygon) : 0;
+      SimplifyFace(f, &s.polygon, &s.holes, &s.area);
       s.weight = f.area_weight;
       s.center = f.center;
       // A degenerate face can match nothing; keep the index order of the others.
@@ -169,15 +230,19 @@ ScoringContext::ScoringContext(const Arrangement& src, const Arrangement& dst) :
       const Face& f = dst.faces[j];
       CheckFace(f, "destination", j);
       DestinationFace d;
-      d.polygon = clip::Simplify(f.polygon);
-      d.area = d.polygon.size() >= 3 ? SignedArea(d.polygon) : 0;
+      SimplifyFace(f, &d.polygon, &d.holes, &d.area);
       if (!(d.area > 0)) {
         // Keep the slot (indices are face ids for tie-breaking) but make it unreachable.
         d.polygon.clear();
+        d.holes.clear();
         d.box = {HUGE_VAL, HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
       } else {
         d.box = clip::BoundingBox(d.polygon);
         d.pieces = clip::ConvexDecompose(d.polygon);
+        for (const Polygon& hole : d.holes) {
+          const std::vector<clip::ConvexPiece> pieces = clip::ConvexDecompose(hole);
+          d.hole_pieces.insert(d.hole_pieces.end(), pieces.begin(), pieces.end());
+        }
       }
       d.weight = f.area_weight;
       d.center = f.center;

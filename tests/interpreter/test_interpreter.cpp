@@ -41,6 +41,49 @@ TEST(InterpreterTest, TwoRoomPlanGivesTwoRoomFacesAfterPruning) {
   EXPECT_EQ(a.faces[1].neighbors, std::vector<int>{0});
 }
 
+// A corridor running all the way around a block of two rooms: no wall joins the block to the
+// building's outer walls, so the block is an island in the corridor's face.
+testing::FloorPlan RingCorridorPlan() {
+  testing::FloorPlan plan;
+  plan.width = 800;
+  plan.height = 640;
+  // The corridor's four legs (wide: a hall, whose corners pruning opens), then the block.
+  plan.rooms = {{40, 40, 760, 160},   {40, 480, 760, 600},  {40, 166, 160, 474},
+                {640, 166, 760, 474}, {166, 166, 400, 474}, {406, 166, 634, 474}};
+  // The legs are one space (the walls between them go); doors into and through the block.
+  plan.doors = {{40, 158, 160, 168},  {640, 158, 760, 168}, {40, 472, 160, 482},
+                {640, 472, 760, 482}, {398, 300, 408, 340}, {250, 472, 290, 482}};
+  return plan;
+}
+
+TEST(InterpreterTest, AnIslandIsAHoleOfTheFaceAroundIt) {
+  const Arrangement a = Interpret(testing::Draw(RingCorridorPlan()), Options());
+  const Face* corridor = nullptr;
+  for (const Face& f : a.faces) {
+    if (Contains(f.polygon, {100, 320})) corridor = &f;
+  }
+  ASSERT_NE(corridor, nullptr);
+  ASSERT_EQ(corridor->holes.size(), 1u);
+  EXPECT_GT(SignedArea(corridor->holes[0]), 0);  // counter-clockwise, like the faces
+  const Point block{400, 320};
+  EXPECT_TRUE(Contains(corridor->polygon, block));
+  EXPECT_FALSE(Contains(*corridor, block));
+  // Its vertex mean is in the block: the corridor gets a point of its own as its center.
+  EXPECT_TRUE(Contains(*corridor, corridor->center));
+  // The corridor's area is the ring's, not the building's.
+  const double ring = 2 * 720.0 * 120 + 2 * 120.0 * 320;
+  EXPECT_NEAR(corridor->area, ring, 0.1 * ring);
+  // The block's rooms are faces of their own, and no area is counted twice.
+  int rooms = 0;
+  double total = 0;
+  for (const Face& f : a.faces) {
+    total += f.area;
+    if (Contains(f, {280, 320}) || Contains(f, {520, 320})) ++rooms;
+  }
+  EXPECT_EQ(rooms, 2);
+  EXPECT_LT(total, 1.1 * (ring + 234.0 * 308 + 228.0 * 308));
+}
+
 TEST(InterpreterTest, PruningMergesFacesSplitByOpenSpace) {
   // Pruning is what merges the pieces a room is cut into by lines of other walls. The plan's
   // rooms are small next to its largest one, so the reference's threshold is the one that

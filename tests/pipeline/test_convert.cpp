@@ -35,6 +35,7 @@ Arrangement SomeArrangement() {
   g.neighbors = {0};
   g.area_weight = 0.3;
   g.open_sides = 0b1010;
+  g.holes = {{{2, 2}, {4, 2}, {4, 4}, {2, 4.000000000000001}}, {{6, 6}, {8, 6}, {8, 8}}};
   a.faces = {f, g};
   return a;
 }
@@ -57,6 +58,13 @@ TEST(WireConvert, ArrangementRoundTripIsBitExact) {
     ASSERT_EQ(b.faces[i].polygon.size(), a.faces[i].polygon.size());
     for (size_t k = 0; k < a.faces[i].polygon.size(); ++k) {
       EXPECT_TRUE(Same(b.faces[i].polygon[k], a.faces[i].polygon[k]));
+    }
+    ASSERT_EQ(b.faces[i].holes.size(), a.faces[i].holes.size());
+    for (size_t h = 0; h < a.faces[i].holes.size(); ++h) {
+      ASSERT_EQ(b.faces[i].holes[h].size(), a.faces[i].holes[h].size());
+      for (size_t k = 0; k < a.faces[i].holes[h].size(); ++k) {
+        EXPECT_TRUE(Same(b.faces[i].holes[h][k], a.faces[i].holes[h][k]));
+      }
     }
     EXPECT_EQ(b.faces[i].neighbors, a.faces[i].neighbors);
     EXPECT_EQ(b.faces[i].area_weight, a.faces[i].area_weight);
@@ -145,6 +153,22 @@ TEST(WireConvert, RefusesBadSamplesWithAReason) {
     ArrangementIn in;
     EXPECT_FALSE(FromWire(*out.sample(), Limits(), &in, &why));
     EXPECT_NE(why.find("face 1: vertex not finite"), std::string::npos) << why;
+  }
+  a = SomeArrangement();
+  a.faces[1].holes[1][0].y = std::numeric_limits<double>::infinity();
+  {
+    ArrangementOut out({"m", 1, 1}, a, 1);
+    ArrangementIn in;
+    EXPECT_FALSE(FromWire(*out.sample(), Limits(), &in, &why));
+    EXPECT_NE(why.find("face 1 hole 1: vertex not finite"), std::string::npos) << why;
+  }
+  a = SomeArrangement();
+  a.faces[1].holes[0].resize(2);
+  {
+    ArrangementOut out({"m", 1, 1}, a, 1);
+    ArrangementIn in;
+    EXPECT_FALSE(FromWire(*out.sample(), Limits(), &in, &why));
+    EXPECT_NE(why.find("face 1 hole 0: outline has 2 vertices"), std::string::npos) << why;
   }
   MapImage map = testing::Draw(testing::TwoRoomPlan());
   {

@@ -56,6 +56,39 @@ TEST(MatchScore, SingleRoomIoUIsShapedByExponential) {
   EXPECT_NEAR(context.MatchScore(Shift(20, 0)), (std::exp(iou) - 1) / (std::exp(1.0) - 1), 1e-12);
 }
 
+// A 100 x 100 room with a 50 x 50 island in its middle (a block a corridor runs around); the
+// centers lie in the ring, where the interpreter puts them.
+Face RingFace() {
+  Face f = RectFace(100, 100, 200, 200);
+  f.holes = {{{125, 125}, {175, 125}, {175, 175}, {125, 175}}};
+  f.area = 10000 - 2500;
+  f.center = {112, 150};
+  return f;
+}
+
+double Shaped(double iou) { return std::expm1(iou) / std::expm1(1.0); }
+
+TEST(MatchScore, HolesAreNotPartOfTheFace) {
+  const Arrangement ring = MakeArrangement(300, 300, {RingFace()});
+  Face whole = RectFace(100, 100, 200, 200);
+  whole.center = {112, 150};
+  const Arrangement room = MakeArrangement(300, 300, {whole});
+  EXPECT_NEAR(ScoringContext(ring, ring).MatchScore(Transform{}), 1.0, 1e-12);
+  EXPECT_NEAR(ScoringContext(ring, room).MatchScore(Transform{}), Shaped(0.75), 1e-12);
+  EXPECT_NEAR(ScoringContext(room, ring).MatchScore(Transform{}), Shaped(0.75), 1e-12);
+  // Shifted by 10: the rooms share 9000 px^2, less the union of the islands (60 x 50).
+  EXPECT_NEAR(ScoringContext(ring, ring).MatchScore(Shift(10, 0)), Shaped(6000.0 / 9000.0), 1e-12);
+}
+
+TEST(MatchScore, AFaceIsNotAssociatedThroughItsHole) {
+  // Each face's center must lie in the other. The room's center, its middle, falls in the
+  // ring's island: inside the ring's polygon, but not in the ring.
+  const Arrangement ring = MakeArrangement(300, 300, {RingFace()});
+  const Arrangement room = MakeArrangement(300, 300, {RectFace(100, 100, 200, 200)});
+  EXPECT_EQ(ScoringContext(room, ring).MatchScore(Transform{}), 0.0);
+  EXPECT_EQ(ScoringContext(ring, room).MatchScore(Transform{}), 0.0);
+}
+
 TEST(ScoreAll, DoesNotDependOnThreadCount) {
   const Arrangement a = OfficeArrangement(30);
   const Arrangement b = TransformArrangement(a, FromSimilarity({1.1, 5, 20, 10}), 900, 700);

@@ -62,6 +62,10 @@ inline Arrangement TransformArrangement(const Arrangement& a, const Transform& t
   for (Face& f : out.faces) {
     f.polygon = TransformPolygon(f.polygon, t);
     f.area = SignedArea(f.polygon);
+    for (Polygon& hole : f.holes) {
+      hole = TransformPolygon(hole, t);
+      f.area -= SignedArea(hole);
+    }
     for (Point& p : f.ombb) p = t.Apply(p);
     f.center = t.Apply(f.center);
   }

@@ -315,14 +315,23 @@ ArrangementOut::ArrangementOut(const ArrangementKey& key, const Arrangement& a, 
   Encode(a.wall_points, &wall_points_);
   Encode(a.free_points, &free_points_);
   polygons_.resize(a.faces.size());
+  hole_points_.resize(a.faces.size());
+  holes_.resize(a.faces.size());
   neighbors_.resize(a.faces.size());
   faces_.resize(a.faces.size());
   for (size_t i = 0; i < a.faces.size(); ++i) {
     const Face& f = a.faces[i];
     for (const auto& p : f.polygon) polygons_[i].push_back(P(p));
+    hole_points_[i].resize(f.holes.size());
+    holes_[i].resize(f.holes.size());
+    for (size_t h = 0; h < f.holes.size(); ++h) {
+      for (const auto& p : f.holes[h]) hole_points_[i][h].push_back(P(p));
+      Borrow(&holes_[i][h].points, hole_points_[i][h]);
+    }
     neighbors_[i].assign(f.neighbors.begin(), f.neighbors.end());
     mapalign_wire_FaceWire& w = faces_[i];
     Borrow(&w.polygon, polygons_[i]);
+    Borrow(&w.holes, holes_[i]);
     Borrow(&w.neighbors, neighbors_[i]);
     w.area = f.area;
     w.occupancy = f.occupancy;
@@ -465,7 +474,11 @@ bool FromWire(const mapalign_wire_ArrangementSample& s, const Limits& limits, Ar
   }
   const uint32_t nf = s.faces._length;
   uint64_t vertices = 0;
-  for (uint32_t i = 0; i < nf; ++i) vertices += s.faces._buffer[i].polygon._length;
+  for (uint32_t i = 0; i < nf; ++i) {
+    const auto& w = s.faces._buffer[i];
+    vertices += w.polygon._length;
+    for (uint32_t h = 0; h < w.holes._length; ++h) vertices += w.holes._buffer[h].points._length;
+  }
   if (!c(vertices <= limits.max_points, where + ": " + std::to_string(vertices) +
                                             " polygon vertices in all exceed " +
                                             std::to_string(limits.max_points))) {
@@ -494,6 +507,20 @@ bool FromWire(const mapalign_wire_ArrangementSample& s, const Limits& limits, Ar
     for (uint32_t k = 0; k < w.polygon._length; ++k) {
       if (!c(near(w.polygon._buffer[k]), fw + ": vertex" + beyond)) return false;
       f.polygon.push_back(P(w.polygon._buffer[k]));
+    }
+    for (uint32_t h = 0; h < w.holes._length; ++h) {
+      const auto& ring = w.holes._buffer[h].points;
+      const std::string hw = fw + " hole " + std::to_string(h);
+      if (!c(ring._length >= 3 && ring._length <= limits.max_polygon_vertices,
+             hw + ": outline has " + std::to_string(ring._length) + " vertices")) {
+        return false;
+      }
+      Polygon hole;
+      for (uint32_t k = 0; k < ring._length; ++k) {
+        if (!c(near(ring._buffer[k]), hw + ": vertex" + beyond)) return false;
+        hole.push_back(P(ring._buffer[k]));
+      }
+      f.holes.push_back(std::move(hole));
     }
     for (int k = 0; k < 4; ++k) {
       if (!c(near(w.ombb[k]), fw + ": ombb corner" + beyond)) return false;

@@ -43,7 +43,10 @@ using Polygon = std::vector<Point>;
 // A region of the arrangement (a room, a corridor, or an occupied/unexplored area).
 struct Face {
   Polygon polygon;
-  double area = 0;              // of the polygon, pixels^2
+  // Islands inside the polygon (a block of rooms a corridor runs around, a pillar): outlines,
+  // counter-clockwise, disjoint, inside `polygon`. They are not part of the face.
+  std::vector<Polygon> holes;
+  double area = 0;              // of the polygon minus its holes, pixels^2
   double occupancy = 0;         // fraction of its pixels that are occupied or unknown
   std::array<Point, 4> ombb{};  // oriented minimum bounding box, corners in polygon order
   Point center;                 // a representative point used for association
@@ -163,6 +166,7 @@ class Error : public std::runtime_error {
 // Polygon helpers used by several stages.
 double SignedArea(const Polygon& polygon);
 bool Contains(const Polygon& polygon, Point p);  // boundary counts as inside
+bool Contains(const Face& face, Point p);        // in its polygon, not in (or on) one of its holes
 Point VertexMean(const Polygon& polygon);
 Polygon TransformPolygon(const Polygon& polygon, const Transform& t);
 

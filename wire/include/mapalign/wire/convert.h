@@ -95,6 +95,8 @@ class ArrangementOut {
   std::vector<mapalign_wire_Segment2> lines_, walls_;
   Points wall_points_, free_points_;
   std::vector<std::vector<mapalign_wire_Point2>> polygons_;
+  std::vector<std::vector<std::vector<mapalign_wire_Point2>>> hole_points_;  // face, hole
+  std::vector<std::vector<mapalign_wire_Ring>> holes_;
   std::vector<std::vector<int32_t>> neighbors_;
   std::vector<mapalign_wire_FaceWire> faces_;
   mapalign_wire_ArrangementSample s_{};
