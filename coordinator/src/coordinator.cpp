@@ -220,7 +220,7 @@ double LogScaled(double n, double full) {
 // `winner` is the refined candidate chosen (null without refinement).
 ConfidenceFeatures Assess(const Arrangement& src, const Arrangement& dst, const Ranking& r,
                           const Transform& transform, const RefinedCandidate* winner,
-                          const std::vector<RefinedCandidate>& refined,
+                          const std::vector<const RefinedCandidate*>& refined,
                           const RefinementContext& walls, const proto::RefinementOptions& options) {
   ConfidenceFeatures f;
   const RefinementContext::WallFit fit = walls.MeasureWalls(transform);
@@ -237,9 +237,9 @@ ConfidenceFeatures Assess(const Arrangement& src, const Arrangement& dst, const 
   near.set_distinct_deg(4 * options.distinct_deg());
   if (winner != nullptr && winner->quality > 0) {
     double best_other = 0;
-    for (const RefinedCandidate& c : refined) {
-      if (!SameCandidate(c.transform, transform, probes, near)) {
-        best_other = std::max(best_other, c.quality);
+    for (const RefinedCandidate* c : refined) {
+      if (!SameCandidate(c->transform, transform, probes, near)) {
+        best_other = std::max(best_other, c->quality);
       }
     }
     f.runner_up = std::min(1.0, best_other / winner->quality);
@@ -259,7 +259,8 @@ ConfidenceFeatures Assess(const Arrangement& src, const Arrangement& dst, const 
 // Fills in the confidence of an aligned result and withholds it below the threshold. `walls`:
 // the refinement's context when there is one (its wall grids), else null.
 void ApplyConfidence(const Arrangement& src, const Arrangement& dst, const Ranking& r,
-                     const RefinedCandidate* winner, const std::vector<RefinedCandidate>& refined,
+                     const RefinedCandidate* winner,
+                     const std::vector<const RefinedCandidate*>& refined,
                      const RefinementContext* walls, const proto::AlignOptions& options,
                      AlignmentResult* result) {
   if (!result->aligned) return;
@@ -329,15 +330,13 @@ AlignmentResult ApplyRefined(const Arrangement& src, const Arrangement& dst, Ran
     if (best == nullptr || it->second->quality > best->quality) best = it->second;
   }
   best = BreakNearTie(src, ranked, best, options.refinement());
-  std::vector<RefinedCandidate> considered;
-  for (const RefinedCandidate* c : ranked) considered.push_back(*c);
   AlignmentResult result = r.result;
   if (best != nullptr) {
     result.hypothesis_id = best->hypothesis_id;
     result.transform = best->transform;
     result.score = best->score;
   }
-  ApplyConfidence(src, dst, r, best, considered, walls, options, &result);
+  ApplyConfidence(src, dst, r, best, ranked, walls, options, &result);
   return result;
 }
 
