@@ -41,23 +41,8 @@ TEST(InterpreterTest, TwoRoomPlanGivesTwoRoomFacesAfterPruning) {
   EXPECT_EQ(a.faces[1].neighbors, std::vector<int>{0});
 }
 
-// A corridor running all the way around a block of two rooms: no wall joins the block to the
-// building's outer walls, so the block is an island in the corridor's face.
-testing::FloorPlan RingCorridorPlan() {
-  testing::FloorPlan plan;
-  plan.width = 800;
-  plan.height = 640;
-  // The corridor's four legs (wide: a hall, whose corners pruning opens), then the block.
-  plan.rooms = {{40, 40, 760, 160},   {40, 480, 760, 600},  {40, 166, 160, 474},
-                {640, 166, 760, 474}, {166, 166, 400, 474}, {406, 166, 634, 474}};
-  // The legs are one space (the walls between them go); doors into and through the block.
-  plan.doors = {{40, 158, 160, 168},  {640, 158, 760, 168}, {40, 472, 160, 482},
-                {640, 472, 760, 482}, {398, 300, 408, 340}, {250, 472, 290, 482}};
-  return plan;
-}
-
 TEST(InterpreterTest, AnIslandIsAHoleOfTheFaceAroundIt) {
-  const Arrangement a = Interpret(testing::Draw(RingCorridorPlan()), Options());
+  const Arrangement a = Interpret(testing::Draw(testing::RingHallPlan()), Options());
   const Face* corridor = nullptr;
   for (const Face& f : a.faces) {
     if (Contains(f.polygon, {100, 320})) corridor = &f;

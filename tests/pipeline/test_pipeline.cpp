@@ -154,6 +154,30 @@ TEST(Pipeline, RosYamlAndSvgMapsGiveTheSameResultAsAlign) {
   EXPECT_EQ(WithoutTimes(svg_submit.out), WithoutTimes(svg_align.out));
 }
 
+// A face with a hole (a hall around a block of rooms) crosses the wire whole: the pipeline
+// gives the same result as align.
+TEST(Pipeline, AFaceWithAHoleGivesTheSameResultAsAlign) {
+  Cluster c(55, "holes");
+  const MapImage plan = Draw(RingHallPlan());
+  Distortion d;
+  d.similarity = {0.9, 25, 200, 40};
+  d.width = 1000;
+  d.height = 900;
+  d.noise_fraction = 0.002;
+  const std::pair<std::string, std::string> pair{c.dir() + "/ring_src.png",
+                                                 c.dir() + "/ring_dst.png"};
+  WritePng(Distort(plan, d), pair.first);
+  WritePng(plan, pair.second);
+  const Finished interpreted = c.RunCli({"interpret", pair.second});
+  ASSERT_EQ(interpreted.exit_code, 0) << interpreted.err;
+  ASSERT_NE(interpreted.out.find("\"holes\":[[["), std::string::npos) << interpreted.out;
+  const std::string want = Align(c, pair);
+  c.StartPipeline(1);
+  const Finished got = c.RunCli(Submit(c, pair));
+  ASSERT_EQ(got.exit_code, 0) << got.err << c.Log("coordinator");
+  EXPECT_EQ(WithoutTimes(got.out), want);
+}
+
 TEST(Pipeline, KilledScorerMidJobGivesTheIdenticalResult) {
   Cluster c(42, "kill_scorer");
   const auto pair = WritePair(c.dir(), 1);

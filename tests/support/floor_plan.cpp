@@ -71,6 +71,19 @@ FloorPlan OfficePlan() {
   return plan;
 }
 
+FloorPlan RingHallPlan() {
+  FloorPlan plan;
+  plan.width = 800;
+  plan.height = 640;
+  // The hall's four legs (wide, so that pruning opens its corners), then the block.
+  plan.rooms = {{40, 40, 760, 160},   {40, 480, 760, 600},  {40, 166, 160, 474},
+                {640, 166, 760, 474}, {166, 166, 400, 474}, {406, 166, 634, 474}};
+  // The legs are one space (the walls between them go); doors into and through the block.
+  plan.doors = {{40, 158, 160, 168},  {640, 158, 760, 168}, {40, 472, 160, 482},
+                {640, 472, 760, 482}, {398, 300, 408, 340}, {250, 472, 290, 482}};
+  return plan;
+}
+
 Distortion FleetRobotView(int k, const Rect& keep) {
   Distortion d;
   d.width = 1100;

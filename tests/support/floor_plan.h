@@ -27,6 +27,9 @@ MapImage Draw(const FloorPlan& plan);
 FloorPlan TwoRoomPlan();
 // An office-like plan: a corridor with rooms of different sizes on both sides.
 FloorPlan OfficePlan();
+// A hall running all the way around a block of two rooms: no wall joins the block to the
+// building's outer walls once pruning opens the hall's corners, so the block is an island.
+FloorPlan RingHallPlan();
 
 struct Distortion {
   Similarity similarity;  // source -> output pixels
