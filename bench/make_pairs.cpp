@@ -1,7 +1,7 @@
 // Writes a set of generated alignment pairs (tests/support/pair_generator.h) as a ground-truth
 // directory that `mapalign eval --gt OUT/gt.json` and align_bench read: maps/*.png + gt.json.
 //
-// usage: make_pairs OUT_DIR [--count N] [--seed S] [--styles rooms,identical,two_angles]
+// usage: make_pairs OUT_DIR [--count N] [--seed S] [--styles rooms,identical,two_angles,ring_hall]
 //                   [--layout NAME=FILE]... [--ambiguous]
 //   N pairs per style (default 20) from procedural plans, and N per --layout from that image
 //   (e.g. a dev building's layout: furnished, cropped and warped copies of it). The env of a
@@ -29,10 +29,11 @@ using bench::Points;
 using namespace mapalign::testing;
 
 [[noreturn]] void Usage(const std::string& why) {
-  std::fprintf(stderr,
-               "make_pairs: %s\nusage: make_pairs OUT_DIR [--count N] [--seed S] "
-               "[--styles rooms,identical,two_angles] [--layout NAME=FILE]... [--ambiguous]\n",
-               why.c_str());
+  std::fprintf(
+      stderr,
+      "make_pairs: %s\nusage: make_pairs OUT_DIR [--count N] [--seed S] "
+      "[--styles rooms,identical,two_angles,ring_hall] [--layout NAME=FILE]... [--ambiguous]\n",
+      why.c_str());
   std::exit(2);
 }
 
@@ -83,7 +84,8 @@ int main(int argc, char** argv) {
       Usage("unknown flag " + flag);
     }
   }
-  for (const PlanStyle style : {PlanStyle::kRooms, PlanStyle::kIdentical, PlanStyle::kTwoAngles}) {
+  for (const PlanStyle style :
+       {PlanStyle::kRooms, PlanStyle::kIdentical, PlanStyle::kTwoAngles, PlanStyle::kRingHall}) {
     const std::string name = PlanStyleName(style);
     if (("," + styles + ",").find("," + name + ",") != std::string::npos) {
       sources.push_back({name, {}, style});

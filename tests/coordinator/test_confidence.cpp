@@ -41,7 +41,8 @@ AlignmentResult AlignPair(const MapImage& src, const MapImage& dst,
 }
 
 TEST(PairGenerator, IsDeterministicAndItsTruthMapsTheKeypoints) {
-  for (const PlanStyle style : {PlanStyle::kRooms, PlanStyle::kIdentical, PlanStyle::kTwoAngles}) {
+  for (const PlanStyle style :
+       {PlanStyle::kRooms, PlanStyle::kIdentical, PlanStyle::kTwoAngles, PlanStyle::kRingHall}) {
     const GeneratedPair a = Pair(style, 7), b = Pair(style, 7);
     EXPECT_EQ(a.src.pixels, b.src.pixels);
     EXPECT_EQ(a.dst.pixels, b.dst.pixels);
@@ -56,6 +57,17 @@ TEST(PairGenerator, IsDeterministicAndItsTruthMapsTheKeypoints) {
     EXPECT_LE(1 / s.scale, 1.4 + 1e-9);
     EXPECT_GT(a.kept_fraction, 0.05);
   }
+}
+
+// The ring hall's plan is read with its core as an island: the hall's face has a hole.
+TEST(PairGenerator, ARingHallPlanHasAFaceWithAHole) {
+  int with_hole = 0;
+  for (unsigned seed = 1; seed <= 4; ++seed) {
+    const Arrangement a = Interpret(testing::GeneratePlan(PlanStyle::kRingHall, seed),
+                                    DefaultOptions().interpreter());
+    for (const Face& f : a.faces) with_hole += f.holes.empty() ? 0 : 1;
+  }
+  EXPECT_GE(with_hole, 3);
 }
 
 // Equal rooms along a corridor with no end room: every crop of such a building fits a half turn

@@ -132,6 +132,75 @@ cv::Mat RoomsPlan(Rng& rng, int width, int height, int wall) {
   return canvas;
 }
 
+// A door across the wall on side `side` of room r (0 top, 1 bottom, 2 left, 3 right).
+cv::Rect DoorOn(const cv::Rect& r, int side, int wall, Rng& rng) {
+  const int door = UniformInt(rng, 22, 32);
+  if (side < 2) {
+    const int y = side == 0 ? r.y : r.y + r.height;
+    const int x = r.x + UniformInt(rng, wall + 4, std::max(wall + 4, r.width - door - wall - 4));
+    return {x, y - wall / 2 - 1, door, wall + 2};
+  }
+  const int x = side == 2 ? r.x : r.x + r.width;
+  const int y = r.y + UniformInt(rng, wall + 4, std::max(wall + 4, r.height - door - wall - 4));
+  return {x - wall / 2 - 1, y, wall + 2, door};
+}
+
+// A wide hall running all the way around a core of rooms, rooms along most outer walls: the
+// core is an island inside the hall's region (a face with a hole).
+cv::Mat RingHallPlan(Rng& rng, int wall) {
+  const int margin = 40, h = wall / 2;
+  const int width = UniformInt(rng, 600, 850), height = UniformInt(rng, 500, 700);
+  const int hall = UniformInt(rng, 60, 100), band = UniformInt(rng, 80, 120);
+  cv::Mat canvas(height + 2 * margin, width + 2 * margin, CV_8UC1, cv::Scalar(kUnknown));
+  const cv::Rect outline(margin, margin, width, height);
+  bool banded[4];  // top, bottom, left, right: rooms between the hall and the outer wall
+  for (bool& b : banded) b = Uniform(rng, 0, 1) < 0.75;
+  const int top = banded[0] ? band : 0, bottom = banded[1] ? band : 0;
+  const int left = banded[2] ? band : 0, right = banded[3] ? band : 0;
+  const cv::Rect inner(outline.x + left, outline.y + top, width - left - right,
+                       height - top - bottom);
+  const cv::Rect core(inner.x + hall, inner.y + hall, inner.width - 2 * hall,
+                      inner.height - 2 * hall);
+  Block outer;
+  const cv::Rect bands[4] = {{outline.x, outline.y, width, top},
+                             {outline.x, outline.y + height - bottom, width, bottom},
+                             {outline.x, inner.y, left, inner.height},
+                             {outline.x + width - right, inner.y, right, inner.height}};
+  for (int s = 0; s < 4; ++s) {
+    if (!banded[s]) continue;
+    const size_t first = outer.rooms.size();
+    Split(bands[s], UniformInt(rng, 70, 110), wall, rng, &outer);
+    // Every band room opens onto the hall where it borders it.
+    for (size_t i = first; i < outer.rooms.size(); ++i) {
+      const cv::Rect& r = outer.rooms[i];
+      const int side = s == 0 ? 1 : s == 1 ? 0 : s == 2 ? 3 : 2;
+      const bool borders = side == 1   ? r.y + r.height == inner.y
+                           : side == 0 ? r.y == inner.y + inner.height
+                           : side == 3 ? r.x + r.width == inner.x
+                                       : r.x == inner.x + inner.width;
+      const bool along = side < 2 ? r.x >= inner.x && r.x + r.width <= inner.x + inner.width
+                                  : r.y >= inner.y && r.y + r.height <= inner.y + inner.height;
+      if (borders && along) outer.doors.push_back(DoorOn(r, side, wall, rng));
+    }
+  }
+  Block middle;
+  Split(core, UniformInt(rng, 70, 110), wall, rng, &middle);
+  for (const cv::Rect& r : middle.rooms) {
+    const int sides[4] = {r.y == core.y, r.y + r.height == core.y + core.height, r.x == core.x,
+                          r.x + r.width == core.x + core.width};
+    for (int s = 0; s < 4; ++s) {
+      if (sides[s] && Uniform(rng, 0, 1) < 0.6) middle.doors.push_back(DoorOn(r, s, wall, rng));
+    }
+  }
+  DrawBlock(outer, outline, wall, &canvas);
+  cv::rectangle(canvas,
+                cv::Rect(inner.x + h, inner.y + h, inner.width - 2 * h, inner.height - 2 * h),
+                cv::Scalar(kFree), cv::FILLED);
+  for (const cv::Rect& d : outer.doors) cv::rectangle(canvas, d, cv::Scalar(kFree), cv::FILLED);
+  DrawBlock(middle, core, wall, &canvas);
+  return canvas;
+}
+
 cv::Mat IdenticalRoomsPlan(Rng& rng, int wall) {
   const int rooms = UniformInt(rng, 5, 11);
   const int room_w = UniformInt(rng, 60, 90), room_h = UniformInt(rng, 70, 110);
@@ -269,6 +338,8 @@ const char* PlanStyleName(PlanStyle style) {
       return "identical";
     case PlanStyle::kTwoAngles:
       return "two_angles";
+    case PlanStyle::kRingHall:
+      return "ring_hall";
   }
   return "?";
 }
@@ -283,6 +354,8 @@ MapImage GeneratePlan(PlanStyle style, unsigned seed) {
       return FromMat(IdenticalRoomsPlan(rng, wall));
     case PlanStyle::kTwoAngles:
       return FromMat(TwoAnglesPlan(rng, wall));
+    case PlanStyle::kRingHall:
+      return FromMat(RingHallPlan(rng, wall));
   }
   return {};
 }

@@ -18,6 +18,7 @@ enum class PlanStyle {
   kRooms,      // random subdivision of a rectangular building into rooms, doors in every wall
   kIdentical,  // corridors lined with rows of equal rooms
   kTwoAngles,  // a Manhattan block and a wing at an unrelated angle (20-70 deg) joined to it
+  kRingHall,   // a wide hall all the way around a core of rooms (the core: an island in it)
 };
 
 const char* PlanStyleName(PlanStyle style);
