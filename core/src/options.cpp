@@ -73,7 +73,7 @@ proto::AlignOptions DefaultOptions() {
 
   auto* re = o.mutable_refinement();
   re->set_enabled(true);
-  re->set_candidates(8);
+  re->set_candidates(16);
   re->set_gate_px(15);
   re->set_iterations(40);
   re->set_trim_fraction(0.9);

@@ -185,6 +185,8 @@ TEST(Selection, WallScreenedCandidatesPlaceRoomsCutUpByFurnitureAndCrops) {
   proto::AlignOptions screened = DefaultOptions();
   screened.mutable_interpreter()->set_frontier_lines(false);
   screened.mutable_hypothesizer()->set_cut_faces(false);  // places one more pair by itself
+  // The best 8 by score, as when these pairs were picked (the best 16 place 4 of them).
+  screened.mutable_refinement()->set_candidates(8);
   proto::AlignOptions plain = screened;
   plain.mutable_refinement()->set_wall_candidates(0);
   proto::AlignOptions frontier = plain;

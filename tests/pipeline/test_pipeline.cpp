@@ -50,13 +50,13 @@ TEST(Pipeline, SubmitPrintsTheSameResultAsAlign) {
   ASSERT_EQ(got.exit_code, 0) << got.err << c.Log("coordinator");
   EXPECT_EQ(WithoutTimes(got.out), want);
   EXPECT_NE(got.out.find("\"times_ms\""), std::string::npos);
-  // Refinement ran on the scorer, not in the coordinator: the 8 best by match score and those
+  // Refinement ran on the scorer, not in the coordinator: the 16 best by match score and those
   // of the next ones whose walls agree better, one batch each.
   const std::string log = c.Log("coordinator");
   const size_t at = log.find("refinement: ");
   ASSERT_NE(at, std::string::npos) << log;
   const int candidates = std::atoi(log.c_str() + at + 12);
-  EXPECT_GE(candidates, 8) << log;
+  EXPECT_GE(candidates, 16) << log;
   EXPECT_EQ(Count(log, "refinement: " + std::to_string(candidates) + " candidates in " +
                            std::to_string(candidates) + " batches"),
             1)
