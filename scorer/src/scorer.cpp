@@ -33,7 +33,8 @@ struct DestinationFace {
 // Buffers reused across hypotheses by one thread.
 struct Scratch {
   Polygon transformed;
-  Polygon transformed_hole;
+  std::vector<Polygon> transformed_holes;
+  std::vector<clip::Box> hole_boxes;
   Polygon clip_a;
   Polygon clip_b;
 };
@@ -91,39 +92,25 @@ struct ScoringContext::Impl {
 
   void BuildGrid();
   double Score(const Transform& t, Scratch* scratch) const;
-  static bool InSourceHole(const SourceFace& s, const Transform& t, Point p, Scratch* scratch);
-  static double Intersection(const SourceFace& s, const Transform& t, const clip::Box& tbox,
-                             const DestinationFace& d, Scratch* scratch);
+  // Area of T(s) intersected with d; scratch holds T(s) and its holes.
+  static double Intersection(const clip::Box& tbox, const DestinationFace& d, Scratch* scratch);
 };
 
-bool ScoringContext::Impl::InSourceHole(const SourceFace& s, const Transform& t, Point p,
-                                        Scratch* scratch) {
-  for (const Polygon& hole : s.holes) {
-    scratch->transformed_hole.resize(hole.size());
-    for (size_t v = 0; v < hole.size(); ++v) scratch->transformed_hole[v] = t.Apply(hole[v]);
-    if (Contains(scratch->transformed_hole, p)) return true;
-  }
-  return false;
-}
-
-// Area of T(s) intersected with d, holes taken out (inclusion-exclusion: each face's holes lie
-// inside its polygon and apart from each other). scratch->transformed holds T(s.polygon).
-double ScoringContext::Impl::Intersection(const SourceFace& s, const Transform& t,
-                                          const clip::Box& tbox, const DestinationFace& d,
+// Holes taken out by inclusion-exclusion: each face's holes lie inside its polygon and apart
+// from each other.
+double ScoringContext::Impl::Intersection(const clip::Box& tbox, const DestinationFace& d,
                                           Scratch* scratch) {
   auto area = [&](const Polygon& subject, const clip::Box& box,
                   const std::vector<clip::ConvexPiece>& pieces) {
     return clip::IntersectionArea(subject, box, pieces, &scratch->clip_a, &scratch->clip_b);
   };
   double inter = area(scratch->transformed, tbox, d.pieces);
-  if (!d.hole_pieces.empty()) inter -= area(scratch->transformed, tbox, d.hole_pieces);
-  for (const Polygon& hole : s.holes) {
-    scratch->transformed_hole.resize(hole.size());
-    for (size_t v = 0; v < hole.size(); ++v) scratch->transformed_hole[v] = t.Apply(hole[v]);
-    const clip::Box hbox = clip::BoundingBox(scratch->transformed_hole);
-    if (!hbox.Overlaps(d.box)) continue;
-    inter -= area(scratch->transformed_hole, hbox, d.pieces);
-    if (!d.hole_pieces.empty()) inter += area(scratch->transformed_hole, hbox, d.hole_pieces);
+  inter -= area(scratch->transformed, tbox, d.hole_pieces);
+  for (size_t h = 0; h < scratch->transformed_holes.size(); ++h) {
+    const Polygon& hole = scratch->transformed_holes[h];
+    const clip::Box& hbox = scratch->hole_boxes[h];
+    inter -= area(hole, hbox, d.pieces);
+    inter += area(hole, hbox, d.hole_pieces);
   }
   return std::max(0.0, inter);
 }
@@ -194,10 +181,16 @@ double ScoringContext::Impl::Score(const Transform& t, Scratch* scratch) const {
         for (size_t v = 0; v < s.polygon.size(); ++v)
           scratch->transformed[v] = t.Apply(s.polygon[v]);
         tbox = clip::BoundingBox(scratch->transformed);
+        scratch->transformed_holes.resize(s.holes.size());
+        scratch->hole_boxes.resize(s.holes.size());
+        for (size_t h = 0; h < s.holes.size(); ++h) {
+          scratch->transformed_holes[h] = TransformPolygon(s.holes[h], t);
+          scratch->hole_boxes[h] = clip::BoundingBox(scratch->transformed_holes[h]);
+        }
         transformed = true;
       }
       if (!tbox.Contains(d.center) || !Contains(scratch->transformed, d.center)) continue;
-      if (!s.holes.empty() && InSourceHole(s, t, d.center, scratch)) continue;
+      if (InHole(scratch->transformed_holes, d.center)) continue;
       const double diff = std::abs(area_t - d.area);
       if (best < 0 || diff < best_diff) {
         best = static_cast<int>(j);
@@ -206,7 +199,7 @@ double ScoringContext::Impl::Score(const Transform& t, Scratch* scratch) const {
     }
     if (best < 0) continue;
     const DestinationFace& d = dst[best];
-    const double inter = std::min(Intersection(s, t, tbox, d, scratch), std::min(area_t, d.area));
+    const double inter = std::min(Intersection(tbox, d, scratch), std::min(area_t, d.area));
     const double uni = area_t + d.area - inter;
     const double iou = uni > 0 ? inter / uni : 0;
     score += std::min(s.weight, d.weight) * (std::expm1(iou) / shape_norm);
