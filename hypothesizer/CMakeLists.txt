@@ -1,4 +1,4 @@
-add_library(mapalign_hypothesizer STATIC src/hypothesizer.cpp)
+add_library(mapalign_hypothesizer STATIC src/hypothesizer.cpp src/wall_profiles.cpp)
 target_include_directories(mapalign_hypothesizer PUBLIC include)
 target_link_libraries(mapalign_hypothesizer PUBLIC mapalign_core PRIVATE Eigen3::Eigen)
 

@@ -149,7 +149,8 @@ Ranking Rank(const Arrangement& src, const Arrangement& dst,
 
 // The best `candidates` distinct hypotheses with a positive score, best first; then those of
 // the best `wall_pool` distinct ones whose walls agree better than any of these, up to
-// `wall_candidates` more, best agreement first (ties -> the better ranked).
+// `wall_candidates` more, best agreement first (ties -> the better ranked); then as many as
+// `profile_candidates` of the wall-profile hypotheses (no face pair) alike.
 std::vector<MatchScore> DistinctCandidates(const Arrangement& src, const Ranking& r,
                                            const proto::RefinementOptions& re,
                                            const RefinementContext& walls) {
@@ -159,22 +160,20 @@ std::vector<MatchScore> DistinctCandidates(const Arrangement& src, const Ranking
   const size_t pool_size = re.wall_candidates() > 0
                                ? std::max<size_t>(re.candidates(), re.wall_pool())
                                : re.candidates();
+  auto distinct_from = [&](const std::vector<MatchScore>& chosen, uint32_t id) {
+    const Transform& t = r.by_id.at(id)->transform;
+    for (const MatchScore& c : chosen) {
+      if (SameCandidate(r.by_id.at(c.hypothesis_id)->transform, t, probes, re)) return false;
+    }
+    return true;
+  };
   std::vector<MatchScore> pool;
   for (const auto& [id, score] : r.ranked) {
     if (pool.size() >= pool_size || !(score > 0)) break;
-    const Transform& t = r.by_id.at(id)->transform;
-    bool distinct = true;
-    for (const MatchScore& c : pool) {
-      if (SameCandidate(r.by_id.at(c.hypothesis_id)->transform, t, probes, re)) {
-        distinct = false;
-        break;
-      }
-    }
-    if (distinct) pool.push_back({id, score});
+    if (distinct_from(pool, id)) pool.push_back({id, score});
   }
   const size_t by_score = std::min<size_t>(re.candidates(), pool.size());
   out.assign(pool.begin(), pool.begin() + by_score);
-  if (pool.size() == by_score) return out;
   auto agreement = [&](const MatchScore& c) {
     const RefinementContext::WallFit fit =
         walls.MeasureWalls(r.by_id.at(c.hypothesis_id)->transform);
@@ -184,15 +183,25 @@ std::vector<MatchScore> DistinctCandidates(const Arrangement& src, const Ranking
   // best by score already fit the walls best, region overlap and walls agree.
   double best_by_score = 0;
   for (const MatchScore& c : out) best_by_score = std::max(best_by_score, agreement(c));
-  std::vector<std::pair<double, size_t>> better;  // (-agreement, pool index)
-  for (size_t k = by_score; k < pool.size(); ++k) {
-    const double a = agreement(pool[k]);
-    if (a > best_by_score) better.emplace_back(-a, k);
+  // Of `group`, up to `room` whose walls agree better than best_by_score, best first.
+  auto add_best_walls = [&](const std::vector<MatchScore>& group, size_t room) {
+    std::vector<std::pair<double, size_t>> better;  // (-agreement, group index)
+    for (size_t k = 0; k < group.size(); ++k) {
+      const double a = agreement(group[k]);
+      if (a > best_by_score) better.emplace_back(-a, k);
+    }
+    std::sort(better.begin(), better.end());
+    for (size_t k = 0; k < better.size() && k < room; ++k) out.push_back(group[better[k].second]);
+  };
+  add_best_walls(std::vector<MatchScore>(pool.begin() + by_score, pool.end()),
+                 re.wall_candidates());
+  if (re.profile_candidates() == 0) return out;
+  std::vector<MatchScore> profiles;
+  for (const auto& [id, score] : r.ranked) {
+    if (!(score > 0)) break;
+    if (r.by_id.at(id)->src_face < 0 && distinct_from(out, id)) profiles.push_back({id, score});
   }
-  std::sort(better.begin(), better.end());
-  for (size_t k = 0; k < better.size() && k < re.wall_candidates(); ++k) {
-    out.push_back(pool[better[k].second]);
-  }
+  add_best_walls(profiles, re.profile_candidates());
   return out;
 }
 

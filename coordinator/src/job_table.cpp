@@ -370,8 +370,9 @@ bool JobTable::AdvanceJob(Job& job, double now) {
           return Fail(job, "error", Error::Kind::kInternal,
                       "hypothesizer sent hypothesis ids out of order");
         }
-        if (static_cast<size_t>(h.src_face) >= src_faces ||
-            static_cast<size_t>(h.dst_face) >= dst_faces) {
+        const bool from_profiles = h.src_face == -1 && h.dst_face == -1;
+        if (!from_profiles && (static_cast<size_t>(h.src_face) >= src_faces ||
+                               static_cast<size_t>(h.dst_face) >= dst_faces)) {
           return Fail(job, "error", Error::Kind::kInternal,
                       "hypothesizer sent hypothesis " + std::to_string(h.id) +
                           " with a face index beyond the arrangements");

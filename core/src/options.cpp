@@ -63,6 +63,7 @@ proto::AlignOptions DefaultOptions() {
   hy->set_cut_faces(true);
   hy->set_cut_slack(0.1);
   hy->set_side_fit_max_pairs(100);
+  hy->set_wall_profile_hypotheses(32);
 
   o.mutable_scorer()->set_threads(0);
 
@@ -85,6 +86,7 @@ proto::AlignOptions DefaultOptions() {
   re->set_free_tie(0.1);
   re->set_free_conflict_px(2);
   re->set_free_tie_ratio(0.5);
+  re->set_profile_candidates(4);
 
   auto* fo = o.mutable_formats();
   fo->set_min_side_px(8);
@@ -232,6 +234,8 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
           "must be in [0, 1]");
   Require(hy.side_fit_max_pairs() <= 100000, where, "hypothesizer.side_fit_max_pairs",
           "must be <= 100000");
+  Require(hy.wall_profile_hypotheses() <= 10000, where, "hypothesizer.wall_profile_hypotheses",
+          "must be <= 10000");
 
   Require(o.scorer().threads() <= 256, where, "scorer.threads", "must be <= 256");
 
@@ -257,6 +261,8 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
           "must be in [0, 180]");
   Require(re.wall_pool() <= 10000, where, "refinement.wall_pool", "must be <= 10000");
   Require(re.wall_candidates() <= 1000, where, "refinement.wall_candidates", "must be <= 1000");
+  Require(re.profile_candidates() <= 1000, where, "refinement.profile_candidates",
+          "must be <= 1000");
   Require(re.free_tie() >= 0 && re.free_tie() < 1, where, "refinement.free_tie",
           "must be in [0, 1)");
   Require(re.free_conflict_px() >= 0 && re.free_conflict_px() <= 10000, where,

@@ -5,6 +5,8 @@
 #include <limits>
 #include <string>
 
+#include "wall_profiles.h"
+
 namespace mapalign {
 namespace {
 
@@ -151,7 +153,8 @@ HypothesisSet Hypothesize(const Arrangement& src, const Arrangement& dst,
   CheckArrangement(src, "source");
   CheckArrangement(dst, "destination");
   const uint64_t ns = src.faces.size(), nd = dst.faces.size();
-  if (ns * nd * kSlotsPerFacePair > std::numeric_limits<uint32_t>::max()) {
+  const uint64_t first_profile_id = ns * nd * kSlotsPerFacePair;
+  if (first_profile_id + options.wall_profile_hypotheses() > std::numeric_limits<uint32_t>::max()) {
     throw Error(Error::Kind::kInput, "hypothesizer: too many face pairs (" + std::to_string(ns) +
                                          " x " + std::to_string(nd) +
                                          ") for 32-bit hypothesis ids");
@@ -163,17 +166,21 @@ HypothesisSet Hypothesize(const Arrangement& src, const Arrangement& dst,
   HypothesisSet set;
   std::vector<Point> from(4), to(4);
   // Kept when its scale is within bounds and the source image lands on the destination's.
-  auto keep = [&](const Transform& t, double scale, uint64_t i, uint64_t j, uint32_t slot) {
+  auto keep_id = [&](const Transform& t, double scale, uint64_t id, int src_face, int dst_face) {
     if (scale < options.min_scale() || scale > options.max_scale()) return;
     std::array<Point, 4> quad;
     for (int n = 0; n < 4; ++n) quad[n] = t.Apply(src_rect[n]);
     if (!QuadIntersectsRect(quad, dst_w, dst_h)) return;
     Hypothesis h;
-    h.id = static_cast<uint32_t>((i * nd + j) * kSlotsPerFacePair + slot);
+    h.id = static_cast<uint32_t>(id);
     h.transform = t;
-    h.src_face = static_cast<int>(i);
-    h.dst_face = static_cast<int>(j);
+    h.src_face = src_face;
+    h.dst_face = dst_face;
     set.hypotheses.push_back(h);
+  };
+  auto keep = [&](const Transform& t, double scale, uint64_t i, uint64_t j, uint32_t slot) {
+    keep_id(t, scale, (i * nd + j) * kSlotsPerFacePair + slot, static_cast<int>(i),
+            static_cast<int>(j));
   };
   const double slack = 1 + options.cut_slack(), max_mismatch = options.max_axis_scale_mismatch();
   const bool side_fits = ns * nd <= options.side_fit_max_pairs();
@@ -237,6 +244,12 @@ HypothesisSet Hypothesize(const Arrangement& src, const Arrangement& dst,
         }
       }
     }
+  }
+  const std::vector<Transform> profiles = internal::WallProfileTransforms(
+      src, dst, options.min_scale(), options.max_scale(), options.wall_profile_hypotheses());
+  for (size_t k = 0; k < profiles.size(); ++k) {
+    ++set.generated;
+    keep_id(profiles[k], ToSimilarity(profiles[k]).scale, first_profile_id + k, -1, -1);
   }
   return set;
 }

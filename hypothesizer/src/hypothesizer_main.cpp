@@ -105,8 +105,8 @@ int Run(const Args& args) {
     TakeArrangements(
         arrangements, limits,
         [&](ArrangementIn&& in) {
-          // Hypotheses come from faces and image sizes alone; the points are most of the bytes.
-          std::vector<Point>().swap(in.arrangement.wall_points);
+          // Hypotheses come from faces, image sizes and wall points (the wall profiles); the
+          // free points are most of the other bytes.
           std::vector<Point>().swap(in.arrangement.free_points);
           cache.Add(std::make_shared<const ArrangementIn>(std::move(in)));
         },

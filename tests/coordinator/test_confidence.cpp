@@ -180,18 +180,23 @@ TEST(Confidence, TheThresholdDecidesWhatIsOk) {
 // 25, 27, 28, 32 and 34): the right transform ranked 11th to 154th by match score, its walls
 // agreeing better than the winner's. Refining the hypotheses whose walls agree best places most.
 // Frontier lines (which close the rooms the crop cuts) place most of them by region overlap
-// alone; the screening is measured without them, where it was needed.
+// alone; the screening is measured without them, where it was needed. Wall-profile hypotheses,
+// which do not come from the cut-up rooms at all, place most of them too.
 TEST(Selection, WallScreenedCandidatesPlaceRoomsCutUpByFurnitureAndCrops) {
   proto::AlignOptions screened = DefaultOptions();
   screened.mutable_interpreter()->set_frontier_lines(false);
   screened.mutable_hypothesizer()->set_cut_faces(false);  // places one more pair by itself
+  screened.mutable_hypothesizer()->set_wall_profile_hypotheses(0);
   // The best 8 by score, as when these pairs were picked (the best 16 place 4 of them).
   screened.mutable_refinement()->set_candidates(8);
   proto::AlignOptions plain = screened;
   plain.mutable_refinement()->set_wall_candidates(0);
   proto::AlignOptions frontier = plain;
   frontier.mutable_interpreter()->set_frontier_lines(true);
-  int right_screened = 0, right_plain = 0, right_frontier = 0;
+  proto::AlignOptions profiles = plain;
+  profiles.mutable_hypothesizer()->set_wall_profile_hypotheses(
+      DefaultOptions().hypothesizer().wall_profile_hypotheses());
+  int right_screened = 0, right_plain = 0, right_frontier = 0, right_profiles = 0;
   for (unsigned seed : {101013u, 103502u, 104026u, 104288u, 104419u, 104943u, 105205u}) {
     const GeneratedPair pair = Pair(PlanStyle::kRooms, seed);
     const Arrangement src = Interpret(pair.src, screened.interpreter());
@@ -201,10 +206,12 @@ TEST(Selection, WallScreenedCandidatesPlaceRoomsCutUpByFurnitureAndCrops) {
     right_frontier +=
         Right(pair, AlignArrangements(Interpret(pair.src, frontier.interpreter()),
                                       Interpret(pair.dst, frontier.interpreter()), frontier));
+    right_profiles += Right(pair, AlignArrangements(src, dst, profiles));
   }
   EXPECT_EQ(right_plain, 0);
   EXPECT_GE(right_screened, 5);
   EXPECT_GE(right_frontier, 5);
+  EXPECT_GE(right_profiles, 5);
 }
 
 }  // namespace

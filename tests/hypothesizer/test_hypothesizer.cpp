@@ -263,5 +263,105 @@ TEST(Hypothesize, NoFacesGiveNoHypotheses) {
   EXPECT_TRUE(set.hypotheses.empty());
 }
 
+// Wall points every 4 px along each segment.
+std::vector<Point> WallPoints(const std::vector<Segment>& walls) {
+  std::vector<Point> out;
+  for (const Segment& w : walls) {
+    const double length = std::hypot(w.b.x - w.a.x, w.b.y - w.a.y);
+    for (double d = 0; d <= length; d += 4) {
+      out.push_back({w.a.x + (w.b.x - w.a.x) * d / length, w.a.y + (w.b.y - w.a.y) * d / length});
+    }
+  }
+  return out;
+}
+
+// A floor plan's walls, irregularly spaced (no period to confuse offsets).
+std::vector<Segment> PlanWalls() {
+  return {{{0, 0}, {600, 0}},       {{600, 0}, {600, 400}},  {{600, 400}, {0, 400}},
+          {{0, 400}, {0, 0}},       {{150, 0}, {150, 170}},  {{330, 0}, {330, 170}},
+          {{480, 0}, {480, 260}},   {{0, 170}, {480, 170}},  {{0, 260}, {600, 260}},
+          {{220, 260}, {220, 400}}, {{410, 260}, {410, 400}}};
+}
+
+// The source: the plan's walls left of x = 420 (a crop), seen through the inverse of `truth`,
+// with no faces at all, so that no region pair can propose anything.
+Arrangement CroppedSourceWithoutFaces(const Transform& truth) {
+  Transform inverse;
+  EXPECT_TRUE(Invert(truth, &inverse));
+  std::vector<Segment> kept;
+  for (Segment w : PlanWalls()) {
+    if (w.a.x > 420 && w.b.x > 420) continue;
+    w.a.x = std::min(w.a.x, 420.0), w.b.x = std::min(w.b.x, 420.0);
+    kept.push_back({inverse.Apply(w.a), inverse.Apply(w.b)});
+  }
+  Arrangement a = MakeArrangement(900, 900, {});
+  a.wall_points = WallPoints(kept);
+  const double r = ToSimilarity(truth).rotation_deg;
+  a.orientations_deg = {std::fmod(360 - r, 180.0), std::fmod(450 - r, 180.0)};
+  return a;
+}
+
+Arrangement PlanWithoutFaces() {
+  Arrangement a = MakeArrangement(600, 400, {});
+  a.wall_points = WallPoints(PlanWalls());
+  a.orientations_deg = {0, 90};
+  return a;
+}
+
+// Largest distance between where `t` and `truth` put the plan's corners.
+double CornerError(const Transform& t, const Transform& truth) {
+  Transform inverse;
+  EXPECT_TRUE(Invert(truth, &inverse));
+  double worst = 0;
+  for (const Point& q : {Point{0, 0}, Point{420, 0}, Point{420, 400}, Point{0, 400}}) {
+    const Point p = t.Apply(inverse.Apply(q));
+    worst = std::max(worst, std::hypot(p.x - q.x, p.y - q.y));
+  }
+  return worst;
+}
+
+TEST(Hypothesize, WallProfilesPlaceACropWhoseRoomsGiveNothing) {
+  const Transform truth = FromSimilarity({1.3, 30, 40, -250});
+  const proto::HypothesizerOptions options = DefaultOptions().hypothesizer();
+  const HypothesisSet set =
+      Hypothesize(CroppedSourceWithoutFaces(truth), PlanWithoutFaces(), options);
+  ASSERT_FALSE(set.hypotheses.empty());
+  EXPECT_LE(set.hypotheses.size(), options.wall_profile_hypotheses());
+  double best = 1e300;
+  for (size_t n = 0; n < set.hypotheses.size(); ++n) {
+    const Hypothesis& h = set.hypotheses[n];
+    EXPECT_EQ(h.src_face, -1);
+    EXPECT_EQ(h.dst_face, -1);
+    EXPECT_EQ(h.id, n);  // after every face pair's ids (there are none), best first
+    best = std::min(best, CornerError(h.transform, truth));
+  }
+  // Within the refinement's reach (15 px), and in fact within the profile's bins.
+  EXPECT_LT(best, 6) << "no wall-profile hypothesis near the truth";
+}
+
+TEST(Hypothesize, WallProfilesFollowFacePairsAndCanBeTurnedOff) {
+  const Transform truth = FromSimilarity({0.8, -100, 300, 500});
+  Arrangement src = CroppedSourceWithoutFaces(truth);
+  src.faces = {RectFace(10, 10, 60, 60)};
+  src.faces[0].area_weight = 1;
+  Arrangement dst = PlanWithoutFaces();
+  dst.faces = {RectFace(0, 0, 150, 170), RectFace(150, 0, 330, 170)};
+  proto::HypothesizerOptions options = WithoutSideFits();
+  options.set_max_scale(4);
+  const HypothesisSet with = Hypothesize(src, dst, options);
+  size_t from_profiles = 0;
+  for (const Hypothesis& h : with.hypotheses) {
+    if (h.src_face < 0) {
+      ++from_profiles;
+      EXPECT_GE(h.id, 2 * kSlotsPerFacePair);
+    }
+  }
+  EXPECT_GT(from_profiles, 0u);
+  options.set_wall_profile_hypotheses(0);
+  const HypothesisSet without = Hypothesize(src, dst, options);
+  EXPECT_EQ(without.hypotheses.size() + from_profiles, with.hypotheses.size());
+  for (const Hypothesis& h : without.hypotheses) EXPECT_GE(h.src_face, 0);
+}
+
 }  // namespace
 }  // namespace mapalign

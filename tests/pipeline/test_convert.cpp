@@ -197,6 +197,25 @@ TEST(WireConvert, RefusesBadSamplesWithAReason) {
     EXPECT_FALSE(FromWire(*out.sample(), Limits(), &in, &why));
     EXPECT_NE(why.find("ids not ascending"), std::string::npos) << why;
   }
+  // Round 0 carries face indices: a face pair's, or -1 on both sides (a wall-profile fit).
+  b.round = 0;
+  b.hypotheses[1].id = 5;
+  b.hypotheses[0].src_face = b.hypotheses[0].dst_face = 0;
+  b.hypotheses[1].src_face = b.hypotheses[1].dst_face = -1;
+  {
+    BatchOut out(b);
+    Batch in;
+    ASSERT_TRUE(FromWire(*out.sample(), Limits(), &in, &why)) << why;
+    EXPECT_EQ(in.hypotheses[1].src_face, -1);
+    EXPECT_EQ(in.hypotheses[1].dst_face, -1);
+  }
+  b.hypotheses[1].dst_face = 2;  // half a face pair
+  {
+    BatchOut out(b);
+    Batch in;
+    EXPECT_FALSE(FromWire(*out.sample(), Limits(), &in, &why));
+    EXPECT_NE(why.find("bad face index"), std::string::npos) << why;
+  }
   Request r;
   r.job_id = "j";
   r.src_map_id = r.dst_map_id = "m";

@@ -687,7 +687,10 @@ bool FromWire(const mapalign_wire_HypothesisBatch& s, const Limits& limits, Batc
     if (faces) {
       h.src_face = s.src_faces._buffer[i];
       h.dst_face = s.dst_faces._buffer[i];
-      if (!c(h.src_face >= 0 && h.dst_face >= 0, where + ": negative face index")) return false;
+      // -1 on both sides: a hypothesis from no face pair (the hypothesizer's wall profiles).
+      const bool pair = h.src_face >= 0 && h.dst_face >= 0;
+      if (!c(pair || (h.src_face == -1 && h.dst_face == -1), where + ": bad face index"))
+        return false;
     }
   }
   *out = std::move(b);
