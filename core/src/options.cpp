@@ -17,11 +17,12 @@ namespace mapalign {
 constexpr double kConfidenceWeights[] = {-1.148, 0.8848, 1.437,  -1.987, 1.114,
                                          1.124,  1.124,  0.6941, 0.5883, -1.7};
 
-// (model output, probability) knots; the threshold 0.944 is the knot of output 0.75.
-constexpr double kConfidenceCalibration[] = {
-    0.096, 0,     0.171, 0.049, 0.213, 0.053, 0.263, 0.125, 0.406, 0.14,  0.516, 0.2,
-    0.545, 0.304, 0.61,  0.426, 0.665, 0.684, 0.693, 0.7,   0.72,  0.804, 0.75,  0.944,
-    0.753, 0.958, 0.788, 0.96,  0.85,  0.98,  0.909, 0.987, 0.957, 1};
+// (model output, probability) knots, refitted when selection quality damped the region score
+// (refinement.score_exponent); the threshold 0.9673 is the knot of output 0.742.
+constexpr double kConfidenceCalibration[] = {0.098,  0,     0.16,  0.073, 0.261, 0.153, 0.398,
+                                             0.262,  0.501, 0.368, 0.537, 0.4,   0.605, 0.591,
+                                             0.673,  0.767, 0.698, 0.944, 0.734, 0.964, 0.742,
+                                             0.9673, 0.797, 0.99,  0.861, 0.991, 0.936, 1};
 
 proto::AlignOptions DefaultOptions() {
   proto::AlignOptions o;
@@ -87,6 +88,7 @@ proto::AlignOptions DefaultOptions() {
   re->set_free_conflict_px(2);
   re->set_free_tie_ratio(0.5);
   re->set_profile_candidates(4);
+  re->set_score_exponent(0.25);
 
   auto* fo = o.mutable_formats();
   fo->set_min_side_px(8);
@@ -104,7 +106,7 @@ proto::AlignOptions DefaultOptions() {
 
   // Fitted by bench/fit_confidence.py (README: Confidence).
   auto* co = o.mutable_confidence();
-  co->set_threshold(0.944);
+  co->set_threshold(0.9673);
   for (double w : kConfidenceWeights) co->add_weights(w);
   for (double k : kConfidenceCalibration) co->add_calibration(k);
   return o;
@@ -263,6 +265,8 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
   Require(re.wall_candidates() <= 1000, where, "refinement.wall_candidates", "must be <= 1000");
   Require(re.profile_candidates() <= 1000, where, "refinement.profile_candidates",
           "must be <= 1000");
+  Require(re.score_exponent() >= 0 && re.score_exponent() <= 10, where, "refinement.score_exponent",
+          "must be in [0, 10]");
   Require(re.free_tie() >= 0 && re.free_tie() < 1, where, "refinement.free_tie",
           "must be in [0, 1)");
   Require(re.free_conflict_px() >= 0 && re.free_conflict_px() <= 10000, where,

@@ -251,7 +251,9 @@ RefinedCandidate RefinementContext::Refine(const ScoringContext& scoring, uint32
   const WallFit fit = MeasureWalls(out.transform);
   const double agreement = c.options.reverse_check() ? fit.forward * fit.reverse : fit.forward;
   // The better of the two scores: refinement on walls may trade region overlap for wall fit.
-  out.quality = std::max(start_score, out.score) * agreement;
+  // Furniture and crops cut rooms up and lower the region score of the right placement more
+  // than its wall agreement: the score weighs in damped by score_exponent.
+  out.quality = std::pow(std::max(start_score, out.score), c.options.score_exponent()) * agreement;
   if (c.options.free_tie() > 0) out.conflict = OpenSpaceOnWalls(out.transform);
   return out;
 }

@@ -20,14 +20,15 @@ namespace mapalign {
 namespace {
 
 // Raise as the method improves (the authors' implementation: 17/22 and 48/103; measured here with
-// the defaults: 22/22 and 92/103; sensor->sensor keeps a margin of 2 for CPUs whose OpenCV
+// the defaults: 22/22 and 95/103; sensor->sensor keeps a margin of 2 for CPUs whose OpenCV
 // kernels round differently).
 constexpr int kMinSensorLayout = 22;
-constexpr int kMinSensorSensor = 90;
-// Confidence (measured: sensor->layout 21 right ok, none wrong; sensor->sensor 76 right ok, 1
-// wrong): what `ok` promises on the dev maps.
-constexpr int kMinConfidentSensorLayout = 21;
-constexpr int kMinConfidentSensorSensor = 72;
+constexpr int kMinSensorSensor = 93;
+// Confidence (measured: sensor->layout 20 right ok, none wrong; sensor->sensor 70 right ok, none
+// wrong; the threshold was raised with the damped region score, refinement.score_exponent):
+// what `ok` promises on the dev maps.
+constexpr int kMinConfidentSensorLayout = 20;
+constexpr int kMinConfidentSensorSensor = 68;
 constexpr int kMaxConfidentWrongSensorSensor = 2;
 
 struct Counts {

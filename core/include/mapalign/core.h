@@ -123,7 +123,7 @@ struct StageTimes {
 // the method has anyway, each in [0, 1]. Kept in the result so that `mapalign eval` can fit
 // and check the calibration.
 struct ConfidenceFeatures {
-  double quality = 0;       // the winner's selection quality: score x wall agreement both ways
+  double quality = 0;       // the winner's selection quality: score^e x wall agreement both ways
   double score = 0;         // the winner's match score
   double runner_up = 0;     // the best distinct competitor's quality / the winner's (0: none)
   double wall_forward = 0;  // source wall points near a destination wall, of those inside it

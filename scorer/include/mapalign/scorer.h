@@ -42,7 +42,7 @@ struct RefinedCandidate {
   uint32_t hypothesis_id = 0;
   Transform transform;  // refined
   double score = 0;     // match score of the refined transform
-  double quality = 0;   // max(score before, after) x wall agreement: what selection ranks by
+  double quality = 0;   // max(score before, after) ^ score_exponent x wall agreement: ranked by
   // Source free points within free_conflict_px of a destination wall point, of those that land
   // inside the destination image (0 without free points): open space seen where the
   // destination has a wall. Selection breaks near-ties in quality by it.
