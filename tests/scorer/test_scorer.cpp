@@ -152,5 +152,31 @@ TEST(Refinement, OpenSpaceOnADestinationWallIsTheConflict) {
   EXPECT_EQ(plain.transform.m, walled.transform.m);
 }
 
+// Quality is max(start score, refined score) ^ score_exponent x wall agreement (forward x
+// reverse): the region score is damped, the walls are not.
+TEST(Refinement, QualityDampsTheRegionScoreByItsExponent) {
+  Arrangement src = MakeArrangement(100, 100, {RectFace(0, 0, 96, 96)});
+  for (const auto& [a, b] : std::vector<std::pair<Point, Point>>{
+           {{0, 0}, {96, 0}}, {{96, 0}, {96, 96}}, {{96, 96}, {0, 96}}, {{0, 96}, {0, 0}}}) {
+    AddWall(a, b, 4, &src.wall_points);
+  }
+  Arrangement dst = src;
+  dst.faces = {RectFace(0, 0, 60, 96)};  // overlaps a part of the source's room only
+  dst.faces[0].area_weight = 1;
+  const ScoringContext scoring(src, dst);
+  const Transform identity;
+  for (double exponent : {0.0, 0.25, 1.0}) {
+    proto::RefinementOptions o = DefaultOptions().refinement();
+    o.set_score_exponent(exponent);
+    const RefinementContext walls(src, dst, o);
+    const RefinedCandidate c = walls.Refine(scoring, 1, identity, 0.01);
+    const RefinementContext::WallFit fit = walls.MeasureWalls(c.transform);
+    ASSERT_GT(c.score, 0.01);
+    ASSERT_LT(c.score, 0.9);
+    EXPECT_NEAR(c.quality, std::pow(c.score, exponent) * fit.forward * fit.reverse, 1e-12)
+        << "exponent " << exponent;
+  }
+}
+
 }  // namespace
 }  // namespace mapalign
