@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numeric>
 
 namespace mapalign::internal {
 namespace {
@@ -14,6 +13,9 @@ constexpr double kScaleStep = 0.01;  // relative step of the scale search
 constexpr double kMatchPx = 3;       // a source line lands on a destination line this near
 constexpr int kOffsetsPerAxis = 3;   // best offsets kept per axis and scale
 constexpr double kSameOrientationDeg = 3;
+// Profiles longer than this many bins (maps wider than 32768 px across their walls) get no
+// wall-profile hypotheses: the vote costs time in proportion to the length at every scale.
+constexpr double kMaxProfileBins = 16384;
 
 // A wall line seen in a profile: where along the normal, and its share of the wall points.
 struct Peak {
@@ -31,11 +33,13 @@ bool SameOrientation(double a_deg, double b_deg) {
   return std::min(d, 180.0 - d) <= kSameOrientationDeg;
 }
 
-// Peaks of the profile of `values` (one per wall point), ascending by position.
+// Peaks of the profile of `values` (one per wall point), ascending by position; none when the
+// profile is longer than kMaxProfileBins.
 std::vector<Peak> ProfilePeaks(const std::vector<double>& values) {
   if (values.empty()) return {};
   const auto [lo_it, hi_it] = std::minmax_element(values.begin(), values.end());
   const double lo = *lo_it;
+  if (!((*hi_it - lo) / kBinPx <= kMaxProfileBins)) return {};
   const size_t n = static_cast<size_t>((*hi_it - lo) / kBinPx) + 4;
   std::vector<double> mass(n, 0.0), smooth(n, 0.0);
   for (double v : values) {
@@ -52,9 +56,7 @@ std::vector<Peak> ProfilePeaks(const std::vector<double>& values) {
   for (size_t k = 1; k + 1 < n; ++k) {
     const double l = smooth[k - 1], c = smooth[k], r = smooth[k + 1];
     if (!(c > l && c >= r && c >= kPeakFloor * highest)) continue;
-    const double curvature = l - 2 * c + r;
-    const double offset = curvature < 0 ? 0.5 * (l - r) / curvature : 0.0;
-    const double at = lo + (static_cast<double>(k) - 1 - offset) * kBinPx;
+    const double at = lo + (static_cast<double>(k) - 1) * kBinPx;  // bin k holds lo + (k - 1) bins
     peaks.push_back(
         {at, (mass[k - 1] + mass[k] + mass[k + 1]) / static_cast<double>(values.size())});
   }

@@ -13,7 +13,7 @@ namespace mapalign::internal {
 // each, both maps' wall points are projected on the destination's two wall normals, and a
 // scale and an offset per normal are voted for by pairs of profile peaks (wall lines), then
 // rated by the peaks' agreement both ways. None when either map has no two distinct
-// orientations or too few walls.
+// orientations, too few walls, or walls spread over more than 32768 px.
 std::vector<Transform> WallProfileTransforms(const Arrangement& src, const Arrangement& dst,
                                              double min_scale, double max_scale, uint32_t count);
 

@@ -363,5 +363,19 @@ TEST(Hypothesize, WallProfilesFollowFacePairsAndCanBeTurnedOff) {
   for (const Hypothesis& h : without.hypotheses) EXPECT_GE(h.src_face, 0);
 }
 
+// A hostile or absurd map, walls a million pixels apart: no profile is voted on (the vote's
+// cost grows with the profile's length), and the face pairs' hypotheses stand alone.
+TEST(Hypothesize, WallProfilesSkipWallsSpreadTooFar) {
+  Arrangement src = CroppedSourceWithoutFaces(FromSimilarity({1, 0, 0, 0}));
+  src.wall_points.push_back({1e6, 1e6});
+  const HypothesisSet set = Hypothesize(src, PlanWithoutFaces(), DefaultOptions().hypothesizer());
+  EXPECT_TRUE(set.hypotheses.empty());
+  Arrangement dst = PlanWithoutFaces();
+  dst.wall_points.push_back({-1e6, 5});
+  EXPECT_TRUE(Hypothesize(CroppedSourceWithoutFaces(FromSimilarity({1, 0, 0, 0})), dst,
+                          DefaultOptions().hypothesizer())
+                  .hypotheses.empty());
+}
+
 }  // namespace
 }  // namespace mapalign
