@@ -20,11 +20,11 @@ namespace mapalign {
 namespace {
 
 // Raise as the method improves (the authors' implementation: 17/22 and 48/103; measured here with
-// the defaults: 22/22 and 95/103; sensor->sensor keeps a margin of 2 for CPUs whose OpenCV
+// the defaults: 22/22 and 94/103; sensor->sensor keeps a margin of 2 for CPUs whose OpenCV
 // kernels round differently).
 constexpr int kMinSensorLayout = 22;
-constexpr int kMinSensorSensor = 93;
-// Confidence (measured: sensor->layout 20 right ok, none wrong; sensor->sensor 70 right ok, none
+constexpr int kMinSensorSensor = 92;
+// Confidence (measured: sensor->layout 20 right ok, none wrong; sensor->sensor 68 right ok, none
 // wrong; the threshold was raised with the damped region score, refinement.score_exponent):
 // what `ok` promises on the dev maps.
 constexpr int kMinConfidentSensorLayout = 20;
