@@ -174,6 +174,14 @@ std::vector<MatchScore> DistinctCandidates(const Arrangement& src, const Ranking
   }
   const size_t by_score = std::min<size_t>(re.candidates(), pool.size());
   out.assign(pool.begin(), pool.begin() + by_score);
+  const std::vector<MatchScore> by_walls(pool.begin() + by_score, pool.end());
+  std::vector<MatchScore> profiles;  // wall-profile hypotheses (no face pair), by score
+  for (const auto& [id, score] : r.ranked) {
+    if (re.profile_candidates() == 0 || !(score > 0)) break;
+    if (r.by_id.at(id)->src_face < 0) profiles.push_back({id, score});
+  }
+  // Nothing to screen: the wall agreement of the candidates by score is not needed.
+  if (by_walls.empty() && profiles.empty()) return out;
   auto agreement = [&](const MatchScore& c) {
     const RefinementContext::WallFit fit =
         walls.MeasureWalls(r.by_id.at(c.hypothesis_id)->transform);
@@ -193,15 +201,12 @@ std::vector<MatchScore> DistinctCandidates(const Arrangement& src, const Ranking
     std::sort(better.begin(), better.end());
     for (size_t k = 0; k < better.size() && k < room; ++k) out.push_back(group[better[k].second]);
   };
-  add_best_walls(std::vector<MatchScore>(pool.begin() + by_score, pool.end()),
-                 re.wall_candidates());
-  if (re.profile_candidates() == 0) return out;
-  std::vector<MatchScore> profiles;
-  for (const auto& [id, score] : r.ranked) {
-    if (!(score > 0)) break;
-    if (r.by_id.at(id)->src_face < 0 && distinct_from(out, id)) profiles.push_back({id, score});
+  add_best_walls(by_walls, re.wall_candidates());
+  std::vector<MatchScore> new_profiles;
+  for (const MatchScore& c : profiles) {
+    if (distinct_from(out, c.hypothesis_id)) new_profiles.push_back(c);
   }
-  add_best_walls(profiles, re.profile_candidates());
+  add_best_walls(new_profiles, re.profile_candidates());
   return out;
 }
 

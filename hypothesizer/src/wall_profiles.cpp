@@ -119,8 +119,10 @@ AxisFit RateOffset(const std::vector<Peak>& src, const std::vector<Peak>& dst, d
 
 // The best few offsets at `scale`: every source peak votes, with its weight, for the offsets
 // that put it on a destination peak; the windows of most votes (kMatchPx wide) are rated.
+// `votes` and `windows` are scratch buffers reused across calls.
 std::vector<AxisFit> BestOffsets(const std::vector<Peak>& src, const std::vector<Peak>& dst,
-                                 double scale, std::vector<double>* votes) {
+                                 double scale, std::vector<double>* votes,
+                                 std::vector<double>* windows) {
   const double c0 = dst.front().at - scale * src.back().at - kMatchPx;
   const double c1 = dst.back().at - scale * src.front().at + kMatchPx;
   const size_t n = static_cast<size_t>((c1 - c0) / kBinPx) + 3;
@@ -135,13 +137,16 @@ std::vector<AxisFit> BestOffsets(const std::vector<Peak>& src, const std::vector
     }
   }
   // The best windows, each more than two bins from those before (ties -> the lower bin).
+  windows->assign(n, 0.0);
+  for (size_t k = 1; k + 1 < n; ++k)
+    (*windows)[k] = (*votes)[k - 1] + (*votes)[k] + (*votes)[k + 1];
   std::vector<size_t> picked;
   std::vector<AxisFit> fits;
   while (static_cast<int>(picked.size()) < kOffsetsPerAxis) {
     double best = 0;
     size_t best_k = 0;
     for (size_t k = 1; k + 1 < n; ++k) {
-      const double w = (*votes)[k - 1] + (*votes)[k] + (*votes)[k + 1];
+      const double w = (*windows)[k];
       if (!(w > best)) continue;
       bool apart = true;
       for (size_t p : picked) apart = apart && (k > p ? k - p : p - k) > 2;
@@ -216,7 +221,7 @@ std::vector<Transform> WallProfileTransforms(const Arrangement& src, const Arran
   }
   const std::vector<double> rotations = Rotations(src.orientations_deg, dst_deg);
   std::vector<Candidate> candidates;
-  std::vector<double> votes;
+  std::vector<double> votes, windows;
   for (size_t r = 0; r < rotations.size(); ++r) {
     const double rad = rotations[r] * M_PI / 180.0, cr = std::cos(rad), sr = std::sin(rad);
     std::vector<Peak> src_peaks[2];
@@ -232,8 +237,10 @@ std::vector<Transform> WallProfileTransforms(const Arrangement& src, const Arran
     for (size_t k = 0;; ++k) {
       const double scale = min_scale * std::exp(kScaleStep * static_cast<double>(k));
       if (scale > max_scale) break;
-      const std::vector<AxisFit> first = BestOffsets(src_peaks[0], dst_peaks[0], scale, &votes);
-      const std::vector<AxisFit> second = BestOffsets(src_peaks[1], dst_peaks[1], scale, &votes);
+      const std::vector<AxisFit> first =
+          BestOffsets(src_peaks[0], dst_peaks[0], scale, &votes, &windows);
+      const std::vector<AxisFit> second =
+          BestOffsets(src_peaks[1], dst_peaks[1], scale, &votes, &windows);
       for (const AxisFit& a : first) {
         for (const AxisFit& b : second) {
           if (a.rating * b.rating > 0)
