@@ -17,14 +17,23 @@ import argparse
 import json
 import math
 
-NAMES = ["quality", "score", "runner_up", "wall_forward", "wall_reverse", "inside", "support",
-         "faces", "near_tie"]
+RAW = ["quality", "score", "runner_up", "wall_forward", "wall_reverse", "inside", "support",
+       "faces", "conflict", "rival_conflict"]
+NAMES = RAW[:8] + ["near_tie", "conflict_root", "rival_excluded", "clean"]
 
 
-def near_tie(runner_up):
-    """As Confidence() in coordinator.cpp: how far past 0.7 of the winner's quality the best
-    different answer comes (success falls steeply there: 97 % below 0.5, 23 % above 0.95)."""
-    return max(0.0, runner_up - 0.7) / 0.3
+def model_inputs(raw):
+    """As Confidence() in coordinator.cpp: the raw features, then how far past 0.7 of the
+    winner's quality the best different answer comes (success falls steeply there), the root of
+    the winner's open space on walls, how much of a near-tie the rival's larger conflict rules
+    out, and how close to none of the open space lies on walls."""
+    x = raw[:8]
+    conflict, rival_conflict = raw[8], raw[9]
+    near_tie = max(0.0, x[2] - 0.7) / 0.3
+    excluded = (near_tie * min(1.0, max(0.0, 1 - conflict / rival_conflict))
+                if rival_conflict > 0 else 0.0)
+    clean = max(0.0, 1 - conflict / 0.005)
+    return x + [near_tie, math.sqrt(max(0.0, conflict)), excluded, clean]
 
 
 def load(paths):
@@ -39,11 +48,11 @@ def load(paths):
                 if "features" not in r:
                     raise SystemExit(f"{path}:{n}: no features (an eval --out file of an older mapalign?)")
                 x = r["features"]
-                if len(x) != len(NAMES) - 1:
-                    raise SystemExit(f"{path}:{n}: {len(x)} features, not {len(NAMES) - 1} "
+                if len(x) != len(RAW):
+                    raise SystemExit(f"{path}:{n}: {len(x)} features, not {len(RAW)} "
                                      "(an eval --out file of an older mapalign?)")
-                rows.append((x + [near_tie(x[2])] if any(x) else x + [0.0], bool(r["success"]),
-                             r.get("env", "")))
+                rows.append((model_inputs(x) if any(x) else [0.0] * len(NAMES),
+                             bool(r["success"]), r.get("env", "")))
     return rows
 
 

@@ -153,7 +153,7 @@ int RunEval(const EvalFlags& f) {
            << JsonNumber(c.quality) << "," << JsonNumber(c.score) << "," << JsonNumber(c.runner_up)
            << "," << JsonNumber(c.wall_forward) << "," << JsonNumber(c.wall_reverse) << ","
            << JsonNumber(c.inside) << "," << JsonNumber(c.support) << "," << JsonNumber(c.faces)
-           << "]"
+           << "," << JsonNumber(c.conflict) << "," << JsonNumber(c.rival_conflict) << "]"
            << ",\"seconds\":" << JsonNumber(seconds) << "}\n";
       out->flush();
     }

@@ -252,13 +252,18 @@ ConfidenceFeatures Assess(const Arrangement& src, const Arrangement& dst, const 
   near.set_distinct_px(4 * options.distinct_px());
   near.set_distinct_deg(4 * options.distinct_deg());
   if (winner != nullptr && winner->quality > 0) {
-    double best_other = 0;
+    const RefinedCandidate* rival = nullptr;
     for (const RefinedCandidate* c : refined) {
-      if (!SameCandidate(c->transform, transform, probes, near)) {
-        best_other = std::max(best_other, c->quality);
+      if (!SameCandidate(c->transform, transform, probes, near) &&
+          (rival == nullptr || c->quality > rival->quality)) {
+        rival = c;
       }
     }
-    f.runner_up = std::min(1.0, best_other / winner->quality);
+    f.conflict = winner->conflict;
+    if (rival != nullptr) {
+      f.runner_up = std::min(1.0, rival->quality / winner->quality);
+      f.rival_conflict = rival->conflict;
+    }
   }
   // Hypotheses from other region pairs that propose roughly the same transform.
   size_t agreeing = 0;
@@ -534,8 +539,18 @@ double Confidence(const ConfidenceFeatures& f, const proto::ConfidenceOptions& o
   // quality (97 % right below 0.5, 23 % above 0.95, on the fitted sets): a linear term in
   // runner_up alone cannot follow that, a hinge past 0.7 can.
   const double near_tie = std::max(0.0, f.runner_up - 0.7) / 0.3;
-  const double x[] = {f.quality, f.score,   f.runner_up, f.wall_forward, f.wall_reverse,
-                      f.inside,  f.support, f.faces,     near_tie};
+  // A near-tie whose rival puts much more of the source's open space on destination walls is
+  // one the method has ruled out (rows of identical rooms: the placement one room over).
+  const double rival_excluded =
+      f.rival_conflict > 0 ? near_tie * std::clamp(1 - f.conflict / f.rival_conflict, 0.0, 1.0)
+                           : 0.0;
+  // Seen open space that lands on no wall at all (under 0.5 % of it, from 1 at none): where the
+  // two maps show the same walls, the right placement is clean and few wrong ones are.
+  const double clean = std::max(0.0, 1 - f.conflict / 0.005);
+  const double x[] = {
+      f.quality,      f.score,   f.runner_up, f.wall_forward, f.wall_reverse,
+      f.inside,       f.support, f.faces,     near_tie,       std::sqrt(std::max(0.0, f.conflict)),
+      rival_excluded, clean};
   constexpr int kFeatures = sizeof(x) / sizeof(x[0]);
   if (options.weights_size() != kFeatures + 1) return 0;
   double z = options.weights(0);

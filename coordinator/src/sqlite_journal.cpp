@@ -81,9 +81,10 @@ class Reader {
   bool ok_ = true;
 };
 
-// 1: up to the identity; 2: + has_estimate, confidence and its features (appended: a field
-// added to results is appended under a new version, and older rows still read).
-constexpr uint8_t kBodyVersion = 2;
+// 1: up to the identity; 2: + has_estimate, confidence and its features; 3: + the conflicts
+// (appended: a field added to results is appended under a new version, and older rows still
+// read).
+constexpr uint8_t kBodyVersion = 3;
 
 std::vector<double*> Features(ConfidenceFeatures& f) {
   return {&f.quality, &f.wall_forward, &f.wall_reverse, &f.inside,
@@ -120,6 +121,8 @@ std::string Encode(const wire::Result& r) {
   w.F64(a.confidence);
   ConfidenceFeatures features = a.features;
   for (double* v : Features(features)) w.F64(*v);
+  w.F64(features.conflict);
+  w.F64(features.rival_conflict);
   return w.out();
 }
 
@@ -158,6 +161,10 @@ bool Decode(const std::string& job_id, const void* data, size_t size, wire::Resu
     a.has_estimate = rd.U8() != 0;
     a.confidence = rd.F64();
     for (double* v : Features(a.features)) *v = rd.F64();
+  }
+  if (version >= 3) {
+    a.features.conflict = rd.F64();
+    a.features.rival_conflict = rd.F64();
   }
   if (!rd.ok()) return false;
   *out = std::move(r);

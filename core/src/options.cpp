@@ -13,16 +13,16 @@
 namespace mapalign {
 
 // Bias, then quality, score, runner_up, wall_forward, wall_reverse, inside, support, faces,
-// near_tie (bench/fit_confidence.py).
-constexpr double kConfidenceWeights[] = {-1.148, 0.8848, 1.437,  -1.987, 1.114,
-                                         1.124,  1.124,  0.6941, 0.5883, -1.7};
+// near_tie, conflict_root, rival_excluded, clean (bench/fit_confidence.py).
+constexpr double kConfidenceWeights[] = {0.1566, 0.7112, 1.62,   -1.492,  0.1007, 0.1712, 1.073,
+                                         0.4024, 0.338,  -2.189, -0.6615, 0.2328, 1.486};
 
-// (model output, probability) knots, refitted when selection quality damped the region score
-// (refinement.score_exponent); the threshold 0.9673 is the knot of output 0.742.
-constexpr double kConfidenceCalibration[] = {0.098,  0,     0.16,  0.073, 0.261, 0.153, 0.398,
-                                             0.262,  0.501, 0.368, 0.537, 0.4,   0.605, 0.591,
-                                             0.673,  0.767, 0.698, 0.944, 0.734, 0.964, 0.742,
-                                             0.9673, 0.797, 0.99,  0.861, 0.991, 0.936, 1};
+// (model output, probability) knots, refitted for the wide ICP gate and agreement radius
+// (refinement.gate_px, agreement_px); the threshold 0.8809 is the knot of output 0.762.
+constexpr double kConfidenceCalibration[] = {
+    0.111, 0,     0.17,  0.033,  0.193, 0.062, 0.228, 0.074, 0.282, 0.098, 0.367, 0.119,
+    0.433, 0.25,  0.445, 0.333,  0.524, 0.34,  0.617, 0.385, 0.64,  0.5,   0.671, 0.583,
+    0.717, 0.833, 0.762, 0.8809, 0.763, 0.882, 0.822, 0.99,  0.888, 0.996, 0.962, 1};
 
 proto::AlignOptions DefaultOptions() {
   proto::AlignOptions o;
@@ -76,7 +76,8 @@ proto::AlignOptions DefaultOptions() {
   auto* re = o.mutable_refinement();
   re->set_enabled(true);
   re->set_candidates(16);
-  re->set_gate_px(15);
+  re->set_gate_px(33);
+  re->set_final_gate_px(5);
   re->set_iterations(40);
   re->set_trim_fraction(0.9);
   re->set_distinct_px(8);
@@ -89,6 +90,7 @@ proto::AlignOptions DefaultOptions() {
   re->set_free_tie_ratio(0.5);
   re->set_profile_candidates(4);
   re->set_score_exponent(0.25);
+  re->set_agreement_px(11);
 
   auto* fo = o.mutable_formats();
   fo->set_min_side_px(8);
@@ -106,7 +108,7 @@ proto::AlignOptions DefaultOptions() {
 
   // Fitted by bench/fit_confidence.py (README: Confidence).
   auto* co = o.mutable_confidence();
-  co->set_threshold(0.9673);
+  co->set_threshold(0.8809);
   for (double w : kConfidenceWeights) co->add_weights(w);
   for (double k : kConfidenceCalibration) co->add_calibration(k);
   return o;
@@ -253,6 +255,10 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
   Require(re.candidates() >= 1 && re.candidates() <= 1000, where, "refinement.candidates",
           "must be in [1, 1000]");
   Require(re.gate_px() >= 0.01 && re.gate_px() <= 10000, where, "refinement.gate_px",
+          "must be in [0.01, 10000]");
+  Require(re.final_gate_px() >= 0.01 && re.final_gate_px() <= 10000, where,
+          "refinement.final_gate_px", "must be in [0.01, 10000]");
+  Require(re.agreement_px() >= 0.01 && re.agreement_px() <= 10000, where, "refinement.agreement_px",
           "must be in [0.01, 10000]");
   Require(re.iterations() <= 1000, where, "refinement.iterations", "must be <= 1000");
   Require(re.trim_fraction() > 0 && re.trim_fraction() <= 1, where, "refinement.trim_fraction",

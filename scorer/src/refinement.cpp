@@ -8,12 +8,13 @@
 namespace mapalign {
 namespace {
 
-// Nearest-neighbour lookups among one map's wall points within a fixed radius: a dense
-// uniform grid (compressed rows) with cells as large as the largest radius, so a query looks
-// at 3x3 cells. Points are stored in ascending index order per cell.
+// Nearest-neighbour lookups among one map's wall points within a radius: a dense uniform grid
+// (compressed rows); a query looks at the cells within the radius. Points are stored in
+// ascending index order per cell.
 class PointGrid {
  public:
   static constexpr double kMaxCells = 1 << 22;
+  static constexpr double kMaxRings = 8;
   PointGrid(const std::vector<Point>& points, double cell) : points_(points), cell_(cell) {
     double x0 = 0, y0 = 0, x1 = 1, y1 = 1;
     for (const Point& p : points) {
@@ -21,9 +22,8 @@ class PointGrid {
       y1 = std::max(y1, p.y);
     }
     ox_ = x0, oy_ = y0;
-    // Cells larger than the radius asked for find the same nearest point (a query looks at
-    // the 3x3 cells around it): points spread far apart (a hostile arrangement, a tiny
-    // gate_px) get coarser cells instead of a grid allocation that throws.
+    // Coarser cells find the same nearest point: points spread far apart (a hostile
+    // arrangement, a tiny radius) get them instead of a grid allocation that throws.
     const double cells = ((x1 - x0) / cell_ + 1) * ((y1 - y0) / cell_ + 1);
     if (!(cells <= kMaxCells))
       cell_ = std::max(cell_, std::sqrt((x1 - x0 + 1) * (y1 - y0 + 1) / kMaxCells) + 1);
@@ -37,18 +37,22 @@ class PointGrid {
     for (uint32_t i = 0; i < points.size(); ++i) index_[fill[CellIndex(points[i])]++] = i;
   }
 
-  // Index of the nearest point within `radius` (<= cell size), or -1. Ties go to the lower
-  // index so that the result does not depend on the grid's layout.
+  // Index of the nearest point within `radius`, or -1. Ties go to the lower index so that the
+  // result does not depend on the grid's layout. A query looks at most kMaxRings cells away,
+  // which bounds its cost whatever the radius (the refinement's radii fit in 4).
   int Nearest(Point p, double radius, double* distance2) const {
     int best = -1;
     double best_d2 = radius * radius;
     *distance2 = best_d2;
     // Far outside the grid (or not finite): no point within the radius, and no int overflow.
+    const double rings = std::min(kMaxRings, std::ceil(radius / cell_));
     const double fx = std::floor((p.x - ox_) / cell_), fy = std::floor((p.y - oy_) / cell_);
-    if (!(fx >= -1 && fx <= nx_ && fy >= -1 && fy <= ny_)) return -1;
-    const int cx = static_cast<int>(fx), cy = static_cast<int>(fy);
-    for (int y = std::max(0, cy - 1); y <= std::min(ny_ - 1, cy + 1); ++y) {
-      for (int x = std::max(0, cx - 1); x <= std::min(nx_ - 1, cx + 1); ++x) {
+    if (!(rings >= 0 && fx >= -rings && fx < nx_ + rings && fy >= -rings && fy < ny_ + rings)) {
+      return -1;
+    }
+    const int cx = static_cast<int>(fx), cy = static_cast<int>(fy), k = static_cast<int>(rings);
+    for (int y = std::max(0, cy - k); y <= std::min(ny_ - 1, cy + k); ++y) {
+      for (int x = std::max(0, cx - k); x <= std::min(nx_ - 1, cx + k); ++x) {
         const size_t c = size_t(y) * nx_ + x;
         for (uint32_t k = start_[c]; k < start_[c + 1]; ++k) {
           const uint32_t i = index_[k];
@@ -86,8 +90,8 @@ struct Match {
 };
 
 // Trimmed similarity ICP of source wall points onto destination wall points, in three stages of
-// shrinking gate (gate, 2/3, 1/3 of it) so that a coarse start is pulled in, then tightened;
-// a stage ends early once the transform stops moving.
+// shrinking gate (gate_px, 2/3 of it, final_gate_px) so that a coarse start is pulled in, then
+// tightened; a stage ends early once the transform stops moving.
 Transform RefineByWalls(const std::vector<Point>& src_points, const PointGrid& dst_grid,
                         const std::vector<Point>& dst_points, const Transform& start,
                         const proto::RefinementOptions& options) {
@@ -97,7 +101,7 @@ Transform RefineByWalls(const std::vector<Point>& src_points, const PointGrid& d
   std::vector<Point> from, to;
   const uint32_t per_stage = std::max<uint32_t>(1, options.iterations() / 3);
   for (int stage = 0; stage < 3; ++stage) {
-    const double gate = options.gate_px() * (3 - stage) / 3.0;
+    const double gate = stage < 2 ? options.gate_px() * (3 - stage) / 3.0 : options.final_gate_px();
     // The coarse stages only pull the transform in: every other point is enough there.
     const uint32_t step = stage < 2 ? 2 : 1;
     for (uint32_t it = 0; it < per_stage; ++it) {
@@ -215,6 +219,13 @@ double ReverseWallAgreement(const std::vector<Point>& dst_points, const PointGri
   return tested == 0 ? 0.0 : static_cast<double>(agreeing) / static_cast<double>(tested);
 }
 
+// Cells of the size of the radii that are asked most (agreement, the last ICP stage), but no
+// smaller than a quarter of the widest gate: its queries then look at no more than 9 x 9 cells.
+double GridCell(const proto::RefinementOptions& o) {
+  const double common = std::max(o.agreement_px(), o.final_gate_px());
+  return std::max(std::min(common, o.gate_px()), std::max(o.gate_px(), common) / 4);
+}
+
 }  // namespace
 
 struct RefinementContext::Impl {
@@ -222,8 +233,8 @@ struct RefinementContext::Impl {
       : src(src),
         dst(dst),
         options(o),
-        dst_grid(dst.wall_points, o.gate_px()),
-        src_grid(src.wall_points, o.gate_px()),
+        dst_grid(dst.wall_points, GridCell(o)),
+        src_grid(src.wall_points, GridCell(o)),
         src_rooms(src) {}
   const Arrangement& src;
   const Arrangement& dst;
@@ -262,7 +273,7 @@ RefinementContext::WallFit RefinementContext::MeasureWalls(const Transform& t) c
   const Impl& c = *impl_;
   WallFit fit;
   if (c.src.wall_points.empty() || c.dst.wall_points.empty()) return fit;
-  const double radius = c.options.gate_px() / 3.0;
+  const double radius = c.options.agreement_px();
   uint64_t inside = 0;
   fit.forward = WallAgreement(c.src.wall_points, c.dst_grid, c.dst, t, radius, &inside);
   fit.inside = static_cast<double>(inside) / static_cast<double>(c.src.wall_points.size());
@@ -275,8 +286,7 @@ RefinementContext::WallFit RefinementContext::MeasureWalls(const Transform& t) c
 
 double RefinementContext::OpenSpaceOnWalls(const Transform& t) const {
   const Impl& c = *impl_;
-  // The point grid finds neighbours within its cell size (gate_px) only.
-  const double radius = std::min(c.options.free_conflict_px(), c.options.gate_px());
+  const double radius = c.options.free_conflict_px();
   if (!(radius > 0)) return 0;
   return WallAgreement(c.src.free_points, c.dst_grid, c.dst, t, radius);
 }

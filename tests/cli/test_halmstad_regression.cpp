@@ -20,15 +20,15 @@ namespace mapalign {
 namespace {
 
 // Raise as the method improves (the authors' implementation: 17/22 and 48/103; measured here with
-// the defaults: 22/22 and 94/103; sensor->sensor keeps a margin of 2 for CPUs whose OpenCV
+// the defaults: 22/22 and 100/103; sensor->sensor keeps a margin of 2 for CPUs whose OpenCV
 // kernels round differently).
 constexpr int kMinSensorLayout = 22;
-constexpr int kMinSensorSensor = 92;
-// Confidence (measured: sensor->layout 20 right ok, none wrong; sensor->sensor 68 right ok, none
-// wrong; the threshold was raised with the damped region score, refinement.score_exponent):
+constexpr int kMinSensorSensor = 98;
+// Confidence (measured: sensor->layout 22 right ok, none wrong; sensor->sensor 79 right ok, none
+// wrong, with the wide ICP gate and agreement radius and the conflict inputs of the model):
 // what `ok` promises on the dev maps.
-constexpr int kMinConfidentSensorLayout = 20;
-constexpr int kMinConfidentSensorSensor = 68;
+constexpr int kMinConfidentSensorLayout = 21;
+constexpr int kMinConfidentSensorSensor = 76;
 constexpr int kMaxConfidentWrongSensorSensor = 2;
 
 struct Counts {

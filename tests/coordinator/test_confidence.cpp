@@ -101,18 +101,26 @@ TEST(PairGenerator, CropsThatFitAnotherPlaceAsWellAreDrawnAgain) {
 
 TEST(Confidence, IsTheLogisticOfTheWeightedFeatures) {
   proto::ConfidenceOptions options;
-  for (double w : {0.5, 1.0, 0.0, -2.0, 0.0, 0.0, 0.0, 0.0, 3.0, -4.0}) options.add_weights(w);
+  for (double w : {0.5, 1.0, 0.0, -2.0, 0.0, 0.0, 0.0, 0.0, 3.0, -4.0, 5.0, 6.0, 7.0}) {
+    options.add_weights(w);
+  }
   ConfidenceFeatures f;
   f.quality = 0.3;
   f.runner_up = 0.85;  // near_tie = (0.85 - 0.7) / 0.3
   f.faces = 0.1;
-  const double z = 0.5 + 0.3 - 2 * 0.85 + 3 * 0.1 - 4 * 0.5;
-  EXPECT_DOUBLE_EQ(Confidence(f, options), 1 / (1 + std::exp(-z)));
+  f.conflict = 0.0016;       // conflict_root 0.04, clean 1 - 0.0016 / 0.005
+  f.rival_conflict = 0.004;  // rival_excluded = near_tie x (1 - 0.0016 / 0.004)
+  const double z =
+      0.5 + 0.3 - 2 * 0.85 + 3 * 0.1 - 4 * 0.5 + 5 * 0.04 + 6 * (0.5 * 0.6) + 7 * (1 - 0.32);
+  EXPECT_NEAR(Confidence(f, options), 1 / (1 + std::exp(-z)), 1e-12);
+  // No rival, or one with no conflict, rules nothing out.
+  f.rival_conflict = 0;
+  EXPECT_NEAR(Confidence(f, options), 1 / (1 + std::exp(-(z - 6 * 0.3))), 1e-12);
 }
 
 TEST(Confidence, TheCalibrationCurveMapsTheModelOutput) {
   proto::ConfidenceOptions options;
-  for (double w : {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0}) options.add_weights(w);
+  for (int k = 0; k < 13; ++k) options.add_weights(0);
   ConfidenceFeatures f;  // the model gives sigmoid(0) = 0.5
   for (double k : {0.2, 0.0, 0.6, 0.8, 0.9, 1.0}) options.add_calibration(k);
   EXPECT_DOUBLE_EQ(Confidence(f, options), 0.6);  // (0.5 - 0.2) / 0.4 of the way to 0.8
@@ -171,6 +179,8 @@ TEST(Confidence, TwoDifferentBuildingsAreAlmostNeverOk) {
 TEST(Confidence, TheThresholdDecidesWhatIsOk) {
   const GeneratedPair pair = Pair(PlanStyle::kRooms, 1);
   proto::AlignOptions options = DefaultOptions();
+  // Uncalibrated, the logistic's output stays below 1, which a threshold of 1 then refuses.
+  options.mutable_confidence()->clear_calibration();
   options.mutable_confidence()->set_threshold(0);
   const AlignmentResult all = AlignPair(pair.src, pair.dst, options);
   ASSERT_TRUE(all.aligned);
@@ -188,7 +198,8 @@ TEST(Confidence, TheThresholdDecidesWhatIsOk) {
 // 25, 27, 28, 32 and 34): the right transform ranked 11th to 154th by match score, its walls
 // agreeing better than the winner's. Refining the hypotheses whose walls agree best places most.
 // Frontier lines (which close the rooms the crop cuts) place most of them by region overlap
-// alone; the screening is measured without them, where it was needed. Wall-profile hypotheses,
+// alone; the screening is measured without them, where it was needed (none placed when the
+// first ICP gate was 15 px, 2 of 7 at 33 px; screened 6). Wall-profile hypotheses,
 // which do not come from the cut-up rooms at all, place most of them too.
 TEST(Selection, WallScreenedCandidatesPlaceRoomsCutUpByFurnitureAndCrops) {
   proto::AlignOptions screened = DefaultOptions();
@@ -216,7 +227,8 @@ TEST(Selection, WallScreenedCandidatesPlaceRoomsCutUpByFurnitureAndCrops) {
                                       Interpret(pair.dst, frontier.interpreter()), frontier));
     right_profiles += Right(pair, AlignArrangements(src, dst, profiles));
   }
-  EXPECT_EQ(right_plain, 0);
+  // Refinement's wide first gate (refinement.gate_px) pulls two of them in by itself.
+  EXPECT_LE(right_plain, 2);
   EXPECT_GE(right_screened, 5);
   EXPECT_GE(right_frontier, 5);
   EXPECT_GE(right_profiles, 5);

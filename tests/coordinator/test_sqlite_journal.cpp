@@ -44,6 +44,8 @@ TEST(SqliteJournal, JobsAndResultsSurviveReopening) {
   result.result.confidence = 0.875;
   result.result.features.runner_up = 0.125;
   result.result.features.faces = 1.0 / 7;
+  result.result.features.conflict = 1.0 / 9;
+  result.result.features.rival_conflict = 1.0 / 11;
   result.scorers_used = 2;
   {
     std::unique_ptr<Journal> j = OpenSqliteJournal(path);
@@ -89,6 +91,8 @@ TEST(SqliteJournal, JobsAndResultsSurviveReopening) {
   EXPECT_EQ(r.result.confidence, 0.875);
   EXPECT_EQ(r.result.features.runner_up, 0.125);
   EXPECT_EQ(r.result.features.faces, 1.0 / 7);
+  EXPECT_EQ(r.result.features.conflict, 1.0 / 9);
+  EXPECT_EQ(r.result.features.rival_conflict, 1.0 / 11);
   EXPECT_EQ(r.scorers_used, 2u);
   // A second result for the same job never replaces the first.
   wire::Result other = result;

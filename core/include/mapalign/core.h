@@ -123,14 +123,16 @@ struct StageTimes {
 // the method has anyway, each in [0, 1]. Kept in the result so that `mapalign eval` can fit
 // and check the calibration.
 struct ConfidenceFeatures {
-  double quality = 0;       // the winner's selection quality: score^e x wall agreement both ways
-  double score = 0;         // the winner's match score
-  double runner_up = 0;     // the best distinct competitor's quality / the winner's (0: none)
-  double wall_forward = 0;  // source wall points near a destination wall, of those inside it
-  double wall_reverse = 0;  // destination wall points in explored source rooms near a source wall
-  double inside = 0;        // source wall points that land inside the destination image
-  double support = 0;       // scored hypotheses that agree with the winner, log-scaled to [0, 1]
-  double faces = 0;         // the smaller face count, log-scaled to [0, 1]
+  double quality = 0;         // the winner's selection quality: score^e x wall agreement both ways
+  double score = 0;           // the winner's match score
+  double runner_up = 0;       // the best distinct competitor's quality / the winner's (0: none)
+  double wall_forward = 0;    // source wall points near a destination wall, of those inside it
+  double wall_reverse = 0;    // destination wall points in explored source rooms near a source wall
+  double inside = 0;          // source wall points that land inside the destination image
+  double support = 0;         // scored hypotheses that agree with the winner, log-scaled to [0, 1]
+  double faces = 0;           // the smaller face count, log-scaled to [0, 1]
+  double conflict = 0;        // the winner's source open space on destination walls (fraction)
+  double rival_conflict = 0;  // the same for the best distinct competitor (0: none)
 };
 
 struct AlignmentResult {
