@@ -185,7 +185,7 @@ std::vector<MatchScore> DistinctCandidates(const Arrangement& src, const Ranking
   auto agreement = [&](const MatchScore& c) {
     const RefinementContext::WallFit fit =
         walls.MeasureWalls(r.by_id.at(c.hypothesis_id)->transform);
-    return re.reverse_check() ? fit.forward * fit.reverse : fit.forward;
+    return fit.Agreement(re.reverse_check());
   };
   // Only walls that agree better than every candidate's by score are worth refining: where the
   // best by score already fit the walls best, region overlap and walls agree.
@@ -242,9 +242,9 @@ ConfidenceFeatures Assess(const Arrangement& src, const Arrangement& dst, const 
   f.wall_reverse = fit.reverse;
   f.inside = fit.inside;
   f.score = winner != nullptr ? winner->score : r.result.score;
-  f.quality = winner != nullptr
-                  ? winner->quality
-                  : std::pow(r.result.score, options.score_exponent()) * fit.forward * fit.reverse;
+  f.quality = winner != nullptr ? winner->quality
+                                : std::pow(r.result.score, options.score_exponent()) *
+                                      fit.Agreement(options.reverse_check());
   // Transforms within four times the tolerance of "the same candidate" are one answer here:
   // refinement can leave two starts a few pixels apart, and region fits are coarse.
   const std::array<Point, 4> probes = ProbePoints(src);

@@ -50,9 +50,10 @@ class PointGrid {
     if (!(rings >= 0 && fx >= -rings && fx < nx_ + rings && fy >= -rings && fy < ny_ + rings)) {
       return -1;
     }
-    const int cx = static_cast<int>(fx), cy = static_cast<int>(fy), k = static_cast<int>(rings);
-    for (int y = std::max(0, cy - k); y <= std::min(ny_ - 1, cy + k); ++y) {
-      for (int x = std::max(0, cx - k); x <= std::min(nx_ - 1, cx + k); ++x) {
+    const int cx = static_cast<int>(fx), cy = static_cast<int>(fy);
+    const int reach = static_cast<int>(rings);
+    for (int y = std::max(0, cy - reach); y <= std::min(ny_ - 1, cy + reach); ++y) {
+      for (int x = std::max(0, cx - reach); x <= std::min(nx_ - 1, cx + reach); ++x) {
         const size_t c = size_t(y) * nx_ + x;
         for (uint32_t k = start_[c]; k < start_[c + 1]; ++k) {
           const uint32_t i = index_[k];
@@ -260,7 +261,7 @@ RefinedCandidate RefinementContext::Refine(const ScoringContext& scoring, uint32
   out.transform = RefineByWalls(c.src.wall_points, c.dst_grid, c.dst.wall_points, start, c.options);
   out.score = scoring.MatchScore(out.transform);
   const WallFit fit = MeasureWalls(out.transform);
-  const double agreement = c.options.reverse_check() ? fit.forward * fit.reverse : fit.forward;
+  const double agreement = fit.Agreement(c.options.reverse_check());
   // The better of the two scores: refinement on walls may trade region overlap for wall fit.
   // Furniture and crops cut rooms up and lower the region score of the right placement more
   // than its wall agreement: the score weighs in damped by score_exponent.

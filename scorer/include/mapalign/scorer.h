@@ -67,6 +67,10 @@ class RefinementContext {
     double forward = 0;  // source wall points near a destination wall, of those inside it
     double reverse = 0;  // destination wall points in explored source rooms near a source wall
     double inside = 0;   // source wall points that land inside the destination image
+    // How well the walls agree: forward, times reverse with RefinementOptions.reverse_check.
+    double Agreement(bool reverse_check) const {
+      return reverse_check ? forward * reverse : forward;
+    }
   };
   WallFit MeasureWalls(const Transform& t) const;
 
