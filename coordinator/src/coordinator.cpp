@@ -242,9 +242,7 @@ ConfidenceFeatures Assess(const Arrangement& src, const Arrangement& dst, const 
   f.wall_reverse = fit.reverse;
   f.inside = fit.inside;
   f.score = winner != nullptr ? winner->score : r.result.score;
-  f.quality = winner != nullptr ? winner->quality
-                                : std::pow(r.result.score, options.score_exponent()) *
-                                      fit.Agreement(options.reverse_check());
+  f.quality = winner != nullptr ? winner->quality : walls.Quality(r.result.score, fit);
   // Transforms within four times the tolerance of "the same candidate" are one answer here:
   // refinement can leave two starts a few pixels apart, and region fits are coarse.
   const std::array<Point, 4> probes = ProbePoints(src);

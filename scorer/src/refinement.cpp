@@ -260,14 +260,15 @@ RefinedCandidate RefinementContext::Refine(const ScoringContext& scoring, uint32
   if (c.src.wall_points.empty() || c.dst.wall_points.empty()) return out;
   out.transform = RefineByWalls(c.src.wall_points, c.dst_grid, c.dst.wall_points, start, c.options);
   out.score = scoring.MatchScore(out.transform);
-  const WallFit fit = MeasureWalls(out.transform);
-  const double agreement = fit.Agreement(c.options.reverse_check());
   // The better of the two scores: refinement on walls may trade region overlap for wall fit.
-  // Furniture and crops cut rooms up and lower the region score of the right placement more
-  // than its wall agreement: the score weighs in damped by score_exponent.
-  out.quality = std::pow(std::max(start_score, out.score), c.options.score_exponent()) * agreement;
+  out.quality = Quality(std::max(start_score, out.score), MeasureWalls(out.transform));
   if (c.options.free_tie() > 0) out.conflict = OpenSpaceOnWalls(out.transform);
   return out;
+}
+
+double RefinementContext::Quality(double score, const WallFit& fit) const {
+  return std::pow(score, impl_->options.score_exponent()) *
+         fit.Agreement(impl_->options.reverse_check());
 }
 
 RefinementContext::WallFit RefinementContext::MeasureWalls(const Transform& t) const {

@@ -45,7 +45,7 @@ struct RefinedCandidate {
   double quality = 0;   // max(score before, after) ^ score_exponent x wall agreement: ranked by
   // Source free points within free_conflict_px of a destination wall point, of those that land
   // inside the destination image (0 without free points): open space seen where the
-  // destination has a wall. Selection breaks near-ties in quality by it.
+  // destination has a wall. Selection breaks near-ties in quality by it; confidence reads it.
   double conflict = 0;
 };
 
@@ -73,6 +73,10 @@ class RefinementContext {
     }
   };
   WallFit MeasureWalls(const Transform& t) const;
+
+  // What selection ranks by: score ^ score_exponent x the walls' agreement. Furniture and crops
+  // cut the right placement's rooms up and lower its region score far more than its walls'.
+  double Quality(double score, const WallFit& fit) const;
 
   // RefinedCandidate::conflict of `t`.
   double OpenSpaceOnWalls(const Transform& t) const;
