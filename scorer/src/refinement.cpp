@@ -262,7 +262,7 @@ RefinedCandidate RefinementContext::Refine(const ScoringContext& scoring, uint32
   out.score = scoring.MatchScore(out.transform);
   // The better of the two scores: refinement on walls may trade region overlap for wall fit.
   out.quality = Quality(std::max(start_score, out.score), MeasureWalls(out.transform));
-  if (c.options.free_tie() > 0) out.conflict = OpenSpaceOnWalls(out.transform);
+  out.conflict = OpenSpaceOnWalls(out.transform);
   return out;
 }
 

@@ -144,10 +144,12 @@ TEST(Refinement, OpenSpaceOnADestinationWallIsTheConflict) {
   const RefinedCandidate walled = blocked.Refine(blocked_scoring, 1, identity, 1.0);
   EXPECT_NEAR(walled.conflict, blocked.OpenSpaceOnWalls(walled.transform), 1e-12);
   EXPECT_GT(walled.conflict, 0.05);
-  o.set_free_tie(0);  // off: no conflict measured, the same quality
+  // With the tie-break off the conflict is still measured (confidence reads it), and the
+  // refinement is the same.
+  o.set_free_tie(0);
   const RefinementContext off(src, crossed, o);
   const RefinedCandidate plain = off.Refine(blocked_scoring, 1, identity, 1.0);
-  EXPECT_EQ(plain.conflict, 0.0);
+  EXPECT_EQ(plain.conflict, walled.conflict);
   EXPECT_EQ(plain.quality, walled.quality);
   EXPECT_EQ(plain.transform.m, walled.transform.m);
 }
