@@ -230,12 +230,52 @@ double LogScaled(double n, double full) {
   return std::min(1.0, std::log1p(std::max(n, 0.0)) / std::log1p(full));
 }
 
+// Whether a placement is the same answer as `a` where the maps are seen to coincide: it moves
+// the `overlap` points (source pixels) like `a`, within `fraction` of their radius about their
+// centre under `a`, the agreement radius `bend_px` added in quadrature for bent maps (RMS, in
+// destination pixels). At most 4096 of the points are compared, evenly spread.
+class SameAnswer {
+ public:
+  SameAnswer(const std::vector<Point>& overlap, const Transform& a, double fraction,
+             double bend_px) {
+    const size_t step = std::max<size_t>(1, overlap.size() / 4096);
+    for (size_t i = 0; i < overlap.size(); i += step) {
+      points_.push_back(overlap[i]);
+      placed_.push_back(a.Apply(overlap[i]));
+    }
+    if (!(fraction > 0) || placed_.empty()) return;
+    const double n = static_cast<double>(placed_.size());
+    Point centre{0, 0};
+    for (const Point& q : placed_) centre.x += q.x / n, centre.y += q.y / n;
+    double radius2 = 0;
+    for (const Point& q : placed_) {
+      radius2 += ((q.x - centre.x) * (q.x - centre.x) + (q.y - centre.y) * (q.y - centre.y)) / n;
+    }
+    tolerance2_ = fraction * fraction * radius2 + bend_px * bend_px;
+  }
+  bool operator()(const Transform& b) const {
+    if (tolerance2_ < 0) return false;
+    double sum = 0;
+    for (size_t i = 0; i < points_.size(); ++i) {
+      const Point q = b.Apply(points_[i]);
+      sum +=
+          (q.x - placed_[i].x) * (q.x - placed_[i].x) + (q.y - placed_[i].y) * (q.y - placed_[i].y);
+    }
+    return sum / static_cast<double>(points_.size()) <= tolerance2_;
+  }
+
+ private:
+  std::vector<Point> points_, placed_;
+  double tolerance2_ = -1;  // < 0: nothing is the same answer
+};
+
 // The measures confidence is computed from, for the chosen `transform` (refined or not).
 // `winner` is the refined candidate chosen (null without refinement).
 ConfidenceFeatures Assess(const Arrangement& src, const Arrangement& dst, const Ranking& r,
                           const Transform& transform, const RefinedCandidate* winner,
                           const std::vector<const RefinedCandidate*>& refined,
-                          const RefinementContext& walls, const proto::RefinementOptions& options) {
+                          const RefinementContext& walls, const proto::AlignOptions& all) {
+  const proto::RefinementOptions& options = all.refinement();
   ConfidenceFeatures f;
   const RefinementContext::WallFit fit = walls.MeasureWalls(transform);
   f.wall_forward = fit.forward;
@@ -250,9 +290,11 @@ ConfidenceFeatures Assess(const Arrangement& src, const Arrangement& dst, const 
   near.set_distinct_px(4 * options.distinct_px());
   near.set_distinct_deg(4 * options.distinct_deg());
   if (winner != nullptr && winner->quality > 0) {
+    const SameAnswer same_answer(walls.AgreeingWallPoints(transform), transform,
+                                 all.confidence().same_answer_fraction(), options.agreement_px());
     const RefinedCandidate* rival = nullptr;
     for (const RefinedCandidate* c : refined) {
-      if (!SameCandidate(c->transform, transform, probes, near) &&
+      if (!SameCandidate(c->transform, transform, probes, near) && !same_answer(c->transform) &&
           (rival == nullptr || c->quality > rival->quality)) {
         rival = c;
       }
@@ -289,8 +331,7 @@ void ApplyConfidence(const Arrangement& src, const Arrangement& dst, const Ranki
     own = std::make_unique<RefinementContext>(src, dst, options.refinement());
     walls = own.get();
   }
-  result->features =
-      Assess(src, dst, r, result->transform, winner, refined, *walls, options.refinement());
+  result->features = Assess(src, dst, r, result->transform, winner, refined, *walls, options);
   result->confidence = Confidence(result->features, options.confidence());
   if (result->confidence < options.confidence().threshold()) {
     result->aligned = false;

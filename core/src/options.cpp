@@ -14,15 +14,14 @@ namespace mapalign {
 
 // Bias, then quality, score, runner_up, wall_forward, wall_reverse, inside, support, faces,
 // near_tie, conflict_root, rival_excluded, clean (bench/fit_confidence.py).
-constexpr double kConfidenceWeights[] = {0.1566, 0.7112, 1.62,   -1.492,  0.1007, 0.1712, 1.073,
-                                         0.4024, 0.338,  -2.189, -0.6615, 0.2328, 1.486};
+constexpr double kConfidenceWeights[] = {0.2065, 0.7268, 1.497,  -1.689, 0.1727, 0.1759, 1.045,
+                                         0.4631, 0.3107, -2.282, -0.628, 0.3234, 1.549};
 
-// (model output, probability) knots, refitted for the wide ICP gate and agreement radius
-// (refinement.gate_px, agreement_px); the threshold 0.8809 is the knot of output 0.762.
+// (model output, probability) knots, refitted for the runner-up of another answer
+// (confidence.same_answer_fraction); the threshold 0.8613 is the knot of output 0.742.
 constexpr double kConfidenceCalibration[] = {
-    0.111, 0,     0.17,  0.033,  0.193, 0.062, 0.228, 0.074, 0.282, 0.098, 0.367, 0.119,
-    0.433, 0.25,  0.445, 0.333,  0.524, 0.34,  0.617, 0.385, 0.64,  0.5,   0.671, 0.583,
-    0.717, 0.833, 0.762, 0.8809, 0.763, 0.882, 0.822, 0.99,  0.888, 0.996, 0.962, 1};
+    0.093, 0,     0.142,  0.034, 0.297, 0.044, 0.523, 0.195, 0.643, 0.483, 0.71,  0.818, 0.734,
+    0.857, 0.742, 0.8613, 0.762, 0.872, 0.79,  0.958, 0.821, 0.989, 0.886, 0.997, 0.961, 1};
 
 proto::AlignOptions DefaultOptions() {
   proto::AlignOptions o;
@@ -108,7 +107,8 @@ proto::AlignOptions DefaultOptions() {
 
   // Fitted by bench/fit_confidence.py (README: Confidence).
   auto* co = o.mutable_confidence();
-  co->set_threshold(0.8809);
+  co->set_threshold(0.8613);
+  co->set_same_answer_fraction(0.12);
   for (double w : kConfidenceWeights) co->add_weights(w);
   for (double k : kConfidenceCalibration) co->add_calibration(k);
   return o;
@@ -295,6 +295,8 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
   for (double w : co.weights()) {
     Require(std::isfinite(w), where, "confidence.weights", "must be finite");
   }
+  Require(co.same_answer_fraction() >= 0 && co.same_answer_fraction() <= 1, where,
+          "confidence.same_answer_fraction", "must be in [0, 1]");
   const auto& knots = co.calibration();
   Require(knots.size() % 2 == 0, where, "confidence.calibration",
           "must be (model output, probability) pairs");

@@ -286,6 +286,17 @@ RefinementContext::WallFit RefinementContext::MeasureWalls(const Transform& t) c
   return fit;
 }
 
+std::vector<Point> RefinementContext::AgreeingWallPoints(const Transform& t) const {
+  const Impl& c = *impl_;
+  std::vector<Point> out;
+  if (c.dst.wall_points.empty()) return out;
+  for (const Point& p : c.src.wall_points) {
+    double d2 = 0;
+    if (c.dst_grid.Nearest(t.Apply(p), c.options.agreement_px(), &d2) >= 0) out.push_back(p);
+  }
+  return out;
+}
+
 double RefinementContext::OpenSpaceOnWalls(const Transform& t) const {
   const Impl& c = *impl_;
   const double radius = c.options.free_conflict_px();

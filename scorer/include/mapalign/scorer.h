@@ -78,6 +78,10 @@ class RefinementContext {
   // cut the right placement's rooms up and lower its region score far more than its walls'.
   double Quality(double score, const WallFit& fit) const;
 
+  // The source wall points that lie within the agreement radius of a destination wall under
+  // `t`: where the two maps are seen to coincide.
+  std::vector<Point> AgreeingWallPoints(const Transform& t) const;
+
   // RefinedCandidate::conflict of `t`.
   double OpenSpaceOnWalls(const Transform& t) const;
 
