@@ -17,6 +17,7 @@
 #include "mapalign/scorer.h"
 #include "mapalign/wire/convert.h"
 #include "mapalign/wire/messages.h"
+#include "square_room.h"
 
 namespace {
 
@@ -77,26 +78,7 @@ void Consume(const mapalign_wire_AlignmentRequest& s) {
 
 // The arrangement a scorer holds while it scores a batch: one square room (make_sample_seeds
 // builds the same).
-Arrangement Square() {
-  Arrangement a;
-  a.image_width = a.image_height = 32;
-  const Polygon room{{4, 4}, {28, 4}, {28, 28}, {4, 28}};
-  Face f;
-  f.polygon = room;
-  f.holes = {{{12, 12}, {20, 12}, {20, 20}, {12, 20}}};  // an island in the room
-  f.center = {8, 16};
-  f.area = 24 * 24 - 8 * 8;
-  f.area_weight = 1;
-  f.ombb = {room[0], room[1], room[2], room[3]};
-  a.faces.push_back(f);
-  for (size_t i = 0; i < room.size(); ++i) a.walls.push_back({room[i], room[(i + 1) % 4]});
-  a.lines = a.walls;
-  for (int k = 4; k <= 28; k += 4) a.wall_points.push_back({double(k), 4});
-  for (int k = 8; k <= 24; k += 8) a.free_points.push_back({double(k), 16});
-  a.orientations_deg = {0, 90};
-  return a;
-}
-const Arrangement kSquare = Square();
+const Arrangement kSquare = fuzz::SquareRoom();
 
 void Consume(const mapalign_wire_HypothesisBatch& s) {
   wire::Batch b;

@@ -10,6 +10,7 @@
 
 #include "mapalign/wire/convert.h"
 #include "mapalign/wire/messages.h"
+#include "square_room.h"
 
 using namespace mapalign;
 
@@ -27,25 +28,6 @@ void Save(int topic, const dds_topic_descriptor_t* desc, const void* sample, con
   dds_ostream_fini(&os);
 }
 
-Arrangement Square() {
-  Arrangement a;
-  a.image_width = a.image_height = 32;
-  const Polygon room{{4, 4}, {28, 4}, {28, 28}, {4, 28}};
-  Face f;
-  f.polygon = room;
-  f.holes = {{{12, 12}, {20, 12}, {20, 20}, {12, 20}}};  // an island in the room
-  f.center = {8, 16};
-  f.area = 24 * 24 - 8 * 8;
-  f.area_weight = 1;
-  f.ombb = {room[0], room[1], room[2], room[3]};
-  a.faces.push_back(f);
-  for (size_t i = 0; i < room.size(); ++i) a.walls.push_back({room[i], room[(i + 1) % 4]});
-  a.lines = a.walls;
-  for (int k = 4; k <= 28; k += 4) a.wall_points.push_back({double(k), 4});
-  for (int k = 8; k <= 24; k += 8) a.free_points.push_back({double(k), 16});
-  a.orientations_deg = {0, 90};
-  return a;
-}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -56,7 +38,7 @@ int main(int argc, char** argv) {
   for (int i = 0; i < 16; ++i) map.pixels[i] = map.pixels[15 * 16 + i] = 0;
   wire::MapOut m("m", wire::ContentVersion(map), map);
   Save(0, &mapalign_wire_MapSample_desc, m.sample(), "map");
-  wire::ArrangementOut a({"m", 1, 7}, Square(), 1.0);
+  wire::ArrangementOut a({"m", 1, 7}, fuzz::SquareRoom(), 1.0);
   Save(1, &mapalign_wire_ArrangementSample_desc, a.sample(), "arrangement");
   wire::Request r;
   r.job_id = "j";

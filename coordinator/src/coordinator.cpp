@@ -52,12 +52,6 @@ double Distance(const std::array<double, 4>& a, const std::array<double, 4>& b) 
   return std::sqrt(d);
 }
 
-// Rotation difference in degrees, wrapped into [0, 180].
-double RotationDifference(double a_deg, double b_deg) {
-  double d = std::fmod(std::abs(a_deg - b_deg), 360.0);
-  return d > 180.0 ? 360.0 - d : d;
-}
-
 // The four corners of the bounding box of the source faces (of the source image when there
 // are no faces): where two transforms are compared.
 std::array<Point, 4> ProbePoints(const Arrangement& src) {
@@ -83,7 +77,7 @@ std::array<Point, 4> ProbePoints(const Arrangement& src) {
 // the corners of the source's extent alike (RMS displacement within distinct_px).
 bool SameCandidate(const Transform& a, const Transform& b, const std::array<Point, 4>& probes,
                    const proto::RefinementOptions& options) {
-  if (RotationDifference(ToSimilarity(a).rotation_deg, ToSimilarity(b).rotation_deg) >
+  if (AngleDistanceDeg(ToSimilarity(a).rotation_deg, ToSimilarity(b).rotation_deg) >
       options.distinct_deg()) {
     return false;
   }

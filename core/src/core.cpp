@@ -4,6 +4,7 @@
 #include <malloc.h>
 #endif
 
+#include <algorithm>
 #include <cmath>
 
 namespace mapalign {
@@ -23,6 +24,11 @@ bool Invert(const Transform& t, Transform* inverse) {
   const double a = m[4] / det, b = -m[1] / det, c = -m[3] / det, d = m[0] / det;
   inverse->m = {a, b, -(a * m[2] + b * m[5]), c, d, -(c * m[2] + d * m[5])};
   return true;
+}
+
+double AngleDistanceDeg(double a_deg, double b_deg, double period_deg) {
+  const double d = std::fmod(std::abs(a_deg - b_deg), period_deg);
+  return std::min(d, period_deg - d);
 }
 
 Similarity ToSimilarity(const Transform& t) {

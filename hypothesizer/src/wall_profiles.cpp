@@ -23,14 +23,8 @@ struct Peak {
   double weight;
 };
 
-double Wrap180(double deg) {
-  double d = std::fmod(deg, 180.0);
-  return d < 0 ? d + 180.0 : d;
-}
-
 bool SameOrientation(double a_deg, double b_deg) {
-  const double d = Wrap180(a_deg - b_deg);
-  return std::min(d, 180.0 - d) <= kSameOrientationDeg;
+  return AngleDistanceDeg(a_deg, b_deg, 180) <= kSameOrientationDeg;
 }
 
 // Peaks of the profile of `values` (one per wall point), ascending by position; none when the
@@ -174,7 +168,7 @@ std::vector<double> Rotations(const std::vector<double>& src_deg,
           maps_all = maps_all && onto;
         }
         bool known = false;
-        for (double k : out) known = known || std::abs(std::remainder(k - r, 360.0)) < 0.5;
+        for (double k : out) known = known || AngleDistanceDeg(k, r) < 0.5;
         if (maps_all && !known) out.push_back(r);
       }
     }
