@@ -225,42 +225,48 @@ double LogScaled(double n, double full) {
 }
 
 // Whether a placement is the same answer as `a` where the maps are seen to coincide: it moves
-// the `overlap` points (source pixels) like `a`, within `fraction` of their radius about their
-// centre under `a`, the agreement radius `bend_px` added in quadrature for bent maps (RMS, in
-// destination pixels). At most 4096 of the points are compared, evenly spread.
+// the `overlap` points (source pixels) like `a` does, within `fraction` of their radius about
+// their centre under `a`, the agreement radius `bend_px` added in quadrature for bent maps (RMS,
+// destination pixels). The mean square of an affine displacement over the points needs only
+// their mean and covariance, so a comparison costs the same however many points there are.
 class SameAnswer {
  public:
-  SameAnswer(const std::vector<Point>& overlap, const Transform& a, double fraction,
-             double bend_px) {
-    const size_t step = std::max<size_t>(1, overlap.size() / 4096);
-    for (size_t i = 0; i < overlap.size(); i += step) {
-      points_.push_back(overlap[i]);
-      placed_.push_back(a.Apply(overlap[i]));
+  SameAnswer(const std::vector<Point>& overlap, const Transform& a, double fraction, double bend_px)
+      : a_(a) {
+    if (!(fraction > 0) || overlap.empty()) return;
+    const double n = static_cast<double>(overlap.size());
+    for (const Point& p : overlap) mean_.x += p.x / n, mean_.y += p.y / n;
+    for (const Point& p : overlap) {
+      const double dx = p.x - mean_.x, dy = p.y - mean_.y;
+      cxx_ += dx * dx / n, cxy_ += dx * dy / n, cyy_ += dy * dy / n;
     }
-    if (!(fraction > 0) || placed_.empty()) return;
-    const double n = static_cast<double>(placed_.size());
-    Point centre{0, 0};
-    for (const Point& q : placed_) centre.x += q.x / n, centre.y += q.y / n;
-    double radius2 = 0;
-    for (const Point& q : placed_) {
-      radius2 += ((q.x - centre.x) * (q.x - centre.x) + (q.y - centre.y) * (q.y - centre.y)) / n;
-    }
-    tolerance2_ = fraction * fraction * radius2 + bend_px * bend_px;
+    tolerance2_ = fraction * fraction * Spread(a) + bend_px * bend_px;
   }
   bool operator()(const Transform& b) const {
     if (tolerance2_ < 0) return false;
-    double sum = 0;
-    for (size_t i = 0; i < points_.size(); ++i) {
-      const Point q = b.Apply(points_[i]);
-      sum +=
-          (q.x - placed_[i].x) * (q.x - placed_[i].x) + (q.y - placed_[i].y) * (q.y - placed_[i].y);
-    }
-    return sum / static_cast<double>(points_.size()) <= tolerance2_;
+    const Transform d{
+        {a_.m[0] - b.m[0], a_.m[1] - b.m[1], 0, a_.m[3] - b.m[3], a_.m[4] - b.m[4], 0}};
+    return MeanSquare(d, {a_.m[2] - b.m[2], a_.m[5] - b.m[5]}) <= tolerance2_;
   }
 
  private:
-  std::vector<Point> points_, placed_;
-  double tolerance2_ = -1;  // < 0: nothing is the same answer
+  // tr(d C d^T) for the linear part of `d`: the mean square of d (p - mean).
+  double Spread(const Transform& d) const {
+    const auto& m = d.m;
+    return m[0] * m[0] * cxx_ + 2 * m[0] * m[1] * cxy_ + m[1] * m[1] * cyy_ + m[3] * m[3] * cxx_ +
+           2 * m[3] * m[4] * cxy_ + m[4] * m[4] * cyy_;
+  }
+  // The mean over the points of |d p + e|^2 (d linear): |d mean + e|^2 + the spread.
+  double MeanSquare(const Transform& d, Point e) const {
+    const Point at = d.Apply(mean_);
+    const double vx = at.x + e.x, vy = at.y + e.y;
+    return vx * vx + vy * vy + Spread(d);
+  }
+
+  Transform a_;
+  Point mean_{0, 0};
+  double cxx_ = 0, cxy_ = 0, cyy_ = 0;  // covariance of the points
+  double tolerance2_ = -1;              // < 0: nothing is the same answer
 };
 
 // The measures confidence is computed from, for the chosen `transform` (refined or not).
@@ -283,9 +289,9 @@ ConfidenceFeatures Assess(const Arrangement& src, const Arrangement& dst, const 
   proto::RefinementOptions near = options;
   near.set_distinct_px(4 * options.distinct_px());
   near.set_distinct_deg(4 * options.distinct_deg());
+  const SameAnswer same_answer(walls.AgreeingWallPoints(transform), transform,
+                               all.confidence().same_answer_fraction(), options.agreement_px());
   if (winner != nullptr && winner->quality > 0) {
-    const SameAnswer same_answer(walls.AgreeingWallPoints(transform), transform,
-                                 all.confidence().same_answer_fraction(), options.agreement_px());
     const RefinedCandidate* rival = nullptr;
     for (const RefinedCandidate* c : refined) {
       if (!SameCandidate(c->transform, transform, probes, near) && !same_answer(c->transform) &&
@@ -299,10 +305,11 @@ ConfidenceFeatures Assess(const Arrangement& src, const Arrangement& dst, const 
       f.rival_conflict = rival->conflict;
     }
   }
-  // Hypotheses from other region pairs that propose roughly the same transform.
+  // Hypotheses from other region pairs that propose the same answer (or roughly the transform).
   size_t agreeing = 0;
   for (const auto& [id, score] : r.ranked) {
-    if (score > 0 && SameCandidate(r.by_id.at(id)->transform, transform, probes, near)) {
+    const Transform& t = r.by_id.at(id)->transform;
+    if (score > 0 && (SameCandidate(t, transform, probes, near) || same_answer(t))) {
       ++agreeing;
     }
   }

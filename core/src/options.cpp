@@ -14,14 +14,14 @@ namespace mapalign {
 
 // Bias, then quality, score, runner_up, wall_forward, wall_reverse, inside, support, faces,
 // near_tie, conflict_root, rival_excluded, clean (bench/fit_confidence.py).
-constexpr double kConfidenceWeights[] = {0.2065, 0.7268, 1.497,  -1.689, 0.1727, 0.1759, 1.045,
-                                         0.4631, 0.3107, -2.282, -0.628, 0.3234, 1.549};
+constexpr double kConfidenceWeights[] = {0.1121, 0.6887, 1.448, -1.66, 0.1527, 0.1591, 1.029,
+                                         0.8824, 0.2879, -2.27, -0.61, 0.3081, 1.519};
 
-// (model output, probability) knots, refitted for the runner-up of another answer
-// (confidence.same_answer_fraction); the threshold 0.8613 is the knot of output 0.742.
+// (model output, probability) knots, refitted for the runner-up and support of the same answer
+// (confidence.same_answer_fraction); the threshold 0.8905 is the knot of output 0.752.
 constexpr double kConfidenceCalibration[] = {
-    0.093, 0,     0.142,  0.034, 0.297, 0.044, 0.523, 0.195, 0.643, 0.483, 0.71,  0.818, 0.734,
-    0.857, 0.742, 0.8613, 0.762, 0.872, 0.79,  0.958, 0.821, 0.989, 0.886, 0.997, 0.961, 1};
+    0.102, 0,     0.282, 0.05,   0.486, 0.171, 0.568, 0.333, 0.617, 0.393, 0.677, 0.667,
+    0.741, 0.877, 0.752, 0.8905, 0.793, 0.941, 0.811, 0.971, 0.866, 0.997, 0.954, 1};
 
 proto::AlignOptions DefaultOptions() {
   proto::AlignOptions o;
@@ -107,7 +107,7 @@ proto::AlignOptions DefaultOptions() {
 
   // Fitted by bench/fit_confidence.py (README: Confidence).
   auto* co = o.mutable_confidence();
-  co->set_threshold(0.8613);
+  co->set_threshold(0.8905);
   co->set_same_answer_fraction(0.12);
   for (double w : kConfidenceWeights) co->add_weights(w);
   for (double k : kConfidenceCalibration) co->add_calibration(k);

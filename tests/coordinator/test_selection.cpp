@@ -155,8 +155,9 @@ TEST(SelectRefined, NearTieGoesToThePlacementWhoseOpenSpaceMeetsNoWall) {
 // The runner-up confidence reads is another answer, not the winner told twice: a candidate 40 px
 // off in a room of 1000 px (beyond 4 x distinct_px at the corners) moves the walls seen on the
 // plan's walls by less than same_answer_fraction of their radius (~580 px), so there is no
-// runner-up; 100 px off it is one, and with the fraction 0 so is the near one.
-TEST(SelectRefined, ARunnerUpWithinTheSameAnswerToleranceIsNoRival) {
+// runner-up and its hypothesis supports the winner; 100 px off it is a runner-up, and with the
+// fraction 0 so is the near one.
+TEST(SelectRefined, ACandidateWithinTheSameAnswerToleranceIsNoRivalButSupport) {
   Arrangement room = MakeArrangement(1200, 1200, {RectFace(0, 0, 1000, 1000)});
   const std::vector<Point> corners = {{0, 0}, {1000, 0}, {1000, 1000}, {0, 1000}, {0, 0}};
   for (size_t k = 0; k + 1 < corners.size(); ++k) {
@@ -169,7 +170,7 @@ TEST(SelectRefined, ARunnerUpWithinTheSameAnswerToleranceIsNoRival) {
   ASSERT_LT(fraction * 577, 100 - options.refinement().agreement_px());
   ASSERT_GT(40, 4 * options.refinement().distinct_px());
   const RefinementContext walls(room, room, options.refinement());
-  auto runner_up = [&](double shift, const proto::AlignOptions& o) {
+  auto features = [&](double shift, const proto::AlignOptions& o) {
     const std::vector<Hypothesis> hs = {MakeHypothesis(1, 0), MakeHypothesis(2, shift)};
     const std::vector<MatchScore> scores = {{1, 0.8}, {2, 0.8}};
     std::vector<RefinedCandidate> refined(2);
@@ -182,14 +183,15 @@ TEST(SelectRefined, ARunnerUpWithinTheSameAnswerToleranceIsNoRival) {
     const AlignmentResult r = SelectRefined(room, room, hs, scores, refined, walls, o);
     EXPECT_TRUE(r.aligned);
     EXPECT_EQ(r.hypothesis_id, 1u);
-    return r.features.runner_up;
+    return r.features;
   };
-  EXPECT_EQ(runner_up(40, options), 0.0);
-  EXPECT_DOUBLE_EQ(runner_up(100, options), 0.9);
   proto::AlignOptions strict = options;
   strict.mutable_confidence()->set_same_answer_fraction(0);
-  EXPECT_DOUBLE_EQ(runner_up(40, strict), 0.9);
+  EXPECT_EQ(features(40, options).runner_up, 0.0);
+  EXPECT_DOUBLE_EQ(features(100, options).runner_up, 0.9);
+  EXPECT_DOUBLE_EQ(features(40, strict).runner_up, 0.9);
+  EXPECT_GT(features(40, options).support, features(40, strict).support);
+  EXPECT_EQ(features(100, options).support, features(40, strict).support);
 }
-
 }  // namespace
 }  // namespace mapalign

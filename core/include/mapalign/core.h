@@ -133,7 +133,7 @@ struct ConfidenceFeatures {
   double wall_forward = 0;    // source wall points near a destination wall, of those inside it
   double wall_reverse = 0;    // destination wall points in explored source rooms near a source wall
   double inside = 0;          // source wall points that land inside the destination image
-  double support = 0;         // scored hypotheses that agree with the winner, log-scaled to [0, 1]
+  double support = 0;         // scored hypotheses of the winner's answer, log-scaled to [0, 1]
   double faces = 0;           // the smaller face count, log-scaled to [0, 1]
   double conflict = 0;        // the winner's source open space on destination walls (fraction)
   double rival_conflict = 0;  // the same for the best distinct competitor (0: none)
