@@ -76,8 +76,6 @@ void Consume(const mapalign_wire_AlignmentRequest& s) {
   if (wire::FromWire(s, kLimits, &r, &why)) Options(r.config);
 }
 
-// The arrangement a scorer holds while it scores a batch: one square room (make_sample_seeds
-// builds the same).
 const Arrangement kSquare = fuzz::SquareRoom();
 
 void Consume(const mapalign_wire_HypothesisBatch& s) {

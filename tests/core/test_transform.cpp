@@ -72,5 +72,15 @@ TEST(Similarity, InverseOfSimilarityIsSimilarity) {
   ExpectNear(FromSimilarity(si), inv, 1e-12);
 }
 
+// Rotations wrap at 360 degrees, undirected line orientations at 180.
+TEST(AngleDistance, WrapsOnTheCircleOfItsPeriod) {
+  EXPECT_DOUBLE_EQ(AngleDistanceDeg(350, 10), 20);
+  EXPECT_DOUBLE_EQ(AngleDistanceDeg(-170, 170), 20);
+  EXPECT_DOUBLE_EQ(AngleDistanceDeg(-90, 90), 180);
+  EXPECT_DOUBLE_EQ(AngleDistanceDeg(-90, 90, 180), 0);
+  EXPECT_DOUBLE_EQ(AngleDistanceDeg(179, 1, 180), 2);
+  EXPECT_DOUBLE_EQ(AngleDistanceDeg(30, 30 + 720), 0);
+}
+
 }  // namespace
 }  // namespace mapalign

@@ -89,11 +89,11 @@ struct Similarity {
   double ty = 0;
 };
 Similarity ToSimilarity(const Transform& t);
+Transform FromSimilarity(const Similarity& s);
 
 // How far apart two angles (degrees) are on a circle of `period_deg`: 360 for rotations, 180 for
 // the orientations of undirected lines. In [0, period_deg / 2].
 double AngleDistanceDeg(double a_deg, double b_deg, double period_deg = 360);
-Transform FromSimilarity(const Similarity& s);
 
 // Least-squares similarity (no reflection) mapping `from` onto `to`, 2+ correspondences
 // (Umeyama). False when degenerate. Used by the hypothesizer and by refinement.
