@@ -81,18 +81,25 @@ struct AxisFit {
   double rating;  // forward x reverse agreement of the peaks
 };
 
+// Buffers BestOffsets and RateOffset reuse across calls.
+struct OffsetScratch {
+  std::vector<double> votes, windows;
+  std::vector<Peak> landed;
+};
+
 // The offset refined on the lines it matches, and how well the lines agree both ways: the
 // share of source wall mass landing on a destination line, times the share of destination
 // wall mass within the source's span that a source line lands on.
 AxisFit RateOffset(const std::vector<Peak>& src, const std::vector<Peak>& dst, double scale,
-                   double offset) {
+                   double offset, std::vector<Peak>* landed_buffer) {
   double shift = 0, shift_weight = 0;
   for (const Peak& a : src) {
     const Peak* b = Nearest(dst, scale * a.at + offset);
     if (b != nullptr) shift += a.weight * (b->at - scale * a.at - offset), shift_weight += a.weight;
   }
   if (shift_weight > 0) offset += shift / shift_weight;
-  std::vector<Peak> landed(src.size());
+  std::vector<Peak>& landed = *landed_buffer;
+  landed.resize(src.size());
   double forward = 0, src_total = 0;
   for (size_t i = 0; i < src.size(); ++i) {
     landed[i] = {scale * src[i].at + offset, src[i].weight};
@@ -113,34 +120,33 @@ AxisFit RateOffset(const std::vector<Peak>& src, const std::vector<Peak>& dst, d
 
 // The best few offsets at `scale`: every source peak votes, with its weight, for the offsets
 // that put it on a destination peak; the windows of most votes (kMatchPx wide) are rated.
-// `votes` and `windows` are scratch buffers reused across calls.
 std::vector<AxisFit> BestOffsets(const std::vector<Peak>& src, const std::vector<Peak>& dst,
-                                 double scale, std::vector<double>* votes,
-                                 std::vector<double>* windows) {
+                                 double scale, OffsetScratch* scratch) {
+  std::vector<double>& votes = scratch->votes;
+  std::vector<double>& windows = scratch->windows;
   const double c0 = dst.front().at - scale * src.back().at - kMatchPx;
   const double c1 = dst.back().at - scale * src.front().at + kMatchPx;
   const size_t n = static_cast<size_t>((c1 - c0) / kBinPx) + 3;
-  votes->assign(n, 0.0);
+  votes.assign(n, 0.0);
   for (const Peak& a : src) {
     for (const Peak& b : dst) {
       const double x = (b.at - scale * a.at - c0) / kBinPx;
       const size_t k = static_cast<size_t>(x);
       const double f = x - static_cast<double>(k);
-      (*votes)[k] += a.weight * (1 - f);
-      (*votes)[k + 1] += a.weight * f;
+      votes[k] += a.weight * (1 - f);
+      votes[k + 1] += a.weight * f;
     }
   }
   // The best windows, each more than two bins from those before (ties -> the lower bin).
-  windows->assign(n, 0.0);
-  for (size_t k = 1; k + 1 < n; ++k)
-    (*windows)[k] = (*votes)[k - 1] + (*votes)[k] + (*votes)[k + 1];
+  windows.assign(n, 0.0);
+  for (size_t k = 1; k + 1 < n; ++k) windows[k] = votes[k - 1] + votes[k] + votes[k + 1];
   std::vector<size_t> picked;
   std::vector<AxisFit> fits;
   while (static_cast<int>(picked.size()) < kOffsetsPerAxis) {
     double best = 0;
     size_t best_k = 0;
     for (size_t k = 1; k + 1 < n; ++k) {
-      const double w = (*windows)[k];
+      const double w = windows[k];
       if (!(w > best)) continue;
       bool apart = true;
       for (size_t p : picked) apart = apart && (k > p ? k - p : p - k) > 2;
@@ -148,7 +154,8 @@ std::vector<AxisFit> BestOffsets(const std::vector<Peak>& src, const std::vector
     }
     if (best_k == 0) break;
     picked.push_back(best_k);
-    fits.push_back(RateOffset(src, dst, scale, c0 + static_cast<double>(best_k) * kBinPx));
+    fits.push_back(
+        RateOffset(src, dst, scale, c0 + static_cast<double>(best_k) * kBinPx, &scratch->landed));
   }
   return fits;
 }
@@ -215,7 +222,7 @@ std::vector<Transform> WallProfileTransforms(const Arrangement& src, const Arran
   }
   const std::vector<double> rotations = Rotations(src.orientations_deg, dst_deg);
   std::vector<Candidate> candidates;
-  std::vector<double> votes, windows;
+  OffsetScratch scratch;
   for (size_t r = 0; r < rotations.size(); ++r) {
     const double rad = rotations[r] * M_PI / 180.0, cr = std::cos(rad), sr = std::sin(rad);
     std::vector<Peak> src_peaks[2];
@@ -231,10 +238,8 @@ std::vector<Transform> WallProfileTransforms(const Arrangement& src, const Arran
     for (size_t k = 0;; ++k) {
       const double scale = min_scale * std::exp(kScaleStep * static_cast<double>(k));
       if (scale > max_scale) break;
-      const std::vector<AxisFit> first =
-          BestOffsets(src_peaks[0], dst_peaks[0], scale, &votes, &windows);
-      const std::vector<AxisFit> second =
-          BestOffsets(src_peaks[1], dst_peaks[1], scale, &votes, &windows);
+      const std::vector<AxisFit> first = BestOffsets(src_peaks[0], dst_peaks[0], scale, &scratch);
+      const std::vector<AxisFit> second = BestOffsets(src_peaks[1], dst_peaks[1], scale, &scratch);
       for (const AxisFit& a : first) {
         for (const AxisFit& b : second) {
           if (a.rating * b.rating > 0)
