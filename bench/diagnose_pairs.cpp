@@ -3,11 +3,14 @@
 // right one ranks by match score among all hypotheses, its score against the winner's, and the
 // ground truth's own match score and wall fit. Tells apart the hypothesizer's failures (no
 // right hypothesis), scoring's (a wrong one outscores every right one, even the truth) and
-// selection's (a right one scored best but refinement or the rounds lost it).
+// selection's (a right one scored best but refinement or the rounds lost it). `near` counts the
+// hypotheses with the truth's rotation (2 degrees) and scale (3 %), and `n.shift` is the least
+// distance at the source keypoints' centre among them: whether only the translation was missed.
 //
 // usage: diagnose_pairs --gt GT_JSON [--pairs all|sensor-layout|sensor-sensor] [--env E]
 //                       [--config FILE] [--all]   (--all: right pairs too)
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
@@ -73,9 +76,9 @@ int main(int argc, char** argv) {
     };
     std::map<std::string, int> verdicts;
     int pairs = 0;
-    std::printf("%-34s %-9s %5s %5s %6s %6s %6s %6s %6s %6s %6s %6s %6s %s\n", "pair", "verdict",
-                "hyps", "right", "rank", "best", "right", "truth", "t.fwd", "t.rev", "w.fwd",
-                "t.qual", "w.qual", "faces");
+    std::printf("%-34s %-9s %5s %5s %6s %6s %6s %6s %6s %6s %6s %6s %6s %5s %7s %s\n", "pair",
+                "verdict", "hyps", "right", "rank", "best", "right", "truth", "t.fwd", "t.rev",
+                "w.fwd", "t.qual", "w.qual", "near", "n.shift", "faces");
     for (const cli::GtPair& pair : cli::SelectPairs(gt, which)) {
       if (!env.empty() && pair.env != env) continue;
       const Arrangement& src = interpreted(pair.src);
@@ -112,6 +115,23 @@ int main(int argc, char** argv) {
       // What refinement would make of the truth: does it outrank the winner's quality?
       const RefinedCandidate truth_refined =
           walls.Refine(scoring, 0, truth, scoring.MatchScore(truth));
+      // Hypotheses with the truth's rotation and scale: the translation is all they miss.
+      const Similarity ts = ToSimilarity(truth);
+      int near = 0;
+      double near_shift = -1;
+      Point centre{0, 0};
+      for (const Point& p : pair.src_keypoints) centre.x += p.x, centre.y += p.y;
+      centre.x /= pair.src_keypoints.size(), centre.y /= pair.src_keypoints.size();
+      for (const Hypothesis& h : set.hypotheses) {
+        const Similarity hs = ToSimilarity(h.transform);
+        if (AngleDistanceDeg(hs.rotation_deg, ts.rotation_deg) > 2 ||
+            std::abs(hs.scale / ts.scale - 1) > 0.03)
+          continue;
+        ++near;
+        const Point a = h.transform.Apply(centre), b = truth.Apply(centre);
+        const double d = std::hypot(a.x - b.x, a.y - b.y);
+        if (near_shift < 0 || d < near_shift) near_shift = d;
+      }
       std::string verdict;
       if (right) {
         verdict = "right";
@@ -126,11 +146,12 @@ int main(int argc, char** argv) {
       char name[64];
       std::snprintf(name, sizeof(name), "%.34s", (pair.src + ">" + pair.dst).c_str());
       std::printf(
-          "%-34s %-9s %5zu %5d %6d %6.3f %6.3f %6.3f %6.3f %6.3f %6.3f %6.3f %6.3f %zu/%zu\n", name,
-          verdict.c_str(), set.hypotheses.size(), right_count, rank,
+          "%-34s %-9s %5zu %5d %6d %6.3f %6.3f %6.3f %6.3f %6.3f %6.3f %6.3f %6.3f %5d %7.1f "
+          "%zu/%zu\n",
+          name, verdict.c_str(), set.hypotheses.size(), right_count, rank,
           ranked.empty() ? 0.0 : ranked[0].first, best_right, scoring.MatchScore(truth),
           truth_fit.forward, truth_fit.reverse, winner_fit.forward, truth_refined.quality,
-          result.features.quality, src.faces.size(), dst.faces.size());
+          result.features.quality, near, near_shift, src.faces.size(), dst.faces.size());
       std::fflush(stdout);
     }
     std::printf("%d pairs:", pairs);

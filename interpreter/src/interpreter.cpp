@@ -134,12 +134,18 @@ std::vector<double> WithPerpendicular(double first) { return {first, first + 90.
 // but with the Manhattan assumption the set {a, a + 90} is the same either way. With it, the
 // histogram is folded onto [0, 90) so that both wall directions vote for the same peak.
 std::vector<double> DominantOrientations(const cv::Mat& gray, const proto::InterpreterOptions& o) {
+  // Only walls vote (a deviation from the reference, which takes the gradients of the whole
+  // map): the edge between seen free space and unknown space is no wall, and where a robot
+  // stopped exploring it runs at any angle. A partly explored map's straight frontiers
+  // outvoted its walls and turned every hypothesis by 45 degrees.
+  cv::Mat walls;
+  cv::threshold(gray, walls, o.wall_below() - 1, 255, cv::THRESH_BINARY);
   // Kernels shrink with the image so that they cover the same extent of the map.
   const int factor = static_cast<int>(std::max<uint32_t>(1, o.orientation_downsample()));
   auto scaled = [factor](uint32_t k) { return std::max<uint32_t>(1, (k + factor - 1) / factor); };
-  cv::Mat small = gray, smooth;
+  cv::Mat small = walls, smooth;
   if (factor > 1) {
-    cv::resize(gray, small,
+    cv::resize(walls, small,
                cv::Size(std::max(1, gray.cols / factor), std::max(1, gray.rows / factor)), 0, 0,
                cv::INTER_AREA);
   }

@@ -165,6 +165,26 @@ TEST(InterpreterTest, FindsDominantOrientationOfRotatedPlan) {
   EXPECT_NEAR(a.orientations_deg[1] - a.orientations_deg[0], 90.0, 1e-9);
 }
 
+// A robot that stopped exploring part of the way leaves long straight frontiers between seen
+// space and unknown space, here at 45 degrees (it saw a diamond of a hall, and the hall's walls
+// only where the diamond reaches them). They are no walls: the orientation is the walls' own.
+TEST(InterpreterTest, FrontiersOfAPartlyExploredMapDoNotTurnTheOrientation) {
+  testing::FloorPlan hall;
+  hall.width = 700, hall.height = 600;
+  hall.rooms = {{40, 40, 660, 560}};
+  MapImage map = testing::Draw(hall);
+  const int cx = 350, cy = 300, reach = 360;
+  for (int y = 0; y < map.height; ++y) {
+    for (int x = 0; x < map.width; ++x) {
+      if (std::abs(x - cx) + std::abs(y - cy) > reach) map.pixels[size_t(y) * map.width + x] = 127;
+    }
+  }
+  const Arrangement a = Interpret(map, Options());
+  ASSERT_EQ(a.orientations_deg.size(), 2u);
+  const double mod = std::fmod(a.orientations_deg[0], 90.0);
+  EXPECT_LT(std::min(mod, 90.0 - mod), 1.0) << a.orientations_deg[0];
+}
+
 // Without the Manhattan assumption each strong wall direction is found on its own: a plan with
 // walls at 20 and 110 degrees gives both (not one, which encloses nothing) and its rooms.
 TEST(InterpreterTest, WithoutManhattanEveryWallDirectionIsFound) {
