@@ -64,6 +64,8 @@ proto::AlignOptions DefaultOptions() {
   hy->set_cut_slack(0.1);
   hy->set_side_fit_max_pairs(100);
   hy->set_wall_profile_hypotheses(32);
+  hy->set_wall_correlation_hypotheses(0);
+  hy->set_wall_correlation_cell_px(12);
 
   o.mutable_scorer()->set_threads(0);
 
@@ -240,6 +242,10 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
           "must be <= 100000");
   Require(hy.wall_profile_hypotheses() <= 10000, where, "hypothesizer.wall_profile_hypotheses",
           "must be <= 10000");
+  Require(hy.wall_correlation_hypotheses() <= 10000, where,
+          "hypothesizer.wall_correlation_hypotheses", "must be <= 10000");
+  Require(hy.wall_correlation_cell_px() >= 1 && hy.wall_correlation_cell_px() <= 1000, where,
+          "hypothesizer.wall_correlation_cell_px", "must be in [1, 1000]");
 
   Require(o.scorer().threads() <= 256, where, "scorer.threads", "must be <= 256");
 

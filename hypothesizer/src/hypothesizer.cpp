@@ -154,7 +154,9 @@ HypothesisSet Hypothesize(const Arrangement& src, const Arrangement& dst,
   CheckArrangement(dst, "destination");
   const uint64_t ns = src.faces.size(), nd = dst.faces.size();
   const uint64_t first_profile_id = ns * nd * kSlotsPerFacePair;
-  if (first_profile_id + options.wall_profile_hypotheses() > std::numeric_limits<uint32_t>::max()) {
+  const uint64_t first_correlation_id = first_profile_id + options.wall_profile_hypotheses();
+  if (first_correlation_id + options.wall_correlation_hypotheses() >
+      std::numeric_limits<uint32_t>::max()) {
     throw Error(Error::Kind::kInput, "hypothesizer: too many face pairs (" + std::to_string(ns) +
                                          " x " + std::to_string(nd) +
                                          ") for 32-bit hypothesis ids");
@@ -250,6 +252,13 @@ HypothesisSet Hypothesize(const Arrangement& src, const Arrangement& dst,
   for (size_t k = 0; k < profiles.size(); ++k) {
     ++set.generated;
     keep_id(profiles[k], ToSimilarity(profiles[k]).scale, first_profile_id + k, -1, -1);
+  }
+  const std::vector<Transform> correlations = internal::WallCorrelationTransforms(
+      src, dst, options.min_scale(), options.max_scale(), options.wall_correlation_cell_px(),
+      options.wall_correlation_hypotheses());
+  for (size_t k = 0; k < correlations.size(); ++k) {
+    ++set.generated;
+    keep_id(correlations[k], ToSimilarity(correlations[k]).scale, first_correlation_id + k, -1, -1);
   }
   return set;
 }

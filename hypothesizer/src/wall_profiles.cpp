@@ -160,6 +160,15 @@ std::vector<AxisFit> BestOffsets(const std::vector<Peak>& src, const std::vector
   return fits;
 }
 
+struct Candidate {
+  double rating;
+  size_t rotation;
+  size_t scale_step;
+  double c[2];
+};
+
+}  // namespace
+
 // Relative rotations (degrees) that map every source orientation onto a destination one.
 std::vector<double> Rotations(const std::vector<double>& src_deg,
                               const std::vector<double>& dst_deg) {
@@ -183,25 +192,20 @@ std::vector<double> Rotations(const std::vector<double>& src_deg,
   return out;
 }
 
-struct Candidate {
-  double rating;
-  size_t rotation;
-  size_t scale_step;
-  double c[2];
-};
-
-}  // namespace
+std::vector<double> DistinctOrientations(const std::vector<double>& deg) {
+  std::vector<double> out;
+  for (double d : deg) {
+    if (out.size() < 2 && (out.empty() || !SameOrientation(d, out[0]))) out.push_back(d);
+  }
+  return out;
+}
 
 std::vector<Transform> WallProfileTransforms(const Arrangement& src, const Arrangement& dst,
                                              double min_scale, double max_scale, uint32_t count) {
   std::vector<Transform> out;
   if (count == 0 || src.wall_points.empty() || dst.wall_points.empty()) return out;
-  // The destination's two wall normals (the first two distinct orientations).
-  std::vector<double> dst_deg;
-  for (double d : dst.orientations_deg) {
-    if (dst_deg.size() < 2 && (dst_deg.empty() || !SameOrientation(d, dst_deg[0])))
-      dst_deg.push_back(d);
-  }
+  // The destination's two wall normals.
+  const std::vector<double> dst_deg = DistinctOrientations(dst.orientations_deg);
   if (dst_deg.size() < 2 || src.orientations_deg.empty()) return out;
   double normal[2][2];
   for (int j = 0; j < 2; ++j) {

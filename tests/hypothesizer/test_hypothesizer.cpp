@@ -320,9 +320,15 @@ double CornerError(const Transform& t, const Transform& truth) {
   return worst;
 }
 
+proto::HypothesizerOptions WallProfilesOnly() {
+  proto::HypothesizerOptions options = DefaultOptions().hypothesizer();
+  options.set_wall_correlation_hypotheses(0);  // off by default, but so that the tests say so
+  return options;
+}
+
 TEST(Hypothesize, WallProfilesPlaceACropWhoseRoomsGiveNothing) {
   const Transform truth = FromSimilarity({1.3, 30, 40, -250});
-  const proto::HypothesizerOptions options = DefaultOptions().hypothesizer();
+  const proto::HypothesizerOptions options = WallProfilesOnly();
   const HypothesisSet set =
       Hypothesize(CroppedSourceWithoutFaces(truth), PlanWithoutFaces(), options);
   ASSERT_FALSE(set.hypotheses.empty());
@@ -347,6 +353,7 @@ TEST(Hypothesize, WallProfilesFollowFacePairsAndCanBeTurnedOff) {
   Arrangement dst = PlanWithoutFaces();
   dst.faces = {RectFace(0, 0, 150, 170), RectFace(150, 0, 330, 170)};
   proto::HypothesizerOptions options = WithoutSideFits();
+  options.set_wall_correlation_hypotheses(0);
   options.set_max_scale(4);
   const HypothesisSet with = Hypothesize(src, dst, options);
   size_t from_profiles = 0;
@@ -364,7 +371,8 @@ TEST(Hypothesize, WallProfilesFollowFacePairsAndCanBeTurnedOff) {
 }
 
 // A hostile or absurd map, walls a million pixels apart: no profile is voted on (the vote's
-// cost grows with the profile's length), and the face pairs' hypotheses stand alone.
+// cost grows with the profile's length), no correlation grid is built (its size grows with
+// the walls' spread), and the face pairs' hypotheses stand alone.
 TEST(Hypothesize, WallProfilesSkipWallsSpreadTooFar) {
   Arrangement src = CroppedSourceWithoutFaces(FromSimilarity({1, 0, 0, 0}));
   src.wall_points.push_back({1e6, 1e6});
@@ -375,6 +383,33 @@ TEST(Hypothesize, WallProfilesSkipWallsSpreadTooFar) {
   EXPECT_TRUE(Hypothesize(CroppedSourceWithoutFaces(FromSimilarity({1, 0, 0, 0})), dst,
                           DefaultOptions().hypothesizer())
                   .hypotheses.empty());
+}
+
+// The walls' correlation places a crop with no faces and with profiles off, and its
+// hypotheses follow the profiles' ids.
+TEST(Hypothesize, WallCorrelationPlacesACropWhoseRoomsGiveNothing) {
+  const Transform truth = FromSimilarity({1.3, 30, 40, -250});
+  proto::HypothesizerOptions options = DefaultOptions().hypothesizer();
+  options.set_wall_profile_hypotheses(5);
+  options.set_wall_correlation_hypotheses(32);
+  const HypothesisSet profiles_only =
+      Hypothesize(CroppedSourceWithoutFaces(truth), PlanWithoutFaces(), WallProfilesOnly());
+  const HypothesisSet set =
+      Hypothesize(CroppedSourceWithoutFaces(truth), PlanWithoutFaces(), options);
+  ASSERT_GT(set.hypotheses.size(), std::min<size_t>(5, profiles_only.hypotheses.size()));
+  double best = 1e300;
+  for (const Hypothesis& h : set.hypotheses) {
+    EXPECT_EQ(h.src_face, -1);
+    if (h.id < 5) continue;  // a profile's
+    EXPECT_LT(h.id, 5 + options.wall_correlation_hypotheses());
+    best = std::min(best, CornerError(h.transform, truth));
+  }
+  // Within the refinement's first gate (33 px): two cells of 12 px and a 3 % scale step.
+  EXPECT_LT(best, 33) << "no correlation hypothesis near the truth";
+  options.set_wall_correlation_hypotheses(0);
+  EXPECT_EQ(
+      Hypothesize(CroppedSourceWithoutFaces(truth), PlanWithoutFaces(), options).hypotheses.size(),
+      std::min<size_t>(5, profiles_only.hypotheses.size()));
 }
 
 }  // namespace
