@@ -14,14 +14,15 @@ namespace mapalign {
 
 // Bias, then quality, score, runner_up, wall_forward, wall_reverse, inside, support, faces,
 // near_tie, conflict_root, rival_excluded, clean (bench/fit_confidence.py).
-constexpr double kConfidenceWeights[] = {0.1121, 0.6887, 1.448, -1.66, 0.1527, 0.1591, 1.029,
-                                         0.8824, 0.2879, -2.27, -0.61, 0.3081, 1.519};
+constexpr double kConfidenceWeights[] = {0.2405, 0.6838, 1.319,  -1.671,  0.1978, 0.1167, 1.086,
+                                         0.8349, 0.1684, -2.258, -0.5311, 0.3739, 1.497};
 
-// (model output, probability) knots, refitted for the runner-up and support of the same answer
-// (confidence.same_answer_fraction); the threshold 0.8905 is the knot of output 0.752.
+// (model output, probability) knots, refitted for orientations voted by walls alone; the
+// threshold 0.9097 is the knot of output 0.795.
 constexpr double kConfidenceCalibration[] = {
-    0.102, 0,     0.282, 0.05,   0.486, 0.171, 0.568, 0.333, 0.617, 0.393, 0.677, 0.667,
-    0.741, 0.877, 0.752, 0.8905, 0.793, 0.941, 0.811, 0.971, 0.866, 0.997, 0.954, 1};
+    0.105, 0,     0.168, 0.056, 0.335, 0.065, 0.507, 0.167, 0.55,  0.238, 0.606, 0.385,
+    0.658, 0.4,   0.695, 0.667, 0.719, 0.778, 0.759, 0.862, 0.787, 0.9,   0.795, 0.9097,
+    0.801, 0.917, 0.817, 0.977, 0.839, 0.981, 0.884, 0.996, 0.957, 1};
 
 proto::AlignOptions DefaultOptions() {
   proto::AlignOptions o;
@@ -109,7 +110,7 @@ proto::AlignOptions DefaultOptions() {
 
   // Fitted by bench/fit_confidence.py (README: Confidence).
   auto* co = o.mutable_confidence();
-  co->set_threshold(0.8905);
+  co->set_threshold(0.9097);
   co->set_same_answer_fraction(0.12);
   for (double w : kConfidenceWeights) co->add_weights(w);
   for (double k : kConfidenceCalibration) co->add_calibration(k);
