@@ -142,12 +142,6 @@ class Correlator {
   cv::Mat image_, spectrum_, product_, correlation_;
 };
 
-// Best first; among equal ratings, the earlier search.
-void SortByRating(std::vector<Peak>* peaks) {
-  std::stable_sort(peaks->begin(), peaks->end(),
-                   [](const Peak& a, const Peak& b) { return a.rating > b.rating; });
-}
-
 }  // namespace
 
 std::vector<Transform> WallCorrelationTransforms(const Arrangement& src, const Arrangement& dst,
@@ -165,29 +159,12 @@ std::vector<Transform> WallCorrelationTransforms(const Arrangement& src, const A
   for (const std::vector<Point>* points : {&src.wall_points, &src.free_points}) {
     for (const Point& p : *points) src_radius = std::max(src_radius, std::hypot(p.x, p.y));
   }
-  if (!std::isfinite(src_radius)) return out;
+  double dst_radius = 0;
+  for (const Point& p : dst.wall_points) dst_radius = std::max(dst_radius, std::hypot(p.x, p.y));
+  if (!std::isfinite(src_radius) || !std::isfinite(dst_radius)) return out;
   Point centre{0, 0};
   for (const Point& p : src.wall_points) centre.x += p.x, centre.y += p.y;
   centre.x /= double(src.wall_points.size()), centre.y /= double(src.wall_points.size());
-  // The same placement found again at the neighbouring scale step: the source's walls' centre
-  // lands within two cells.
-  auto same = [&](const Peak& a, const Peak& b, double within) {
-    const Point pa = a.transform.Apply(centre), pb = b.transform.Apply(centre);
-    return a.rotation == b.rotation && std::abs(a.scale_step - b.scale_step) <= 1 &&
-           std::hypot(pa.x - pb.x, pa.y - pb.y) <= within;
-  };
-  auto distinct_best = [&](std::vector<Peak>* peaks, double within) {
-    SortByRating(peaks);
-    std::vector<Peak> kept;
-    for (const Peak& p : *peaks) {
-      if (kept.size() >= count || !(p.rating > 0)) break;
-      bool distinct = true;
-      for (const Peak& k : kept) distinct = distinct && !same(k, p, within);
-      if (distinct) kept.push_back(p);
-    }
-    *peaks = std::move(kept);
-  };
-
   Correlator grid(src, dst, cell);
   if (!grid.Usable()) return out;
   std::vector<Peak> peaks;
@@ -199,8 +176,25 @@ std::vector<Transform> WallCorrelationTransforms(const Arrangement& src, const A
       peaks.push_back(grid.Search(r, rotations[r], k, scale));
     }
   }
-  distinct_best(&peaks, 2 * cell);
-  for (const Peak& p : peaks) out.push_back(p.transform);
+  // Best first (equal ratings: the earlier search); the same placement found again at the
+  // neighbouring scale step (the source's walls' centre within two cells) only once.
+  std::stable_sort(peaks.begin(), peaks.end(),
+                   [](const Peak& a, const Peak& b) { return a.rating > b.rating; });
+  std::vector<const Peak*> kept;
+  for (const Peak& p : peaks) {
+    if (kept.size() >= count || !(p.rating > 0)) break;
+    const Point at = p.transform.Apply(centre);
+    bool distinct = true;
+    for (const Peak* k : kept) {
+      const Point other = k->transform.Apply(centre);
+      distinct =
+          distinct && !(k->rotation == p.rotation && std::abs(k->scale_step - p.scale_step) <= 1 &&
+                        std::hypot(at.x - other.x, at.y - other.y) <= 2 * cell);
+    }
+    if (!distinct) continue;
+    kept.push_back(&p);
+    out.push_back(p.transform);
+  }
   return out;
 }
 
