@@ -155,13 +155,16 @@ std::vector<Transform> WallCorrelationTransforms(const Arrangement& src, const A
   if (rotations.empty()) return out;
   const double cell =
       std::max(cell_px, std::max(dst.image_width, dst.image_height) / kMaxCellsSide);
+  // A point not finite (a hostile arrangement): no grid.
+  for (const std::vector<Point>* points : {&src.wall_points, &src.free_points, &dst.wall_points}) {
+    for (const Point& p : *points) {
+      if (!std::isfinite(p.x) || !std::isfinite(p.y)) return out;
+    }
+  }
   double src_radius = 0;
   for (const std::vector<Point>* points : {&src.wall_points, &src.free_points}) {
     for (const Point& p : *points) src_radius = std::max(src_radius, std::hypot(p.x, p.y));
   }
-  double dst_radius = 0;
-  for (const Point& p : dst.wall_points) dst_radius = std::max(dst_radius, std::hypot(p.x, p.y));
-  if (!std::isfinite(src_radius) || !std::isfinite(dst_radius)) return out;
   Point centre{0, 0};
   for (const Point& p : src.wall_points) centre.x += p.x, centre.y += p.y;
   centre.x /= double(src.wall_points.size()), centre.y /= double(src.wall_points.size());

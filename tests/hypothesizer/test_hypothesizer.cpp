@@ -412,5 +412,27 @@ TEST(Hypothesize, WallCorrelationPlacesACropWhoseRoomsGiveNothing) {
       std::min<size_t>(5, profiles_only.hypotheses.size()));
 }
 
+// The same hostile maps with the correlation on: no grid is built for walls a million pixels
+// apart or not finite (its size grows with their spread), so no correlation hypothesis.
+TEST(Hypothesize, WallCorrelationSkipsWallsSpreadTooFarOrNotFinite) {
+  proto::HypothesizerOptions options = WallProfilesOnly();
+  options.set_wall_profile_hypotheses(0);
+  options.set_wall_correlation_hypotheses(32);
+  const Transform identity = FromSimilarity({1, 0, 0, 0});
+  ASSERT_FALSE(Hypothesize(CroppedSourceWithoutFaces(identity), PlanWithoutFaces(), options)
+                   .hypotheses.empty());
+  Arrangement far_src = CroppedSourceWithoutFaces(identity);
+  far_src.wall_points.push_back({1e6, 1e6});
+  EXPECT_TRUE(Hypothesize(far_src, PlanWithoutFaces(), options).hypotheses.empty());
+  Arrangement far_dst = PlanWithoutFaces();
+  far_dst.wall_points.push_back({-1e6, 5});
+  EXPECT_TRUE(
+      Hypothesize(CroppedSourceWithoutFaces(identity), far_dst, options).hypotheses.empty());
+  Arrangement nan_dst = PlanWithoutFaces();
+  nan_dst.wall_points.push_back({std::nan(""), 5});
+  EXPECT_TRUE(
+      Hypothesize(CroppedSourceWithoutFaces(identity), nan_dst, options).hypotheses.empty());
+}
+
 }  // namespace
 }  // namespace mapalign
