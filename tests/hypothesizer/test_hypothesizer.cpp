@@ -432,6 +432,9 @@ TEST(Hypothesize, WallCorrelationSkipsWallsSpreadTooFarOrNotFinite) {
   nan_dst.wall_points.push_back({std::nan(""), 5});
   EXPECT_TRUE(
       Hypothesize(CroppedSourceWithoutFaces(identity), nan_dst, options).hypotheses.empty());
+  Arrangement nan_src = CroppedSourceWithoutFaces(identity);
+  nan_src.free_points.push_back({5, std::nan("")});
+  EXPECT_TRUE(Hypothesize(nan_src, PlanWithoutFaces(), options).hypotheses.empty());
 }
 
 }  // namespace
