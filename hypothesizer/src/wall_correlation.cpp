@@ -175,7 +175,7 @@ std::vector<Transform> WallCorrelationTransforms(const Arrangement& src, const A
     for (int k = 0;; ++k) {
       const double scale = min_scale * std::pow(1 + kScaleStep, k);
       // Larger scales would spread the source beyond any grid worth correlating.
-      if (scale > max_scale * (1 + 1e-9) || src_radius * scale / cell > 4 * kMaxCellsSide) break;
+      if (scale > max_scale * (1 + 1e-9) || src_radius * scale / cell > 2 * kMaxCellsSide) break;
       peaks.push_back(grid.Search(r, rotations[r], k, scale));
     }
   }
