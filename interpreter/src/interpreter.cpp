@@ -139,7 +139,7 @@ std::vector<double> DominantOrientations(const cv::Mat& gray, const proto::Inter
   // stopped exploring it runs at any angle. A partly explored map's straight frontiers
   // outvoted its walls and turned every hypothesis by 45 degrees.
   cv::Mat walls;
-  cv::threshold(gray, walls, o.wall_below() - 1, 255, cv::THRESH_BINARY);
+  cv::threshold(gray, walls, static_cast<double>(o.wall_below()) - 1, 255, cv::THRESH_BINARY);
   // Kernels shrink with the image so that they cover the same extent of the map.
   const int factor = static_cast<int>(std::max<uint32_t>(1, o.orientation_downsample()));
   auto scaled = [factor](uint32_t k) { return std::max<uint32_t>(1, (k + factor - 1) / factor); };
