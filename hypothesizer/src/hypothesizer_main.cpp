@@ -105,9 +105,8 @@ int Run(const Args& args) {
     TakeArrangements(
         arrangements, limits,
         [&](ArrangementIn&& in) {
-          // Hypotheses come from faces, image sizes and wall points (the wall profiles); the
-          // free points are most of the other bytes.
-          std::vector<Point>().swap(in.arrangement.free_points);
+          // Kept whole: besides faces, image sizes and wall points, the walls' correlation
+          // reads the free points (the source's open space), so the hypotheses are align's.
           cache.Add(std::make_shared<const ArrangementIn>(std::move(in)));
         },
         [&](const ArrangementKey& key) { cache.Erase(key); });

@@ -178,6 +178,25 @@ TEST(Pipeline, AFaceWithAHoleGivesTheSameResultAsAlign) {
   EXPECT_EQ(WithoutTimes(got.out), want);
 }
 
+// With the walls' correlation on (configs/partial_maps.textproto), whose hypotheses read the
+// source's open space, the hypothesizer node proposes what align does: the same JSON.
+TEST(Pipeline, TheWallsCorrelationGivesTheSameResultAsAlign) {
+  Cluster c(56, "correlation");
+  const std::string config = c.dir() + "/partial.textproto";
+  std::ofstream(config) << "hypothesizer { wall_correlation_hypotheses: 32 }\n";
+  c.StartPipeline(1);
+  for (int k : {1, 3}) {
+    const auto pair = WritePair(c.dir(), k);
+    const Finished want = c.RunCli({"align", pair.first, pair.second, "--config", config});
+    ASSERT_NE(want.out.find("\"matrix\""), std::string::npos) << want.err << want.out;
+    std::vector<std::string> submit = Submit(c, pair);
+    submit.insert(submit.end(), {"--config", config});
+    const Finished got = c.RunCli(submit);
+    ASSERT_NE(got.out.find("\"matrix\""), std::string::npos) << got.err << c.Log("coordinator");
+    EXPECT_EQ(WithoutTimes(got.out), WithoutTimes(want.out)) << "pair " << k;
+  }
+}
+
 TEST(Pipeline, KilledScorerMidJobGivesTheIdenticalResult) {
   Cluster c(42, "kill_scorer");
   const auto pair = WritePair(c.dir(), 1);
