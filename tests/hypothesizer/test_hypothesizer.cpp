@@ -371,8 +371,7 @@ TEST(Hypothesize, WallProfilesFollowFacePairsAndCanBeTurnedOff) {
 }
 
 // A hostile or absurd map, walls a million pixels apart: no profile is voted on (the vote's
-// cost grows with the profile's length), no correlation grid is built (its size grows with
-// the walls' spread), and the face pairs' hypotheses stand alone.
+// cost grows with the profile's length), and the face pairs' hypotheses stand alone.
 TEST(Hypothesize, WallProfilesSkipWallsSpreadTooFar) {
   Arrangement src = CroppedSourceWithoutFaces(FromSimilarity({1, 0, 0, 0}));
   src.wall_points.push_back({1e6, 1e6});
@@ -404,7 +403,7 @@ TEST(Hypothesize, WallCorrelationPlacesACropWhoseRoomsGiveNothing) {
     EXPECT_LT(h.id, 5 + options.wall_correlation_hypotheses());
     best = std::min(best, CornerError(h.transform, truth));
   }
-  // Within the refinement's first gate (33 px): two cells of 12 px and a 3 % scale step.
+  // Within the refinement's first gate (33 px): two cells of 12 px and half a 5 % scale step.
   EXPECT_LT(best, 33) << "no correlation hypothesis near the truth";
   options.set_wall_correlation_hypotheses(0);
   EXPECT_EQ(
