@@ -2,12 +2,13 @@
 // directory that `mapalign eval --gt OUT/gt.json` and align_bench read: maps/*.png + gt.json.
 //
 // usage: make_pairs OUT_DIR [--count N] [--seed S] [--styles rooms,identical,two_angles,ring_hall]
-//                   [--layout NAME=FILE]... [--ambiguous]
+//                   [--layout NAME=FILE]... [--ambiguous] [--white]
 //   N pairs per style (default 20) from procedural plans, and N per --layout from that image
 //   (e.g. a dev building's layout: furnished, cropped and warped copies of it). The env of a
 //   pair is its style or layout name; its kind is "furnished->layout". Same seed, same set.
 //   Crops that fit another place of the plan as well as their own are drawn again unless
-//   --ambiguous; every pair records that best other fit ("other_agreement").
+//   --ambiguous; every pair records that best other fit ("other_agreement"). --white draws both
+//   maps on white (no unknown space anywhere), as drawing programs export plans.
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -29,11 +30,11 @@ using bench::Points;
 using namespace mapalign::testing;
 
 [[noreturn]] void Usage(const std::string& why) {
-  std::fprintf(
-      stderr,
-      "make_pairs: %s\nusage: make_pairs OUT_DIR [--count N] [--seed S] "
-      "[--styles rooms,identical,two_angles,ring_hall] [--layout NAME=FILE]... [--ambiguous]\n",
-      why.c_str());
+  std::fprintf(stderr,
+               "make_pairs: %s\nusage: make_pairs OUT_DIR [--count N] [--seed S] "
+               "[--styles rooms,identical,two_angles,ring_hall] [--layout NAME=FILE]... "
+               "[--ambiguous] [--white]\n",
+               why.c_str());
   std::exit(2);
 }
 
@@ -60,11 +61,15 @@ int main(int argc, char** argv) {
   std::vector<Source> sources;
   std::string styles = "rooms,identical,two_angles";
   std::vector<std::pair<std::string, std::string>> layouts;
-  bool ambiguous = false;
+  bool ambiguous = false, white = false;
   for (int i = 2; i < argc; ++i) {
     const std::string flag = argv[i];
     if (flag == "--ambiguous") {
       ambiguous = true;
+      continue;
+    }
+    if (flag == "--white") {
+      white = true;
       continue;
     }
     if (i + 1 >= argc) Usage(flag + " needs a value");
@@ -110,6 +115,7 @@ int main(int argc, char** argv) {
       PairRecipe recipe;
       recipe.seed = pair_seed;
       recipe.identifiable_only = !ambiguous;
+      recipe.white_surround = white;
       // A procedural plan with no crop anyone could place (a building symmetric under a half
       // turn: every part of it fits its opposite part) is drawn again.
       MapImage plan;
@@ -152,7 +158,7 @@ int main(int argc, char** argv) {
   std::ofstream gt(out / "gt.json");
   gt << "{\n\"convention\": \"matrix maps SOURCE pixels to DESTINATION pixels (x = column, y = "
         "row, origin top-left as stored)\",\n\"generator\": \"make_pairs seed "
-     << seed << " count " << count << "\",\n\"maps\": {\n"
+     << seed << " count " << count << (white ? " white" : "") << "\",\n\"maps\": {\n"
      << maps << "\n},\n\"pairs\": {\n"
      << pairs << "\n}\n}\n";
   std::printf("make_pairs: wrote %zu pairs to %s\n", sources.size() * count,

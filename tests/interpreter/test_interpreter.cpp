@@ -255,6 +255,89 @@ TEST(InterpreterTest, FreePointsLieInOpenSpaceAwayFromAnythingElse) {
   EXPECT_TRUE(Interpret(map, none).free_points.empty());
 }
 
+// The office plan with a door in the corridor's outer wall, drawn on white instead of unknown;
+// `building` tells which pixels are the building's (not unknown in the usual drawing).
+MapImage OfficeOnWhite(std::vector<bool>* building) {
+  testing::FloorPlan plan = testing::OfficePlan();
+  plan.doors.push_back({34, 220, 40, 250});  // 30 px wide, like the inner doors
+  MapImage map = testing::Draw(plan);
+  building->assign(map.pixels.size(), false);
+  for (size_t i = 0; i < map.pixels.size(); ++i) {
+    (*building)[i] = map.pixels[i] != 127;
+    if (map.pixels[i] == 127) map.pixels[i] = 255;
+  }
+  return map;
+}
+
+bool InBuilding(const std::vector<bool>& building, int width, Point p) {
+  return building[size_t(std::lround(p.y)) * width + size_t(std::lround(p.x))];
+}
+
+TEST(InterpreterTest, ADrawingOnWhiteHasNoFacesOutsideTheBuilding) {
+  std::vector<bool> building;
+  const MapImage white = OfficeOnWhite(&building);
+  proto::InterpreterOptions as_free = Options();
+  as_free.set_outside_opening_px(0);
+  // Read as it is, the white around the building makes faces (the check below can fail).
+  bool outside_face = false;
+  for (const Face& f : Interpret(white, as_free).faces) {
+    outside_face |= !InBuilding(building, white.width, f.center);
+  }
+  ASSERT_TRUE(outside_face);
+  const Arrangement a = Interpret(white, Options());
+  // As many faces as in the same plan drawn with unknown around it.
+  MapImage drawn = white;
+  for (size_t i = 0; i < drawn.pixels.size(); ++i) {
+    if (!building[i]) drawn.pixels[i] = 127;
+  }
+  EXPECT_EQ(a.faces.size(), Interpret(drawn, Options()).faces.size());
+  for (const Face& f : a.faces) {
+    EXPECT_TRUE(InBuilding(building, white.width, f.center))
+        << "face at " << f.center.x << "," << f.center.y;
+  }
+  for (const Point& p : a.free_points) {
+    EXPECT_TRUE(InBuilding(building, white.width, p)) << "free point " << p.x << "," << p.y;
+  }
+}
+
+TEST(InterpreterTest, ACropOfADrawingOnWhiteKeepsTheRoomsItDidNotCut) {
+  MapImage map = testing::Draw(testing::TwoRoomPlan());
+  const int cut = 280;  // the right room spans x 196..350
+  for (int y = 0; y < map.height; ++y) {
+    for (int x = 0; x < map.width; ++x) {
+      uint8_t& v = map.pixels[size_t(y) * map.width + x];
+      if (v == 127 || x >= cut) v = 255;
+    }
+  }
+  const Arrangement a = Interpret(map, Options());
+  // The left room is whole; the cut one opens onto the white beyond the crop, like outside.
+  ASSERT_EQ(a.faces.size(), 1u);
+  EXPECT_TRUE(Contains(a.faces[0].polygon, {120, 150}));
+  EXPECT_NEAR(a.faces[0].area, 140.0 * 200, 0.15 * 140 * 200);
+}
+
+TEST(InterpreterTest, DoorsWiderThanTheOutsidesOpeningLeaveTheDrawingAsItIs) {
+  std::vector<bool> building;
+  const MapImage white = OfficeOnWhite(&building);
+  proto::InterpreterOptions narrow = Options(), as_free = Options();
+  narrow.set_outside_opening_px(16);  // the 30 px doors let such an outside into every room
+  as_free.set_outside_opening_px(0);
+  const Arrangement a = Interpret(white, narrow), b = Interpret(white, as_free);
+  ASSERT_EQ(a.faces.size(), b.faces.size());
+  for (size_t i = 0; i < a.faces.size(); ++i) EXPECT_EQ(a.faces[i].area, b.faces[i].area);
+  EXPECT_EQ(a.free_points.size(), b.free_points.size());
+}
+
+TEST(InterpreterTest, AMapWithUnknownSpaceHasNoOutsideToFind) {
+  const MapImage map = testing::Draw(testing::OfficePlan());
+  proto::InterpreterOptions off = Options();
+  off.set_outside_opening_px(0);
+  const Arrangement a = Interpret(map, Options()), b = Interpret(map, off);
+  ASSERT_EQ(a.faces.size(), b.faces.size());
+  for (size_t i = 0; i < a.faces.size(); ++i) EXPECT_EQ(a.faces[i].area, b.faces[i].area);
+  EXPECT_EQ(a.free_points.size(), b.free_points.size());
+}
+
 TEST(InterpreterTest, DegenerateMapsGiveNoFacesAndNoError) {
   MapImage tiny{1, 1, {255}, {}};
   EXPECT_TRUE(Interpret(tiny, Options()).faces.empty());

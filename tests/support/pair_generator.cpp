@@ -501,6 +501,15 @@ GeneratedPair MakePair(const MapImage& plan_image, const PairRecipe& recipe) {
       pair.src_keypoints.push_back(FromSimilarity(turn).Apply(p));
     }
   }
+  if (recipe.white_surround) {
+    // Unknown as the interpreter reads it (InterpreterOptions wall_below..occupied_below), so
+    // that a dev layout's gray (128) goes too.
+    for (MapImage* map : {&pair.src, &pair.dst}) {
+      for (uint8_t& v : map->pixels) {
+        if (v >= 100 && v < 200) v = kFree;
+      }
+    }
+  }
   return pair;
 }
 

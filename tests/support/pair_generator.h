@@ -52,6 +52,9 @@ struct PairRecipe {
   // building in view can be placed by no one, so it measures luck, not the method.
   bool identifiable_only = true;
   double max_other_agreement = 0.95;  // i.e. at least 5 % of its walls fit only the truth
+  // Both maps drawn on white, as plans exported from a drawing program are: no unknown space
+  // around the building or around the crop, so nothing but walls says where the building ends.
+  bool white_surround = false;
 };
 
 // The source is made from `plan` by the recipe; the destination is `plan` itself.
