@@ -55,7 +55,7 @@ proto::AlignOptions DefaultOptions() {
   in->set_free_point_margin(3);
   in->set_open_side_probe_px(20);
   in->set_open_side_fraction(0.5);
-  in->set_outside_opening_px(64);
+  in->set_drawing_outside(true);
 
   auto* hy = o.mutable_hypothesizer();
   hy->set_max_axis_scale_mismatch(0.3);
@@ -229,8 +229,6 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
           "interpreter.open_side_probe_px", "must be in [0, 100]");
   Require(in.open_side_fraction() > 0 && in.open_side_fraction() <= 1, where,
           "interpreter.open_side_fraction", "must be in (0, 1]");
-  Require(in.outside_opening_px() >= 0 && in.outside_opening_px() <= 10000, where,
-          "interpreter.outside_opening_px", "must be in [0, 10000]");
 
   const auto& hy = o.hypothesizer();
   Require(hy.max_axis_scale_mismatch() > 0 && hy.max_axis_scale_mismatch() <= 10, where,

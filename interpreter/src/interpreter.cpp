@@ -701,33 +701,23 @@ bool HasUnknown(const cv::Mat& gray, const proto::InterpreterOptions& o) {
 }
 
 // A drawing with a white surround does not say where the building ends: its outside is free
-// space, and a crop of it opens the cut rooms onto that outside. The free space that reaches
-// beyond the image's border through openings at least `opening` px wide (wider than any door)
-// is outside, and becomes unknown as in a map that has unknown space: its faces are not rooms,
-// its open space was never seen, and where it meets a room a crop cut, a frontier line.
-void MarkOutside(double opening, const proto::InterpreterOptions& o, cv::Mat* gray) {
-  const double free_from = o.occupied_below(), unknown_from = o.wall_below();
-  // The image is padded with free space: outside continues beyond the border.
-  const int pad = static_cast<int>(std::ceil(opening / 2)) + 2;
-  cv::Mat free;
-  cv::copyMakeBorder(*gray >= free_from, free, pad, pad, pad, pad, cv::BORDER_CONSTANT,
-                     cv::Scalar(255));
-  cv::Mat distance;
-  cv::distanceTransform(free, distance, cv::DIST_L2, cv::DIST_MASK_5, CV_32F);
-  cv::Mat wide = distance > opening / 2;  // 255 where an opening this wide fits
-  cv::floodFill(wide, cv::Point(0, 0), cv::Scalar(128), nullptr, cv::Scalar(0), cv::Scalar(0), 4);
-  // Back out to the walls: every free pixel within opening/2 of the reached wide space.
-  cv::Mat far_from_reached = wide != 128, reach;
-  cv::distanceTransform(far_from_reached, reach, cv::DIST_L2, cv::DIST_MASK_5, CV_32F);
-  const cv::Mat outside =
-      ((reach <= opening / 2 + 1) & free)(cv::Rect(pad, pad, gray->cols, gray->rows));
-  // Doors wider than `opening` let the outside in everywhere: then nearly all the free space
-  // among the walls would be outside, and the drawing is better read as it is.
-  const cv::Rect walls = cv::boundingRect(*gray < static_cast<double>(o.wall_below()));
-  if (walls.empty()) return;
-  const double among = cv::countNonZero((*gray)(walls) >= free_from);
-  if (cv::countNonZero(outside(walls)) >= 0.9 * among) return;
-  gray->setTo(cv::Scalar((unknown_from + free_from) / 2), outside);
+// space. Free space outside the convex hull of what is drawn (but for clutter, such as sensor
+// noise in the white) is outside and becomes unknown, as in a map that has unknown space: its
+// faces are not rooms and its open space was never seen. A room a crop cut opens onto that
+// outside, but lies among walls: it stays, and the hull's edge is its frontier line. So does a
+// notch of the building's outline, which no picture tells apart from a cut room.
+void MarkOutside(const proto::InterpreterOptions& o, cv::Mat* gray) {
+  cv::Mat drawn = gray->clone();
+  RemoveClutter(o.clutter_max_extent() * std::max(gray->cols, gray->rows), o.occupied_below(),
+                &drawn);
+  std::vector<cv::Point> solid, hull;
+  cv::findNonZero(drawn < static_cast<double>(o.occupied_below()), solid);
+  if (solid.size() < 3) return;
+  cv::convexHull(solid, hull);
+  cv::Mat among_walls(gray->size(), CV_8U, cv::Scalar(0));
+  cv::fillConvexPoly(among_walls, hull, cv::Scalar(255));
+  const double unknown = (o.wall_below() + o.occupied_below()) / 2.0;
+  gray->setTo(cv::Scalar(unknown), ~among_walls);
 }
 
 }  // namespace
@@ -741,9 +731,9 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
     throw Error(Error::Kind::kInput, "map image has inconsistent size");
   }
   cv::Mat gray = AsMat(map);
-  if (o.outside_opening_px() >= 2 && !HasUnknown(gray, o)) {
+  if (o.drawing_outside() && !HasUnknown(gray, o)) {
     gray = gray.clone();  // the map's own pixels stay as they are
-    MarkOutside(o.outside_opening_px(), o, &gray);
+    MarkOutside(o, &gray);
   }
   arrangement.free_points =
       SampleFreePoints(gray, o.occupied_below(), o.free_point_spacing(), o.free_point_margin());

@@ -255,16 +255,22 @@ TEST(InterpreterTest, FreePointsLieInOpenSpaceAwayFromAnythingElse) {
   EXPECT_TRUE(Interpret(map, none).free_points.empty());
 }
 
-// The office plan with a door in the corridor's outer wall, drawn on white instead of unknown;
-// `building` tells which pixels are the building's (not unknown in the usual drawing).
+// The office plan squared off (no notch in its outline) with a door in its outer wall, drawn
+// on white instead of unknown, and a few specks of noise in the white; `building` tells which
+// pixels are the building's.
 MapImage OfficeOnWhite(std::vector<bool>* building) {
   testing::FloorPlan plan = testing::OfficePlan();
-  plan.doors.push_back({34, 220, 40, 250});  // 30 px wide, like the inner doors
+  plan.rooms[3].y0 = 60;
+  plan.rooms[5].y1 = plan.rooms[6].y1 = 440;
+  plan.doors.push_back({34, 220, 40, 250});
   MapImage map = testing::Draw(plan);
   building->assign(map.pixels.size(), false);
   for (size_t i = 0; i < map.pixels.size(); ++i) {
     (*building)[i] = map.pixels[i] != 127;
     if (map.pixels[i] == 127) map.pixels[i] = 255;
+  }
+  for (const auto& [x, y] : {std::pair{10, 10}, {630, 470}, {600, 20}}) {
+    map.pixels[size_t(y) * map.width + x] = 0;
   }
   return map;
 }
@@ -276,14 +282,15 @@ bool InBuilding(const std::vector<bool>& building, int width, Point p) {
 TEST(InterpreterTest, ADrawingOnWhiteHasNoFacesOutsideTheBuilding) {
   std::vector<bool> building;
   const MapImage white = OfficeOnWhite(&building);
-  proto::InterpreterOptions as_free = Options();
-  as_free.set_outside_opening_px(0);
-  // Read as it is, the white around the building makes faces (the check below can fail).
-  bool outside_face = false;
-  for (const Face& f : Interpret(white, as_free).faces) {
-    outside_face |= !InBuilding(building, white.width, f.center);
+  proto::InterpreterOptions as_drawn = Options();
+  as_drawn.set_drawing_outside(false);
+  // Read as drawn, the white around the building is open space that was seen (the check below
+  // can fail).
+  bool outside_point = false;
+  for (const Point& p : Interpret(white, as_drawn).free_points) {
+    outside_point |= !InBuilding(building, white.width, p);
   }
-  ASSERT_TRUE(outside_face);
+  ASSERT_TRUE(outside_point);
   const Arrangement a = Interpret(white, Options());
   // As many faces as in the same plan drawn with unknown around it.
   MapImage drawn = white;
@@ -300,7 +307,7 @@ TEST(InterpreterTest, ADrawingOnWhiteHasNoFacesOutsideTheBuilding) {
   }
 }
 
-TEST(InterpreterTest, ACropOfADrawingOnWhiteKeepsTheRoomsItDidNotCut) {
+TEST(InterpreterTest, ARoomCutByACropOfADrawingOnWhiteIsACutRegion) {
   MapImage map = testing::Draw(testing::TwoRoomPlan());
   const int cut = 280;  // the right room spans x 196..350
   for (int y = 0; y < map.height; ++y) {
@@ -309,29 +316,28 @@ TEST(InterpreterTest, ACropOfADrawingOnWhiteKeepsTheRoomsItDidNotCut) {
       if (v == 127 || x >= cut) v = 255;
     }
   }
+  // As with unknown space beyond the crop: the whole room and the cut one, which ends at the
+  // crop (where its walls end), not in the white beyond.
   const Arrangement a = Interpret(map, Options());
-  // The left room is whole; the cut one opens onto the white beyond the crop, like outside.
-  ASSERT_EQ(a.faces.size(), 1u);
-  EXPECT_TRUE(Contains(a.faces[0].polygon, {120, 150}));
-  EXPECT_NEAR(a.faces[0].area, 140.0 * 200, 0.15 * 140 * 200);
-}
-
-TEST(InterpreterTest, DoorsWiderThanTheOutsidesOpeningLeaveTheDrawingAsItIs) {
-  std::vector<bool> building;
-  const MapImage white = OfficeOnWhite(&building);
-  proto::InterpreterOptions narrow = Options(), as_free = Options();
-  narrow.set_outside_opening_px(16);  // the 30 px doors let such an outside into every room
-  as_free.set_outside_opening_px(0);
-  const Arrangement a = Interpret(white, narrow), b = Interpret(white, as_free);
-  ASSERT_EQ(a.faces.size(), b.faces.size());
-  for (size_t i = 0; i < a.faces.size(); ++i) EXPECT_EQ(a.faces[i].area, b.faces[i].area);
-  EXPECT_EQ(a.free_points.size(), b.free_points.size());
+  ASSERT_EQ(a.faces.size(), 2u);
+  const double whole = 140.0 * 200, kept = double(cut - 196) * 200;
+  for (const Face& f : a.faces) {
+    const bool left = Contains(f.polygon, {120, 150});
+    EXPECT_TRUE(left || Contains(f.polygon, {240, 150}));
+    EXPECT_NEAR(f.area, left ? whole : kept, 0.15 * (left ? whole : kept));
+  }
+  // Read as drawn, the cut room runs on into the white: no face ends at the crop.
+  proto::InterpreterOptions as_drawn = Options();
+  as_drawn.set_drawing_outside(false);
+  for (const Face& f : Interpret(map, as_drawn).faces) {
+    EXPECT_FALSE(Contains(f.polygon, {240, 150}) && std::abs(f.area - kept) < 0.15 * kept);
+  }
 }
 
 TEST(InterpreterTest, AMapWithUnknownSpaceHasNoOutsideToFind) {
   const MapImage map = testing::Draw(testing::OfficePlan());
   proto::InterpreterOptions off = Options();
-  off.set_outside_opening_px(0);
+  off.set_drawing_outside(false);
   const Arrangement a = Interpret(map, Options()), b = Interpret(map, off);
   ASSERT_EQ(a.faces.size(), b.faces.size());
   for (size_t i = 0; i < a.faces.size(); ++i) EXPECT_EQ(a.faces[i].area, b.faces[i].area);

@@ -502,11 +502,10 @@ GeneratedPair MakePair(const MapImage& plan_image, const PairRecipe& recipe) {
     }
   }
   if (recipe.white_surround) {
-    // Unknown as the interpreter reads it (InterpreterOptions wall_below..occupied_below), so
-    // that a dev layout's gray (128) goes too.
+    // The unknown fill, and a dev layout's outside (128); its anti-aliased wall edges stay.
     for (MapImage* map : {&pair.src, &pair.dst}) {
       for (uint8_t& v : map->pixels) {
-        if (v >= 100 && v < 200) v = kFree;
+        if (v == kUnknown || v == kUnknown + 1) v = kFree;
       }
     }
   }
