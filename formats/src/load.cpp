@@ -72,6 +72,19 @@ bool EndsWith(std::string text, const std::string& suffix) {
          text.compare(text.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
+// map_saver's trinary images hold exactly three values: 0 occupied, 254 free, 205 unknown. Read
+// without their YAML, 205 would count as free (it is above interpreter.occupied_below); an
+// image of only those values, 205 among them, is such a map, and its unknown is made 127.
+void ReadSavedTrinary(MapImage* image) {
+  bool saved_unknown = false;
+  for (uint8_t v : image->pixels) {
+    if (v != 0 && v != 205 && v != 254) return;
+    saved_unknown |= v == 205;
+  }
+  if (!saved_unknown) return;
+  for (uint8_t& v : image->pixels) v = v == 205 ? 127 : v;
+}
+
 }  // namespace
 
 LoadedMap LoadMapFile(const std::string& path, const proto::AlignOptions& options) {
@@ -82,6 +95,7 @@ LoadedMap LoadMapFile(const std::string& path, const proto::AlignOptions& option
     map.path = path;
     map.format = bytes[0] == 'P' ? "pnm" : "png";
     map.image = ToGray(internal::DecodeImageWithinLimits(path, bytes, options));
+    ReadSavedTrinary(&map.image);
     return map;
   }
   const std::string text(bytes.begin(), bytes.end());

@@ -60,6 +60,20 @@ TEST_F(LoadMapTest, ReadsPgm) {
   for (int i = 0; i < 80; ++i) EXPECT_EQ(m.pixels[i], uint8_t(pixels[i]));
 }
 
+// A map_saver image read without its YAML: its unknown (205) is unknown, not free.
+TEST_F(LoadMapTest, ReadsAMapSaverImageWithoutItsYaml) {
+  std::string pixels;
+  for (int i = 0; i < 80; ++i) pixels += "\x00\xcd\xfe"[i % 3];
+  const MapImage m = LoadMap(Write("saved.pgm", "P5\n10 8\n255\n" + pixels), 100);
+  ASSERT_EQ(m.pixels.size(), 80u);
+  const uint8_t expected[3] = {0, 127, 254};
+  for (int i = 0; i < 80; ++i) EXPECT_EQ(m.pixels[i], expected[i % 3]) << i;
+  // Any other value, and 205 is just a light gray of a drawing.
+  pixels[0] = '\xff';
+  const MapImage drawn = LoadMap(Write("drawn.pgm", "P5\n10 8\n255\n" + pixels), 100);
+  EXPECT_EQ(drawn.pixels[1], 205);
+}
+
 TEST_F(LoadMapTest, RejectsBadFilesNamingThem) {
   EXPECT_NE(InputError((dir_ / "missing.png").string()).find("no such file"), std::string::npos);
   EXPECT_NE(InputError(Write("empty.png", "")).find("empty"), std::string::npos);
