@@ -57,6 +57,8 @@ def load(paths):
 
 
 def predict(w, x):
+    if not x[1] > 0:  # as Confidence(): no region overlap at all is no alignment
+        return 0.0
     z = w[0] + sum(wi * xi for wi, xi in zip(w[1:], x))
     return 1.0 / (1.0 + math.exp(-max(-60.0, min(60.0, z))))
 

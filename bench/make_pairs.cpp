@@ -2,13 +2,14 @@
 // directory that `mapalign eval --gt OUT/gt.json` and align_bench read: maps/*.png + gt.json.
 //
 // usage: make_pairs OUT_DIR [--count N] [--seed S] [--styles rooms,identical,two_angles,ring_hall]
-//                   [--layout NAME=FILE]... [--ambiguous] [--white]
+//                   [--layout NAME=FILE]... [--ambiguous] [--white] [--noise F]
 //   N pairs per style (default 20) from procedural plans, and N per --layout from that image
 //   (e.g. a dev building's layout: furnished, cropped and warped copies of it). The env of a
 //   pair is its style or layout name; its kind is "furnished->layout". Same seed, same set.
 //   Crops that fit another place of the plan as well as their own are drawn again unless
 //   --ambiguous; every pair records that best other fit ("other_agreement"). --white draws both
-//   maps on white (no unknown space anywhere), as drawing programs export plans.
+//   maps on white (no unknown space anywhere), as drawing programs export plans. --noise sets the
+//   fraction of the source's seen pixels flipped to random wall or free (default 0.002).
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -33,7 +34,7 @@ using namespace mapalign::testing;
   std::fprintf(stderr,
                "make_pairs: %s\nusage: make_pairs OUT_DIR [--count N] [--seed S] "
                "[--styles rooms,identical,two_angles,ring_hall] [--layout NAME=FILE]... "
-               "[--ambiguous] [--white]\n",
+               "[--ambiguous] [--white] [--noise F]\n",
                why.c_str());
   std::exit(2);
 }
@@ -62,6 +63,7 @@ int main(int argc, char** argv) {
   std::string styles = "rooms,identical,two_angles";
   std::vector<std::pair<std::string, std::string>> layouts;
   bool ambiguous = false, white = false;
+  double noise = PairRecipe().noise_fraction;
   for (int i = 2; i < argc; ++i) {
     const std::string flag = argv[i];
     if (flag == "--ambiguous") {
@@ -79,6 +81,9 @@ int main(int argc, char** argv) {
       if (count < 1) Usage("--count takes a positive number");
     } else if (flag == "--seed") {
       seed = static_cast<unsigned>(std::strtoul(value.c_str(), nullptr, 10));
+    } else if (flag == "--noise") {
+      noise = std::atof(value.c_str());
+      if (!(noise >= 0 && noise <= 0.5)) Usage("--noise takes a fraction in [0, 0.5]");
     } else if (flag == "--styles") {
       styles = value;
     } else if (flag == "--layout") {
@@ -116,6 +121,7 @@ int main(int argc, char** argv) {
       recipe.seed = pair_seed;
       recipe.identifiable_only = !ambiguous;
       recipe.white_surround = white;
+      recipe.noise_fraction = noise;
       // A procedural plan with no crop anyone could place (a building symmetric under a half
       // turn: every part of it fits its opposite part) is drawn again.
       MapImage plan;
@@ -158,7 +164,8 @@ int main(int argc, char** argv) {
   std::ofstream gt(out / "gt.json");
   gt << "{\n\"convention\": \"matrix maps SOURCE pixels to DESTINATION pixels (x = column, y = "
         "row, origin top-left as stored)\",\n\"generator\": \"make_pairs seed "
-     << seed << " count " << count << (white ? " white" : "") << "\",\n\"maps\": {\n"
+     << seed << " count " << count << (white ? " white" : "") << " noise " << noise
+     << "\",\n\"maps\": {\n"
      << maps << "\n},\n\"pairs\": {\n"
      << pairs << "\n}\n}\n";
   std::printf("make_pairs: wrote %zu pairs to %s\n", sources.size() * count,

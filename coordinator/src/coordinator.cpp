@@ -575,6 +575,10 @@ std::vector<uint32_t> ScoringPlan::SecondRound(
 }
 
 double Confidence(const ConfidenceFeatures& f, const proto::ConfidenceOptions& options) {
+  // Where the winner puts the source, none of its regions overlaps one of the destination's:
+  // whatever the walls say (a source shrunk onto a corner agrees with any walls there, more so
+  // when sensor noise covers it with specks), the method found no alignment.
+  if (!(f.score > 0)) return 0;
   // Success falls steeply once the best different answer comes within 70 % of the winner's
   // quality (97 % right below 0.5, 23 % above 0.95, on the fitted sets): a linear term in
   // runner_up alone cannot follow that, a hinge past 0.7 can.

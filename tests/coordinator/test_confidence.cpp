@@ -106,6 +106,7 @@ TEST(Confidence, IsTheLogisticOfTheWeightedFeatures) {
   }
   ConfidenceFeatures f;
   f.quality = 0.3;
+  f.score = 0.2;       // weight 0
   f.runner_up = 0.85;  // near_tie = (0.85 - 0.7) / 0.3
   f.faces = 0.1;
   f.conflict = 0.0016;       // conflict_root 0.04, clean 1 - 0.0016 / 0.005
@@ -116,12 +117,16 @@ TEST(Confidence, IsTheLogisticOfTheWeightedFeatures) {
   // No rival, or one with no conflict, rules nothing out.
   f.rival_conflict = 0;
   EXPECT_NEAR(Confidence(f, options), 1 / (1 + std::exp(-(z - 6 * 0.3))), 1e-12);
+  // A placement that overlaps no region of the destination is no alignment, whatever the rest.
+  f.score = 0;
+  EXPECT_EQ(Confidence(f, options), 0);
 }
 
 TEST(Confidence, TheCalibrationCurveMapsTheModelOutput) {
   proto::ConfidenceOptions options;
   for (int k = 0; k < 13; ++k) options.add_weights(0);
   ConfidenceFeatures f;  // the model gives sigmoid(0) = 0.5
+  f.score = 0.2;
   for (double k : {0.2, 0.0, 0.6, 0.8, 0.9, 1.0}) options.add_calibration(k);
   EXPECT_DOUBLE_EQ(Confidence(f, options), 0.6);  // (0.5 - 0.2) / 0.4 of the way to 0.8
   options.set_weights(0, -10);                    // below the first knot: flat
