@@ -2,13 +2,14 @@
 // directory that `mapalign eval --gt OUT/gt.json` and align_bench read: maps/*.png + gt.json.
 //
 // usage: make_pairs OUT_DIR [--count N] [--seed S] [--styles rooms,identical,two_angles,ring_hall]
-//                   [--layout NAME=FILE]... [--ambiguous] [--white] [--noise F]
+//                   [--layout NAME=FILE]... [--ambiguous] [--white | --black] [--noise F]
 //   N pairs per style (default 20) from procedural plans, and N per --layout from that image
 //   (e.g. a dev building's layout: furnished, cropped and warped copies of it). The env of a
 //   pair is its style or layout name; its kind is "furnished->layout". Same seed, same set.
 //   Crops that fit another place of the plan as well as their own are drawn again unless
 //   --ambiguous; every pair records that best other fit ("other_agreement"). --white draws both
-//   maps on white (no unknown space anywhere), as drawing programs export plans. --noise sets the
+//   maps on white (no unknown space anywhere), as drawing programs export plans; --black draws
+//   the source's unknown space black (a crop turned with a black fill). --noise sets the
 //   fraction of the source's seen pixels flipped to random wall or free (default 0.002).
 #include <cstdio>
 #include <cstdlib>
@@ -34,7 +35,7 @@ using namespace mapalign::testing;
   std::fprintf(stderr,
                "make_pairs: %s\nusage: make_pairs OUT_DIR [--count N] [--seed S] "
                "[--styles rooms,identical,two_angles,ring_hall] [--layout NAME=FILE]... "
-               "[--ambiguous] [--white] [--noise F]\n",
+               "[--ambiguous] [--white | --black] [--noise F]\n",
                why.c_str());
   std::exit(2);
 }
@@ -62,7 +63,7 @@ int main(int argc, char** argv) {
   std::vector<Source> sources;
   std::string styles = "rooms,identical,two_angles";
   std::vector<std::pair<std::string, std::string>> layouts;
-  bool ambiguous = false, white = false;
+  bool ambiguous = false, white = false, black = false;
   double noise = PairRecipe().noise_fraction;
   for (int i = 2; i < argc; ++i) {
     const std::string flag = argv[i];
@@ -70,8 +71,9 @@ int main(int argc, char** argv) {
       ambiguous = true;
       continue;
     }
-    if (flag == "--white") {
-      white = true;
+    if (flag == "--white" || flag == "--black") {
+      if (white || black) Usage("--white and --black: one surround only");
+      (flag == "--white" ? white : black) = true;
       continue;
     }
     if (i + 1 >= argc) Usage(flag + " needs a value");
@@ -121,6 +123,7 @@ int main(int argc, char** argv) {
       recipe.seed = pair_seed;
       recipe.identifiable_only = !ambiguous;
       recipe.white_surround = white;
+      recipe.black_surround = black;
       recipe.noise_fraction = noise;
       // A procedural plan with no crop anyone could place (a building symmetric under a half
       // turn: every part of it fits its opposite part) is drawn again.
@@ -164,8 +167,11 @@ int main(int argc, char** argv) {
   std::ofstream gt(out / "gt.json");
   gt << "{\n\"convention\": \"matrix maps SOURCE pixels to DESTINATION pixels (x = column, y = "
         "row, origin top-left as stored)\",\n\"generator\": \"make_pairs seed "
-     << seed << " count " << count << (white ? " white" : "") << " noise " << noise
-     << "\",\n\"maps\": {\n"
+     << seed << " count " << count
+     << (white   ? " white"
+         : black ? " black"
+                 : "")
+     << " noise " << noise << "\",\n\"maps\": {\n"
      << maps << "\n},\n\"pairs\": {\n"
      << pairs << "\n}\n}\n";
   std::printf("make_pairs: wrote %zu pairs to %s\n", sources.size() * count,

@@ -56,6 +56,7 @@ proto::AlignOptions DefaultOptions() {
   in->set_open_side_probe_px(20);
   in->set_open_side_fraction(0.5);
   in->set_drawing_outside(true);
+  in->set_fill_depth_px(12);
 
   auto* hy = o.mutable_hypothesizer();
   hy->set_max_axis_scale_mismatch(0.3);
@@ -229,6 +230,8 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
           "interpreter.open_side_probe_px", "must be in [0, 100]");
   Require(in.open_side_fraction() > 0 && in.open_side_fraction() <= 1, where,
           "interpreter.open_side_fraction", "must be in (0, 1]");
+  Require(in.fill_depth_px() >= 0 && in.fill_depth_px() <= 10000, where,
+          "interpreter.fill_depth_px", "must be in [0, 10000]");
 
   const auto& hy = o.hypothesizer();
   Require(hy.max_axis_scale_mismatch() > 0 && hy.max_axis_scale_mismatch() <= 10, where,

@@ -692,6 +692,22 @@ void RemoveClutter(double max_extent, uint32_t occupied_below, cv::Mat* gray) {
   }
 }
 
+// Occupied pixels deeper than `depth` inside an occupied mass, and the mass around them, are a
+// fill, not walls: a crop turned with black corners, an outside painted black. A wall, however
+// thick it is drawn, is thinner than twice that, and stays. The fill becomes unknown, so that
+// the rooms it borders are closed by frontier lines, as with unknown space around them.
+void UnfillSolidBlack(double depth, const proto::InterpreterOptions& o, cv::Mat* gray) {
+  const cv::Mat occupied = *gray < static_cast<double>(o.wall_below());
+  cv::Mat inside;
+  cv::distanceTransform(occupied, inside, cv::DIST_L2, cv::DIST_MASK_3, CV_32F);
+  const cv::Mat core = inside > depth;
+  if (cv::countNonZero(core) == 0) return;
+  cv::Mat from_core;
+  cv::distanceTransform(~core, from_core, cv::DIST_L2, cv::DIST_MASK_3, CV_32F);
+  gray->setTo(cv::Scalar((o.wall_below() + o.occupied_below()) / 2.0),
+              (from_core <= depth + 1) & occupied);
+}
+
 // Whether the map has unknown space: a drawing on white has none, but its anti-aliased edges
 // put a few pixels in the unknown band, far fewer than a hundredth of the image.
 bool HasUnknown(const cv::Mat& gray, const proto::InterpreterOptions& o) {
@@ -731,8 +747,12 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
     throw Error(Error::Kind::kInput, "map image has inconsistent size");
   }
   cv::Mat gray = AsMat(map);
-  if (o.drawing_outside() && !HasUnknown(gray, o)) {
+  if (o.fill_depth_px() > 0) {
     gray = gray.clone();  // the map's own pixels stay as they are
+    UnfillSolidBlack(o.fill_depth_px(), o, &gray);
+  }
+  if (o.drawing_outside() && !HasUnknown(gray, o)) {
+    if (gray.data == map.pixels.data()) gray = gray.clone();  // the map's own pixels stay
     MarkOutside(o, &gray);
   }
   arrangement.free_points =

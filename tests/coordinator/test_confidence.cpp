@@ -211,6 +211,9 @@ TEST(Selection, WallScreenedCandidatesPlaceRoomsCutUpByFurnitureAndCrops) {
   screened.mutable_interpreter()->set_frontier_lines(false);
   screened.mutable_hypothesizer()->set_cut_faces(false);  // places one more pair by itself
   screened.mutable_hypothesizer()->set_wall_profile_hypotheses(0);
+  // Solid furniture against walls read as walls, as when these pairs were picked (read as fill,
+  // it places one more without the screening).
+  screened.mutable_interpreter()->set_fill_depth_px(0);
   // The best 8 by score, as when these pairs were picked (the best 16 place 4 of them).
   screened.mutable_refinement()->set_candidates(8);
   proto::AlignOptions plain = screened;

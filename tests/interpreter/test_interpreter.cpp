@@ -334,6 +334,33 @@ TEST(InterpreterTest, ARoomCutByACropOfADrawingOnWhiteIsACutRegion) {
   }
 }
 
+TEST(InterpreterTest, ABlackFillAroundTheMapIsReadAsUnknown) {
+  const MapImage drawn = testing::Draw(testing::OfficePlan());
+  MapImage black = drawn;
+  for (uint8_t& v : black.pixels) v = v == 127 ? 0 : v;
+  proto::InterpreterOptions as_walls = Options();
+  as_walls.set_fill_depth_px(0);
+  // Read as walls, the fill is covered with wall points (the check below can fail).
+  const size_t drawn_points = Interpret(drawn, Options()).wall_points.size();
+  ASSERT_GT(Interpret(black, as_walls).wall_points.size(), 2 * drawn_points);
+  const Arrangement a = Interpret(black, Options()), b = Interpret(drawn, Options());
+  EXPECT_EQ(a.faces.size(), b.faces.size());
+  // The outer walls went with the fill: only the inner ones are left as wall points.
+  EXPECT_LE(a.wall_points.size(), drawn_points);
+  EXPECT_GT(a.wall_points.size(), drawn_points / 3);
+}
+
+TEST(InterpreterTest, ThickWallsAreNoFill) {
+  testing::FloorPlan plan = testing::OfficePlan();
+  plan.wall_thickness = 20;  // the outer walls' middle is 10 px deep: under fill_depth_px
+  const MapImage map = testing::Draw(plan);
+  proto::InterpreterOptions no_fill = Options();
+  no_fill.set_fill_depth_px(0);
+  const Arrangement a = Interpret(map, Options()), b = Interpret(map, no_fill);
+  EXPECT_EQ(a.wall_points.size(), b.wall_points.size());
+  EXPECT_EQ(a.faces.size(), b.faces.size());
+}
+
 TEST(InterpreterTest, AMapWithUnknownSpaceHasNoOutsideToFind) {
   const MapImage map = testing::Draw(testing::OfficePlan());
   proto::InterpreterOptions off = Options();

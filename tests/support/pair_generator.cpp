@@ -501,6 +501,11 @@ GeneratedPair MakePair(const MapImage& plan_image, const PairRecipe& recipe) {
       pair.src_keypoints.push_back(FromSimilarity(turn).Apply(p));
     }
   }
+  if (recipe.black_surround) {
+    for (uint8_t& v : pair.src.pixels) {
+      if (v == kUnknown || v == kUnknown + 1) v = kWall;
+    }
+  }
   if (recipe.white_surround) {
     // The unknown fill, and a dev layout's outside (128); its anti-aliased wall edges stay.
     for (MapImage* map : {&pair.src, &pair.dst}) {

@@ -55,6 +55,9 @@ struct PairRecipe {
   // Both maps drawn on white, as plans exported from a drawing program are: no unknown space
   // around the building or around the crop, so nothing but walls says where the building ends.
   bool white_surround = false;
+  // The source's unknown space (around the building and beyond the crop) black, as a crop
+  // turned with a black fill; the plan keeps its own.
+  bool black_surround = false;
 };
 
 // The source is made from `plan` by the recipe; the destination is `plan` itself.
