@@ -747,11 +747,14 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
     throw Error(Error::Kind::kInput, "map image has inconsistent size");
   }
   cv::Mat gray = AsMat(map);
+  // Whether it is a drawing on white is the map's own property: the unknown a fill becomes
+  // (solid furniture, say) does not make it a map with unknown space.
+  const bool drawing = o.drawing_outside() && !HasUnknown(gray, o);
   if (o.fill_depth_px() > 0) {
     gray = gray.clone();  // the map's own pixels stay as they are
     UnfillSolidBlack(o.fill_depth_px(), o, &gray);
   }
-  if (o.drawing_outside() && !HasUnknown(gray, o)) {
+  if (drawing) {
     if (gray.data == map.pixels.data()) gray = gray.clone();  // the map's own pixels stay
     MarkOutside(o, &gray);
   }
