@@ -694,18 +694,16 @@ void RemoveClutter(double max_extent, uint32_t occupied_below, cv::Mat* gray) {
 
 // Occupied pixels deeper than `depth` inside an occupied mass, and the mass around them, are a
 // fill, not walls: a crop turned with black corners, an outside painted black. A wall, however
-// thick it is drawn, is thinner than twice that, and stays. The fill becomes unknown, so that
-// the rooms it borders are closed by frontier lines, as with unknown space around them.
-void UnfillSolidBlack(double depth, const proto::InterpreterOptions& o, cv::Mat* gray) {
-  const cv::Mat occupied = *gray < static_cast<double>(o.wall_below());
+// thick it is drawn, is thinner than twice that, and stays. Empty when there is none.
+cv::Mat SolidFill(double depth, const proto::InterpreterOptions& o, const cv::Mat& gray) {
+  const cv::Mat occupied = gray < static_cast<double>(o.wall_below());
   cv::Mat inside;
   cv::distanceTransform(occupied, inside, cv::DIST_L2, cv::DIST_MASK_3, CV_32F);
   const cv::Mat core = inside > depth;
-  if (cv::countNonZero(core) == 0) return;
+  if (cv::countNonZero(core) == 0) return {};
   cv::Mat from_core;
   cv::distanceTransform(~core, from_core, cv::DIST_L2, cv::DIST_MASK_3, CV_32F);
-  gray->setTo(cv::Scalar((o.wall_below() + o.occupied_below()) / 2.0),
-              (from_core <= depth + 1) & occupied);
+  return (from_core <= depth + 1) & occupied;
 }
 
 // Whether the map has unknown space: a drawing on white has none, but its anti-aliased edges
@@ -747,21 +745,31 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
     throw Error(Error::Kind::kInput, "map image has inconsistent size");
   }
   cv::Mat gray = AsMat(map);
+  // The map's own pixels stay as they are: a step that changes pixels changes a copy.
+  auto own = [&] {
+    if (gray.data == map.pixels.data()) gray = gray.clone();
+  };
+  const double unknown = (o.wall_below() + o.occupied_below()) / 2.0;
   // Whether it is a drawing on white is the map's own property: the unknown a fill becomes
   // (solid furniture, say) does not make it a map with unknown space.
   const bool drawing = o.drawing_outside() && !HasUnknown(gray, o);
+  // A fill becomes unknown, so that the rooms it borders are closed by frontier lines, as with
+  // unknown space around them.
   if (o.fill_depth_px() > 0) {
-    gray = gray.clone();  // the map's own pixels stay as they are
-    UnfillSolidBlack(o.fill_depth_px(), o, &gray);
+    const cv::Mat fill = SolidFill(o.fill_depth_px(), o, gray);
+    if (!fill.empty()) {
+      own();
+      gray.setTo(cv::Scalar(unknown), fill);
+    }
   }
   if (drawing) {
-    if (gray.data == map.pixels.data()) gray = gray.clone();  // the map's own pixels stay
+    own();
     MarkOutside(o, &gray);
   }
   arrangement.free_points =
       SampleFreePoints(gray, o.occupied_below(), o.free_point_spacing(), o.free_point_margin());
   if (o.clutter_max_extent() > 0) {
-    if (gray.data == map.pixels.data()) gray = gray.clone();  // the map's own pixels stay
+    own();
     RemoveClutter(o.clutter_max_extent() * std::max(map.width, map.height), o.occupied_below(),
                   &gray);
   }
