@@ -706,6 +706,11 @@ cv::Mat SolidFill(double depth, const proto::InterpreterOptions& o, const cv::Ma
   return (from_core <= depth + 1) & occupied;
 }
 
+// The gray a pixel this interpretation reads as unknown is given.
+double UnknownGray(const proto::InterpreterOptions& o) {
+  return (o.wall_below() + o.occupied_below()) / 2.0;
+}
+
 // Whether the map has unknown space: a drawing on white has none, but its anti-aliased edges
 // put a few pixels in the unknown band, far fewer than a hundredth of the image.
 bool HasUnknown(const cv::Mat& gray, const proto::InterpreterOptions& o) {
@@ -730,8 +735,7 @@ void MarkOutside(const proto::InterpreterOptions& o, cv::Mat* gray) {
   cv::convexHull(solid, hull);
   cv::Mat among_walls(gray->size(), CV_8U, cv::Scalar(0));
   cv::fillConvexPoly(among_walls, hull, cv::Scalar(255));
-  const double unknown = (o.wall_below() + o.occupied_below()) / 2.0;
-  gray->setTo(cv::Scalar(unknown), ~among_walls);
+  gray->setTo(cv::Scalar(UnknownGray(o)), ~among_walls);
 }
 
 }  // namespace
@@ -749,7 +753,6 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
   auto own = [&] {
     if (gray.data == map.pixels.data()) gray = gray.clone();
   };
-  const double unknown = (o.wall_below() + o.occupied_below()) / 2.0;
   // Whether it is a drawing on white is the map's own property: the unknown a fill becomes
   // (solid furniture, say) does not make it a map with unknown space.
   const bool drawing = o.drawing_outside() && !HasUnknown(gray, o);
@@ -759,7 +762,7 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
     const cv::Mat fill = SolidFill(o.fill_depth_px(), o, gray);
     if (!fill.empty()) {
       own();
-      gray.setTo(cv::Scalar(unknown), fill);
+      gray.setTo(cv::Scalar(UnknownGray(o)), fill);
     }
   }
   if (drawing) {

@@ -501,18 +501,16 @@ GeneratedPair MakePair(const MapImage& plan_image, const PairRecipe& recipe) {
       pair.src_keypoints.push_back(FromSimilarity(turn).Apply(p));
     }
   }
-  if (recipe.black_surround) {
-    for (uint8_t& v : pair.src.pixels) {
-      if (v == kUnknown || v == kUnknown + 1) v = kWall;
+  // The unknown fill, and a dev layout's outside (128); its anti-aliased wall edges stay.
+  auto repaint_unknown = [](MapImage* map, uint8_t to) {
+    for (uint8_t& v : map->pixels) {
+      if (v == kUnknown || v == kUnknown + 1) v = to;
     }
-  }
+  };
+  if (recipe.black_surround) repaint_unknown(&pair.src, kWall);
   if (recipe.white_surround) {
-    // The unknown fill, and a dev layout's outside (128); its anti-aliased wall edges stay.
-    for (MapImage* map : {&pair.src, &pair.dst}) {
-      for (uint8_t& v : map->pixels) {
-        if (v == kUnknown || v == kUnknown + 1) v = kFree;
-      }
-    }
+    repaint_unknown(&pair.src, kFree);
+    repaint_unknown(&pair.dst, kFree);
   }
   return pair;
 }
