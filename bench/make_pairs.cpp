@@ -3,6 +3,7 @@
 //
 // usage: make_pairs OUT_DIR [--count N] [--seed S] [--styles rooms,identical,two_angles,ring_hall]
 //                   [--layout NAME=FILE]... [--ambiguous] [--white | --black] [--noise F]
+//                   [--blur SIGMA]
 //   N pairs per style (default 20) from procedural plans, and N per --layout from that image
 //   (e.g. a dev building's layout: furnished, cropped and warped copies of it). The env of a
 //   pair is its style or layout name; its kind is "furnished->layout". Same seed, same set.
@@ -11,6 +12,7 @@
 //   maps on white (no unknown space anywhere), as drawing programs export plans; --black draws
 //   the source's unknown space black (a crop turned with a black fill). --noise sets the
 //   fraction of the source's seen pixels flipped to random wall or free (default 0.002).
+//   --blur blurs both maps by a Gaussian of SIGMA px (anti-aliased or scanned drawings).
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -35,7 +37,7 @@ using namespace mapalign::testing;
   std::fprintf(stderr,
                "make_pairs: %s\nusage: make_pairs OUT_DIR [--count N] [--seed S] "
                "[--styles rooms,identical,two_angles,ring_hall] [--layout NAME=FILE]... "
-               "[--ambiguous] [--white | --black] [--noise F]\n",
+               "[--ambiguous] [--white | --black] [--noise F] [--blur SIGMA]\n",
                why.c_str());
   std::exit(2);
 }
@@ -65,6 +67,7 @@ int main(int argc, char** argv) {
   std::vector<std::pair<std::string, std::string>> layouts;
   bool ambiguous = false, white = false, black = false;
   double noise = PairRecipe().noise_fraction;
+  double blur = 0;
   for (int i = 2; i < argc; ++i) {
     const std::string flag = argv[i];
     if (flag == "--ambiguous") {
@@ -86,6 +89,9 @@ int main(int argc, char** argv) {
     } else if (flag == "--noise") {
       noise = std::atof(value.c_str());
       if (!(noise >= 0 && noise <= 0.5)) Usage("--noise takes a fraction in [0, 0.5]");
+    } else if (flag == "--blur") {
+      blur = std::atof(value.c_str());
+      if (!(blur >= 0 && blur <= 10)) Usage("--blur takes a sigma in [0, 10] px");
     } else if (flag == "--styles") {
       styles = value;
     } else if (flag == "--layout") {
@@ -125,6 +131,7 @@ int main(int argc, char** argv) {
       recipe.white_surround = white;
       recipe.black_surround = black;
       recipe.noise_fraction = noise;
+      recipe.blur_px = blur;
       // A procedural plan with no crop anyone could place (a building symmetric under a half
       // turn: every part of it fits its opposite part) is drawn again.
       MapImage plan;
@@ -171,7 +178,8 @@ int main(int argc, char** argv) {
      << (white   ? " white"
          : black ? " black"
                  : "")
-     << " noise " << noise << "\",\n\"maps\": {\n"
+     << " noise " << noise << (blur > 0 ? " blur " + std::to_string(blur) : std::string())
+     << "\",\n\"maps\": {\n"
      << maps << "\n},\n\"pairs\": {\n"
      << pairs << "\n}\n}\n";
   std::printf("make_pairs: wrote %zu pairs to %s\n", sources.size() * count,

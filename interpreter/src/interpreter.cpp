@@ -711,11 +711,15 @@ double UnknownGray(const proto::InterpreterOptions& o) {
   return (o.wall_below() + o.occupied_below()) / 2.0;
 }
 
-// Whether the map has unknown space: a drawing on white has none, but its anti-aliased edges
-// put a few pixels in the unknown band, far fewer than a hundredth of the image.
+// Whether the map has unknown space: a drawing on white has none, but its anti-aliased or
+// blurred edges put pixels in the unknown band, in strips along the walls a few pixels wide
+// (4 % of a small plan's pixels with a blur of 0.8 px). Unknown space is areas: what is left of
+// the band once strips up to 4 px wide are opened away must make a hundredth of the image.
 bool HasUnknown(const cv::Mat& gray, const proto::InterpreterOptions& o) {
-  const cv::Mat unknown = (gray >= static_cast<double>(o.wall_below())) &
-                          (gray < static_cast<double>(o.occupied_below()));
+  cv::Mat unknown = (gray >= static_cast<double>(o.wall_below())) &
+                    (gray < static_cast<double>(o.occupied_below()));
+  cv::morphologyEx(unknown, unknown, cv::MORPH_OPEN,
+                   cv::getStructuringElement(cv::MORPH_RECT, cv::Size(5, 5)));
   return cv::countNonZero(unknown) >= 0.01 * static_cast<double>(gray.total());
 }
 

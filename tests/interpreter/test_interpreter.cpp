@@ -279,20 +279,10 @@ bool InBuilding(const std::vector<bool>& building, int width, Point p) {
   return building[size_t(std::lround(p.y)) * width + size_t(std::lround(p.x))];
 }
 
-TEST(InterpreterTest, ADrawingOnWhiteHasNoFacesOutsideTheBuilding) {
-  std::vector<bool> building;
-  const MapImage white = OfficeOnWhite(&building);
-  proto::InterpreterOptions as_drawn = Options();
-  as_drawn.set_drawing_outside(false);
-  // Read as drawn, the white around the building is open space that was seen (the check below
-  // can fail).
-  bool outside_point = false;
-  for (const Point& p : Interpret(white, as_drawn).free_points) {
-    outside_point |= !InBuilding(building, white.width, p);
-  }
-  ASSERT_TRUE(outside_point);
+// As many faces as in the same plan drawn with unknown around it, none outside the building,
+// and no open space seen outside it.
+void ExpectOnlyTheBuilding(const MapImage& white, const std::vector<bool>& building) {
   const Arrangement a = Interpret(white, Options());
-  // As many faces as in the same plan drawn with unknown around it.
   MapImage drawn = white;
   for (size_t i = 0; i < drawn.pixels.size(); ++i) {
     if (!building[i]) drawn.pixels[i] = 127;
@@ -305,6 +295,51 @@ TEST(InterpreterTest, ADrawingOnWhiteHasNoFacesOutsideTheBuilding) {
   for (const Point& p : a.free_points) {
     EXPECT_TRUE(InBuilding(building, white.width, p)) << "free point " << p.x << "," << p.y;
   }
+}
+
+TEST(InterpreterTest, ADrawingOnWhiteHasNoFacesOutsideTheBuilding) {
+  std::vector<bool> building;
+  const MapImage white = OfficeOnWhite(&building);
+  proto::InterpreterOptions as_drawn = Options();
+  as_drawn.set_drawing_outside(false);
+  // Read as drawn, the white around the building is open space that was seen (the check below
+  // can fail).
+  bool outside_point = false;
+  for (const Point& p : Interpret(white, as_drawn).free_points) {
+    outside_point |= !InBuilding(building, white.width, p);
+  }
+  ASSERT_TRUE(outside_point);
+  ExpectOnlyTheBuilding(white, building);
+}
+
+// Twice a 3x3 mean: edges ramp over 4 px, as a drawing exported with anti-aliasing or scanned.
+MapImage Blurred(MapImage map) {
+  for (int pass = 0; pass < 2; ++pass) {
+    const std::vector<uint8_t> was = map.pixels;
+    for (int y = 1; y + 1 < map.height; ++y) {
+      for (int x = 1; x + 1 < map.width; ++x) {
+        int sum = 0;
+        for (int dy = -1; dy <= 1; ++dy) {
+          for (int dx = -1; dx <= 1; ++dx) sum += was[size_t(y + dy) * map.width + x + dx];
+        }
+        map.pixels[size_t(y) * map.width + x] = static_cast<uint8_t>((sum + 4) / 9);
+      }
+    }
+  }
+  return map;
+}
+
+TEST(InterpreterTest, ABlurredDrawingOnWhiteIsStillADrawing) {
+  std::vector<bool> building;
+  const MapImage white = Blurred(OfficeOnWhite(&building));
+  // The ramps put more than a hundredth of the image in the unknown band (so the check can
+  // fail), but in strips along the walls, not as areas of unknown space.
+  const proto::InterpreterOptions o = Options();
+  const size_t band = std::count_if(white.pixels.begin(), white.pixels.end(), [&](uint8_t v) {
+    return v >= o.wall_below() && v < o.occupied_below();
+  });
+  ASSERT_GT(band, white.pixels.size() / 100);
+  ExpectOnlyTheBuilding(white, building);
 }
 
 TEST(InterpreterTest, ARoomCutByACropOfADrawingOnWhiteIsACutRegion) {

@@ -512,6 +512,13 @@ GeneratedPair MakePair(const MapImage& plan_image, const PairRecipe& recipe) {
     repaint_unknown(&pair.src, kFree);
     repaint_unknown(&pair.dst, kFree);
   }
+  if (recipe.blur_px > 0) {
+    for (MapImage* map : {&pair.src, &pair.dst}) {
+      cv::Mat blurred;
+      cv::GaussianBlur(ToMat(*map), blurred, cv::Size(), recipe.blur_px);
+      *map = FromMat(blurred);
+    }
+  }
   return pair;
 }
 

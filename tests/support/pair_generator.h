@@ -58,6 +58,9 @@ struct PairRecipe {
   // The source's unknown space (around the building and beyond the crop) black, as a crop
   // turned with a black fill; the plan keeps its own.
   bool black_surround = false;
+  // Both maps blurred by a Gaussian of this sigma (px; 0: none), as plans exported with
+  // anti-aliasing or scanned, and maps saved smoothed: wall edges ramp through every gray.
+  double blur_px = 0;
 };
 
 // The source is made from `plan` by the recipe; the destination is `plan` itself.
