@@ -1,4 +1,4 @@
-// PNG/PGM bytes -> the header check and decoder every map file goes through -> gray.
+// PNG/PGM/JPEG bytes -> the header check and decoder every map file goes through -> gray.
 #include <cstdint>
 #include <vector>
 

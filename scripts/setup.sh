@@ -13,7 +13,7 @@ PACKAGES=(
   build-essential cmake
   cyclonedds-dev cyclonedds-tools
   libcgal-dev libgmp-dev libmpfr-dev libboost-dev
-  libopencv-dev libpng-dev libeigen3-dev
+  libopencv-dev libpng-dev libjpeg-dev libeigen3-dev
   libprotobuf-dev protobuf-compiler
   libgtest-dev libcli11-dev libyaml-cpp-dev libpugixml-dev
   libsqlite3-dev

@@ -39,8 +39,8 @@ int RunAlign(const AlignFlags& f) {
 
 Runner SetupAlign(CLI::App* cmd) {
   auto f = std::make_shared<AlignFlags>();
-  cmd->add_option("SRC", f->src, "source map (PNG/PGM, ROS map YAML, SVG)")->required();
-  cmd->add_option("DST", f->dst, "destination map (PNG/PGM, ROS map YAML, SVG)")->required();
+  cmd->add_option("SRC", f->src, "source map (PNG/PGM/JPEG, ROS map YAML, SVG)")->required();
+  cmd->add_option("DST", f->dst, "destination map (PNG/PGM/JPEG, ROS map YAML, SVG)")->required();
   cmd->add_option("--config", f->config, "text-format options (configs/default.textproto)");
   cmd->add_option("--json", f->json, "also write the JSON result to this file");
   cmd->add_option("--record", f->record,

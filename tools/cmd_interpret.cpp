@@ -29,7 +29,7 @@ int RunInterpret(const InterpretFlags& f) {
 
 Runner SetupInterpret(CLI::App* cmd) {
   auto f = std::make_shared<InterpretFlags>();
-  cmd->add_option("MAP", f->map, "map (PNG/PGM, ROS map YAML, SVG)")->required();
+  cmd->add_option("MAP", f->map, "map (PNG/PGM/JPEG, ROS map YAML, SVG)")->required();
   cmd->add_option("--config", f->config, "text-format options (configs/default.textproto)");
   cmd->add_option("--json", f->json, "also write the JSON arrangement to this file");
   cmd->add_option("--png", f->png, "write a picture of the faces and walls");

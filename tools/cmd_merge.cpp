@@ -93,7 +93,7 @@ int RunMerge(const MergeFlags& f) {
 
 Runner SetupMerge(CLI::App* cmd) {
   auto f = std::make_shared<MergeFlags>();
-  cmd->add_option("MAP", f->maps, "maps to merge (PNG/PGM, ROS map YAML, SVG)")->required();
+  cmd->add_option("MAP", f->maps, "maps to merge (PNG/PGM/JPEG, ROS map YAML, SVG)")->required();
   cmd->add_option("--reference", f->reference,
                   "the map that is the frame (default: the first MAP); merged in too");
   cmd->add_option("--out", f->out, "the merged ROS map YAML (its .pgm is written beside it)")

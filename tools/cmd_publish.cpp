@@ -48,7 +48,7 @@ int RunPublish(const PublishFlags& f) {
 Runner SetupPublish(CLI::App* cmd) {
   auto f = std::make_shared<PublishFlags>();
   cmd->add_option("--robot", f->robot, "the robot's id")->required();
-  cmd->add_option("MAP", f->map, "its map (PNG/PGM, ROS map YAML, SVG)")->required();
+  cmd->add_option("MAP", f->map, "its map (PNG/PGM/JPEG, ROS map YAML, SVG)")->required();
   cmd->add_option("--domain", f->domain, "DDS domain id")->check(CLI::Range(0, 232));
   cmd->add_option("--secure", f->secure, kSecureHelp);
   cmd->add_flag("--ros", f->ros, "publish as a ROS 2 OccupancyGrid on rt/ROBOT/map");

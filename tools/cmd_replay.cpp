@@ -35,7 +35,8 @@ int RunReplay(const ReplayFlags& f) {
     if (!entry.is_regular_file() || (!f.skip.empty() && name.find(f.skip) != std::string::npos)) {
       continue;
     }
-    if (ext == ".png" || ext == ".pgm" || ext == ".yaml" || ext == ".yml" || ext == ".svg") {
+    if (ext == ".png" || ext == ".pgm" || ext == ".jpg" || ext == ".jpeg" || ext == ".yaml" ||
+        ext == ".yml" || ext == ".svg") {
       files.push_back(entry.path().string());
     }
   }
@@ -109,7 +110,7 @@ int RunReplay(const ReplayFlags& f) {
 
 Runner SetupReplay(CLI::App* cmd) {
   auto f = std::make_shared<ReplayFlags>();
-  cmd->add_option("DIR", f->dir, "directory of maps (PNG/PGM, ROS map YAML, SVG)")->required();
+  cmd->add_option("DIR", f->dir, "directory of maps (PNG/PGM/JPEG, ROS map YAML, SVG)")->required();
   cmd->add_option("--robots", f->robots, "robots taking turns (3)")->check(CLI::Range(1, 1000));
   cmd->add_option("--period", f->period_s, "seconds between two maps of one robot (2)");
   cmd->add_flag("--grow", f->grow, "reveal each map in --steps versions, as exploring would");

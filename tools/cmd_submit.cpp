@@ -233,8 +233,8 @@ int RunSubmit(const SubmitFlags& f) {
 
 Runner SetupSubmit(CLI::App* cmd) {
   auto f = std::make_shared<SubmitFlags>();
-  cmd->add_option("SRC", f->src, "source map (PNG/PGM, ROS map YAML, SVG)");
-  cmd->add_option("DST", f->dst, "destination map (PNG/PGM, ROS map YAML, SVG)");
+  cmd->add_option("SRC", f->src, "source map (PNG/PGM/JPEG, ROS map YAML, SVG)");
+  cmd->add_option("DST", f->dst, "destination map (PNG/PGM/JPEG, ROS map YAML, SVG)");
   cmd->add_option("--pairs", f->pairs,
                   "instead of SRC DST: a file of pairs, \"SRC DST\" per line, submitted together "
                   "(one JSON line per pair, in order)");

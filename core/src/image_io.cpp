@@ -1,9 +1,12 @@
 #include "mapalign/image_io.h"
 
+#include <jpeglib.h>
 #include <png.h>
 
 #include <algorithm>
 #include <cctype>
+#include <csetjmp>
+#include <cstdio>
 #include <cstring>
 
 namespace mapalign {
@@ -21,6 +24,11 @@ uint32_t BigEndian32(const std::vector<uint8_t>& b, size_t at) {
 bool IsPng(const std::vector<uint8_t>& b) {
   static const uint8_t kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
   return b.size() >= 8 && std::equal(kSignature, kSignature + 8, b.begin());
+}
+
+// SOI then the first marker's 0xFF.
+bool IsJpeg(const std::vector<uint8_t>& b) {
+  return b.size() >= 3 && b[0] == 0xFF && b[1] == 0xD8 && b[2] == 0xFF;
 }
 
 bool IsPnm(const std::vector<uint8_t>& b) {
@@ -122,9 +130,78 @@ ImageSamples DecodePng(const std::string& path, const std::vector<uint8_t>& byte
   return out;
 }
 
+// libjpeg reports errors by calling error_exit, which must not return: it jumps back to the
+// reader. Warnings (corrupt data, a truncated file that libjpeg would pad with gray) are errors
+// too: a map that is not what was saved would be aligned wrongly without a word.
+struct JpegErrors {
+  jpeg_error_mgr manager;
+  std::jmp_buf jump;
+  char message[JMSG_LENGTH_MAX];
+};
+
+void JpegFail(j_common_ptr info) {
+  auto* errors = reinterpret_cast<JpegErrors*>(info->err);
+  (*info->err->format_message)(info, errors->message);
+  std::longjmp(errors->jump, 1);
+}
+
+void JpegMessage(j_common_ptr info, int level) {
+  if (level < 0) JpegFail(info);  // a warning; trace messages (level >= 0) are ignored
+}
+
+// The header, and with `samples` the whole image as 8-bit gray (libjpeg converts color with the
+// weights of Gray() above). Between setjmp and the decoder's calls live only objects without
+// destructors, as a longjmp over one would be undefined; the samples vector is the caller's.
+bool ReadJpeg(const std::vector<uint8_t>& bytes, uint64_t* width, uint64_t* height,
+              std::vector<uint8_t>* samples, char (&message)[JMSG_LENGTH_MAX]) {
+  jpeg_decompress_struct info;
+  JpegErrors errors;
+  info.err = jpeg_std_error(&errors.manager);
+  errors.manager.error_exit = JpegFail;
+  errors.manager.emit_message = JpegMessage;
+  errors.message[0] = '\0';
+  if (setjmp(errors.jump)) {
+    jpeg_destroy_decompress(&info);
+    std::memcpy(message, errors.message, sizeof(message));
+    return false;
+  }
+  jpeg_create_decompress(&info);
+  jpeg_mem_src(&info, bytes.data(), static_cast<unsigned long>(bytes.size()));
+  jpeg_read_header(&info, TRUE);
+  *width = info.image_width;
+  *height = info.image_height;
+  if (samples != nullptr) {
+    info.out_color_space = JCS_GRAYSCALE;
+    jpeg_start_decompress(&info);
+    samples->resize(size_t(info.output_width) * info.output_height);
+    while (info.output_scanline < info.output_height) {
+      JSAMPROW row = samples->data() + size_t(info.output_scanline) * info.output_width;
+      jpeg_read_scanlines(&info, &row, 1);
+    }
+    jpeg_finish_decompress(&info);
+  }
+  jpeg_destroy_decompress(&info);
+  return true;
+}
+
+ImageSamples DecodeJpeg(const std::string& path, const std::vector<uint8_t>& bytes) {
+  ImageSamples out;
+  uint64_t w = 0, h = 0;
+  char message[JMSG_LENGTH_MAX];
+  if (!ReadJpeg(bytes, &w, &h, &out.samples, message)) {
+    Fail(path, std::string("cannot decode JPEG: ") + message);
+  }
+  out.width = static_cast<int>(w);
+  out.height = static_cast<int>(h);
+  out.channels = 1;
+  return out;
+}
+
 }  // namespace
 
-bool LooksLikeImage(const std::vector<uint8_t>& bytes) { return IsPng(bytes) || IsPnm(bytes); }
+bool LooksLikeImage(const std::vector<uint8_t>& bytes) {
+  return IsPng(bytes) || IsPnm(bytes) || IsJpeg(bytes);
+}
 
 void ReadImageHeader(const std::string& path, const std::vector<uint8_t>& b, uint64_t* w,
                      uint64_t* h) {
@@ -142,13 +219,21 @@ void ReadImageHeader(const std::string& path, const std::vector<uint8_t>& b, uin
     *h = PnmNumber(path, b, &i);
     return;
   }
-  Fail(path, "not a PNG or PGM image");
+  if (IsJpeg(b)) {
+    char message[JMSG_LENGTH_MAX];
+    if (!ReadJpeg(b, w, h, nullptr, message)) {
+      Fail(path, std::string("malformed JPEG header: ") + message);
+    }
+    return;
+  }
+  Fail(path, "not a PNG, PGM or JPEG image");
 }
 
 ImageSamples DecodeImageSamples(const std::string& path, const std::vector<uint8_t>& bytes) {
   if (IsPng(bytes)) return DecodePng(path, bytes);
   if (IsPnm(bytes)) return DecodePnm(path, bytes);
-  Fail(path, "not a PNG or PGM image");
+  if (IsJpeg(bytes)) return DecodeJpeg(path, bytes);
+  Fail(path, "not a PNG, PGM or JPEG image");
 }
 
 MapImage ToGray(ImageSamples image) {

@@ -93,7 +93,7 @@ LoadedMap LoadMapFile(const std::string& path, const proto::AlignOptions& option
   if (LooksLikeImage(bytes)) {
     LoadedMap map;
     map.path = path;
-    map.format = bytes[0] == 'P' ? "pnm" : "png";
+    map.format = bytes[0] == 'P' ? "pnm" : bytes[0] == 0xFF ? "jpeg" : "png";
     map.image = ToGray(internal::DecodeImageWithinLimits(path, bytes, options));
     ReadSavedTrinary(&map.image);
     return map;
@@ -104,8 +104,8 @@ LoadedMap LoadMapFile(const std::string& path, const proto::AlignOptions& option
   }
   if (EndsWith(path, ".yaml") || EndsWith(path, ".yml")) return LoadRosMapYaml(path, text, options);
   internal::FailInput(path,
-                      "unknown map format: not a PNG or PGM image, an SVG drawing or a ROS map "
-                      "YAML (.yaml/.yml)");
+                      "unknown map format: not a PNG, PGM or JPEG image, an SVG drawing or a ROS "
+                      "map YAML (.yaml/.yml)");
 }
 
 }  // namespace mapalign

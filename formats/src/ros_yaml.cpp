@@ -182,7 +182,8 @@ LoadedMap LoadRosMapYaml(const std::string& path, const std::string& text,
   try {
     const std::vector<uint8_t> image_bytes =
         internal::ReadFileBytes(image_file, options.formats().max_file_bytes());
-    if (!LooksLikeImage(image_bytes)) internal::FailInput(image_file, "not a PNG or PGM image");
+    if (!LooksLikeImage(image_bytes))
+      internal::FailInput(image_file, "not a PNG, PGM or JPEG image");
     image = internal::DecodeImageWithinLimits(image_file, image_bytes, options);
   } catch (const Error& e) {
     throw Error(Error::Kind::kInput, path + ": image '" + y.image + "': " + e.what());

@@ -85,7 +85,7 @@ TEST_F(BadInput, ZeroByteFile) {
 
 TEST_F(BadInput, NotAnImage) {
   WriteBytes(dir_ + "/notes.png", "these are notes, not a map\n");
-  ExpectInputError(dir_ + "/notes.png", "not a PNG or PGM");
+  ExpectInputError(dir_ + "/notes.png", "not a PNG, PGM or JPEG");
 }
 
 TEST_F(BadInput, TruncatedPng) {
@@ -99,6 +99,28 @@ TEST_F(BadInput, TruncatedPng) {
     EXPECT_EQ(r.exit_code, 3) << r.err;
     EXPECT_NE(r.err.find("truncated.png"), std::string::npos) << r.err;
   }
+}
+
+// libjpeg pads a truncated JPEG with gray and warns: that is an error here, not a map.
+TEST_F(BadInput, TruncatedJpeg) {
+  cv::Mat map(200, 200, CV_8UC1, cv::Scalar(255));
+  cv::rectangle(map, cv::Rect(20, 20, 160, 160), cv::Scalar(0), 4);
+  const std::string bytes = ReadFile(WriteImage(dir_, "full.jpg", map));
+  WriteBytes(dir_ + "/truncated.jpg", bytes.substr(0, bytes.size() / 2));
+  ExpectInputError(dir_ + "/truncated.jpg", "JPEG");
+  WriteBytes(dir_ + "/header_only.jpg", bytes.substr(0, 40));
+  ExpectInputError(dir_ + "/header_only.jpg", "JPEG");
+}
+
+// The frame header (SOF0) of a real JPEG rewritten to declare 60000 x 60000 pixels.
+TEST_F(BadInput, JpegHeaderDeclaringTooManyPixelsIsRejectedBeforeDecoding) {
+  std::string bytes =
+      ReadFile(WriteImage(dir_, "small.jpg", cv::Mat(64, 64, CV_8UC1, cv::Scalar(9))));
+  const size_t sof = bytes.find("\xff\xc0");
+  ASSERT_NE(sof, std::string::npos);
+  for (size_t at : {sof + 5, sof + 7}) bytes.replace(at, 2, "\xea\x60");
+  WriteBytes(dir_ + "/huge.jpg", bytes);
+  ExpectInputError(dir_ + "/huge.jpg", "max_pixels");
 }
 
 TEST_F(BadInput, PngHeaderDeclaringTooManyPixelsIsRejectedBeforeDecoding) {

@@ -5,6 +5,8 @@
 
 #include <cmath>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "floor_plan.h"
 #include "mapalign.pb.h"
@@ -111,6 +113,38 @@ TEST(FormatsCli, ImagesWithoutFramesGiveNoMetric) {
       RunMapalign({"align", samples + "office_scan.png", samples + "office_layout.png"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.out.find("\"metric\""), std::string::npos) << r.out;
+}
+
+// A plan saved as JPEG (gray, or color as scans are) aligns as its PNG does: within a pixel
+// over the map, though compression changed most of its pixels a little.
+TEST(FormatsCli, AJpegPlanAlignsAsItsPng) {
+  const std::string samples = std::string(MAPALIGN_SOURCE_DIR) + "/samples/";
+  const std::string dir = TempDir("formats_jpeg");
+  const cv::Mat layout = cv::imread(samples + "office_layout.png", cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(layout.empty());
+  cv::Mat color;
+  cv::cvtColor(layout, color, cv::COLOR_GRAY2BGR);
+  auto align = [&](const std::string& dst, const std::string& record) {
+    const CommandResult r =
+        RunMapalign({"align", samples + "office_scan.png", dst, "--record", dir + "/" + record});
+    EXPECT_EQ(r.exit_code, 0) << dst << ": " << r.err;
+    Transform t;
+    const proto::AlignmentRecord result = ReadRecord(dir + "/" + record);
+    if (result.matrix_size() == 9) {
+      for (int i = 0; i < 6; ++i) t.m[i] = result.matrix(i);
+    }
+    return t;
+  };
+  const Transform expected = align(samples + "office_layout.png", "png.json");
+  for (const auto& [name, image] : {std::pair{"gray.jpg", layout}, {"color.jpg", color}}) {
+    const std::string path = dir + "/" + name;
+    ASSERT_TRUE(cv::imwrite(path, image, {cv::IMWRITE_JPEG_QUALITY, 75}));
+    const Transform t = align(path, std::string(name) + ".json");
+    for (const Point p : {Point{100, 100}, Point{500, 100}, Point{300, 400}}) {
+      const Point a = t.Apply(p), b = expected.Apply(p);
+      EXPECT_LT(std::hypot(a.x - b.x, a.y - b.y), 1.0) << name;
+    }
+  }
 }
 
 TEST(FormatsCli, BadFramesFlagIsAUsageError) {

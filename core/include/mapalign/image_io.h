@@ -1,6 +1,6 @@
-// Image files: PNG through libpng and PGM/PPM, converted to the 8-bit gray of MapImage.
-// OpenCV's imgcodecs would do the same but pulls in ~140 shared libraries (GDAL and friends)
-// that cost ~0.2 s at every process start, more than aligning a pair of home maps.
+// Image files: PNG through libpng, JPEG through libjpeg and PGM/PPM, converted to the 8-bit gray of
+// MapImage. OpenCV's imgcodecs would do the same but pulls in ~140 shared libraries (GDAL and
+// friends) that cost ~0.2 s at every process start, more than aligning a pair of home maps.
 #pragma once
 
 #include <cstdint>
@@ -11,16 +11,18 @@
 
 namespace mapalign {
 
-// True when the bytes start like a PNG (signature) or a PNM (P2/P3/P5/P6).
+// True when the bytes start like a PNG (signature), a PNM (P2/P3/P5/P6) or a JPEG (SOI).
 bool LooksLikeImage(const std::vector<uint8_t>& bytes);
 
-// Width and height declared by a PNG (IHDR) or PNM (P2/P3/P5/P6) header, read without decoding.
-// Throws Error(kInput) naming `path` when the bytes are neither.
+// Width and height declared by a PNG (IHDR), PNM (P2/P3/P5/P6) or JPEG (SOF) header, read
+// without decoding. Throws Error(kInput) naming `path` when the bytes are none of them.
 void ReadImageHeader(const std::string& path, const std::vector<uint8_t>& bytes, uint64_t* width,
                      uint64_t* height);
 
 // The samples of a PNG or PNM as stored, 8 bits each (16-bit scaled, palettes expanded):
-// `channels` 1 gray, 2 gray + alpha, 3 RGB, 4 RGBA, interleaved, rows from the top.
+// `channels` 1 gray, 2 gray + alpha, 3 RGB, 4 RGBA, interleaved, rows from the top. A JPEG
+// (baseline or progressive, gray or color) is decoded to gray; corrupt or truncated data is an
+// error, not a padded image.
 struct ImageSamples {
   int width = 0;
   int height = 0;

@@ -1,4 +1,4 @@
-// Map files and grids in, metric frames out: every input format mapalign reads (PNG/PGM
+// Map files and grids in, metric frames out: every input format mapalign reads (PNG/PGM/JPEG
 // images, ROS map_server YAML, SVG floor plans) and the in-memory occupancy grid of SLAM,
 // converted to the MapImage the stages take, with the metric frame of the map when it has one.
 #pragma once
