@@ -3,7 +3,7 @@
 //
 // usage: make_pairs OUT_DIR [--count N] [--seed S] [--styles rooms,identical,two_angles,ring_hall]
 //                   [--layout NAME=FILE]... [--ambiguous] [--white | --black] [--noise F]
-//                   [--blur SIGMA]
+//                   [--blur SIGMA] [--symbols]
 //   N pairs per style (default 20) from procedural plans, and N per --layout from that image
 //   (e.g. a dev building's layout: furnished, cropped and warped copies of it). The env of a
 //   pair is its style or layout name; its kind is "furnished->layout". Same seed, same set.
@@ -13,6 +13,8 @@
 //   the source's unknown space black (a crop turned with a black fill). --noise sets the
 //   fraction of the source's seen pixels flipped to random wall or free (default 0.002).
 //   --blur blurs both maps by a Gaussian of SIGMA px (anti-aliased or scanned drawings).
+//   --symbols draws procedural plans as architects do: door leaves and swing arcs, windows,
+//   room labels (in both maps: the source is made from the plan).
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -37,7 +39,7 @@ using namespace mapalign::testing;
   std::fprintf(stderr,
                "make_pairs: %s\nusage: make_pairs OUT_DIR [--count N] [--seed S] "
                "[--styles rooms,identical,two_angles,ring_hall] [--layout NAME=FILE]... "
-               "[--ambiguous] [--white | --black] [--noise F] [--blur SIGMA]\n",
+               "[--ambiguous] [--white | --black] [--noise F] [--blur SIGMA] [--symbols]\n",
                why.c_str());
   std::exit(2);
 }
@@ -65,13 +67,13 @@ int main(int argc, char** argv) {
   std::vector<Source> sources;
   std::string styles = "rooms,identical,two_angles";
   std::vector<std::pair<std::string, std::string>> layouts;
-  bool ambiguous = false, white = false, black = false;
+  bool ambiguous = false, white = false, black = false, symbols = false;
   double noise = PairRecipe().noise_fraction;
   double blur = 0;
   for (int i = 2; i < argc; ++i) {
     const std::string flag = argv[i];
-    if (flag == "--ambiguous") {
-      ambiguous = true;
+    if (flag == "--ambiguous" || flag == "--symbols") {
+      (flag == "--ambiguous" ? ambiguous : symbols) = true;
       continue;
     }
     if (flag == "--white" || flag == "--black") {
@@ -137,8 +139,9 @@ int main(int argc, char** argv) {
       MapImage plan;
       GeneratedPair pair;
       for (unsigned attempt = 0; attempt < (source.plan.pixels.empty() ? 10u : 1u); ++attempt) {
-        plan = source.plan.pixels.empty() ? GeneratePlan(source.style, pair_seed + attempt * 7777u)
-                                          : source.plan;
+        plan = source.plan.pixels.empty()
+                   ? GeneratePlan(source.style, pair_seed + attempt * 7777u, symbols)
+                   : source.plan;
         pair = MakePair(plan, recipe);
         if (ambiguous || pair.other_agreement < recipe.max_other_agreement) break;
       }
@@ -179,7 +182,7 @@ int main(int argc, char** argv) {
          : black ? " black"
                  : "")
      << " noise " << noise << (blur > 0 ? " blur " + std::to_string(blur) : std::string())
-     << "\",\n\"maps\": {\n"
+     << (symbols ? " symbols" : "") << "\",\n\"maps\": {\n"
      << maps << "\n},\n\"pairs\": {\n"
      << pairs << "\n}\n}\n";
   std::printf("make_pairs: wrote %zu pairs to %s\n", sources.size() * count,

@@ -29,10 +29,10 @@ bool Right(const GeneratedPair& pair, const AlignmentResult& r) {
       .success;
 }
 
-GeneratedPair Pair(PlanStyle style, unsigned seed) {
+GeneratedPair Pair(PlanStyle style, unsigned seed, bool symbols = false) {
   testing::PairRecipe recipe;
   recipe.seed = seed;
-  return testing::MakePair(testing::GeneratePlan(style, seed), recipe);
+  return testing::MakePair(testing::GeneratePlan(style, seed, symbols), recipe);
 }
 
 AlignmentResult AlignPair(const MapImage& src, const MapImage& dst,
@@ -57,6 +57,27 @@ TEST(PairGenerator, IsDeterministicAndItsTruthMapsTheKeypoints) {
     EXPECT_GE(1 / s.scale, 0.7 - 1e-9);
     EXPECT_LE(1 / s.scale, 1.4 + 1e-9);
     EXPECT_GT(a.kept_fraction, 0.05);
+  }
+}
+
+// An architect's symbols are ink added to the same building: inside rooms (door leaves and
+// arcs, labels) and in window openings of the outer wall, whose ends stay wall.
+TEST(PairGenerator, SymbolsAreInkOnTheSameBuilding) {
+  for (const PlanStyle style : {PlanStyle::kRooms, PlanStyle::kIdentical}) {
+    const MapImage plain = testing::GeneratePlan(style, 3);
+    const MapImage drawn = testing::GeneratePlan(style, 3, true);
+    ASSERT_EQ(plain.width, drawn.width);
+    ASSERT_EQ(plain.height, drawn.height);
+    size_t ink = 0, opened = 0;
+    for (size_t i = 0; i < plain.pixels.size(); ++i) {
+      if (plain.pixels[i] == 127) {
+        EXPECT_EQ(drawn.pixels[i], 127) << i;
+      }
+      ink += plain.pixels[i] == 255 && drawn.pixels[i] == 0;
+      opened += plain.pixels[i] == 0 && drawn.pixels[i] == 255;
+    }
+    EXPECT_GT(ink, 500u) << testing::PlanStyleName(style);
+    EXPECT_LT(opened, ink) << testing::PlanStyleName(style);
   }
 }
 
@@ -159,6 +180,23 @@ TEST(Confidence, OkAnswersOnGeneratedPairsAreRight) {
 // A source from one building against the plan of another has no right answer. Generated plans
 // share suites of rooms now and then (two-building sets: 0-4 of 141 pairs ok, README
 // "Confidence"); of ten such pairs at most one may pass, and the others say why they do not.
+// Door leaves and arcs, windows and labels (make_pairs --symbols: 150/160 right, every ok
+// right) may cost an answer, but do not make a wrong one confident.
+TEST(Confidence, OkAnswersOnPlansDrawnWithSymbolsAreRight) {
+  const proto::AlignOptions options = DefaultOptions();
+  int ok = 0;
+  for (const PlanStyle style : {PlanStyle::kRooms, PlanStyle::kIdentical}) {
+    for (unsigned seed = 1; seed <= 2; ++seed) {
+      const GeneratedPair pair = Pair(style, seed, true);
+      const AlignmentResult r = AlignPair(pair.src, pair.dst, options);
+      if (!r.aligned) continue;
+      ++ok;
+      EXPECT_TRUE(Right(pair, r)) << testing::PlanStyleName(style) << " seed " << seed;
+    }
+  }
+  EXPECT_GE(ok, 2) << "too few confident answers to mean anything";
+}
+
 TEST(Confidence, TwoDifferentBuildingsAreAlmostNeverOk) {
   const proto::AlignOptions options = DefaultOptions();
   int ok = 0;

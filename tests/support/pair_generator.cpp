@@ -65,8 +65,72 @@ void Split(const cv::Rect& r, int min_room, int wall, Rng& rng, Block* block, in
   }
 }
 
+// The symbols a drawing program puts in a plan, in 1 px lines: each door's leaf and swing arc
+// in its opening, windows (three thin lines along the wall) in stretches of the outer wall, and
+// room labels. Arcs and leaves touch the walls, so they are not clutter; letters are.
+void DrawSymbols(const Block& block, const cv::Rect& outline, int wall, Rng& rng, cv::Mat* canvas) {
+  const int h = wall / 2;
+  const cv::Scalar ink(kWall);
+  for (const cv::Rect& d : block.doors) {
+    const bool along_y = d.width < d.height;  // the opening runs along y: a wall along y
+    const int span = along_y ? d.height : d.width;
+    const bool hinge_first = Uniform(rng, 0, 1) < 0.5;
+    const int side = Uniform(rng, 0, 1) < 0.5 ? 1 : -1;
+    const int centre = along_y ? d.x + d.width / 2 : d.y + d.height / 2;
+    const int from = along_y ? d.y : d.x, to = from + span;
+    const cv::Point hinge = along_y ? cv::Point(centre, hinge_first ? from : to)
+                                    : cv::Point(hinge_first ? from : to, centre);
+    const cv::Point leaf = along_y ? cv::Point(side * span, 0) : cv::Point(0, side * span);
+    const cv::Point jamb = along_y ? cv::Point(0, hinge_first ? span : -span)
+                                   : cv::Point(hinge_first ? span : -span, 0);
+    cv::line(*canvas, hinge, hinge + leaf, ink, 1);
+    double a = std::atan2(leaf.y, leaf.x) * 180 / CV_PI,
+           b = std::atan2(jamb.y, jamb.x) * 180 / CV_PI;
+    if (std::abs(a - b) > 180) (a < b ? a : b) += 360;
+    cv::ellipse(*canvas, hinge, cv::Size(span, span), 0, std::min(a, b), std::max(a, b), ink, 1);
+  }
+  // Windows: a stretch of the outer wall opened and crossed by three lines, on most sides.
+  for (int s = 0; s < 4; ++s) {
+    const bool horizontal = s < 2;
+    const int length = horizontal ? outline.width : outline.height;
+    const int windows = Uniform(rng, 0, 1) < 0.6 ? UniformInt(rng, 1, 3) : 0;
+    for (int k = 0; k < windows && length > 120; ++k) {
+      const int l = UniformInt(rng, 24, 50), at = UniformInt(rng, 40, length - 40 - l);
+      const int face = s == 0   ? outline.y
+                       : s == 1 ? outline.y + outline.height
+                       : s == 2 ? outline.x
+                                : outline.x + outline.width;
+      const cv::Rect opening = horizontal ? cv::Rect(outline.x + at, face - h, l, wall)
+                                          : cv::Rect(face - h, outline.y + at, wall, l);
+      cv::rectangle(*canvas, opening, cv::Scalar(kFree), cv::FILLED);
+      for (int o : {-h, 0, wall - h - 1}) {
+        if (horizontal) {
+          cv::line(*canvas, {opening.x, face + o}, {opening.x + l - 1, face + o}, ink, 1);
+        } else {
+          cv::line(*canvas, {face + o, opening.y}, {face + o, opening.y + l - 1}, ink, 1);
+        }
+      }
+    }
+  }
+  static const char* const kLabels[] = {"OFFICE", "WC",    "STORE",  "LAB",  "KITCHEN", "MEETING",
+                                        "2.14",   "A-103", "ROOM 7", "ELEC", "COPY"};
+  for (const cv::Rect& r : block.rooms) {
+    if (Uniform(rng, 0, 1) > 0.7) continue;
+    const char* label = kLabels[UniformInt(rng, 0, 10)];
+    const double scale = Uniform(rng, 0.35, 0.5);
+    int baseline = 0;
+    const cv::Size size = cv::getTextSize(label, cv::FONT_HERSHEY_SIMPLEX, scale, 1, &baseline);
+    if (size.width + 2 * wall + 8 > r.width || size.height + 2 * wall + 8 > r.height) continue;
+    const cv::Point at(r.x + UniformInt(rng, h + 4, r.width - h - 4 - size.width),
+                       r.y + UniformInt(rng, h + 4 + size.height, r.height - h - 4));
+    cv::putText(*canvas, label, at, cv::FONT_HERSHEY_SIMPLEX, scale, ink, 1);
+  }
+}
+
 // Walls `wall` thick between rooms and around the block; the canvas keeps its other pixels.
-void DrawBlock(const Block& block, const cv::Rect& outline, int wall, cv::Mat* canvas) {
+// With `symbols`, the plan's symbols too (DrawSymbols), drawn with that generator.
+void DrawBlock(const Block& block, const cv::Rect& outline, int wall, cv::Mat* canvas,
+               Rng* symbols) {
   const int h = wall / 2;
   cv::rectangle(
       *canvas,
@@ -77,9 +141,10 @@ void DrawBlock(const Block& block, const cv::Rect& outline, int wall, cv::Mat* c
                   cv::Scalar(kFree), cv::FILLED);
   }
   for (const cv::Rect& d : block.doors) cv::rectangle(*canvas, d, cv::Scalar(kFree), cv::FILLED);
+  if (symbols != nullptr) DrawSymbols(block, outline, wall, *symbols, canvas);
 }
 
-cv::Mat RoomsPlan(Rng& rng, int width, int height, int wall) {
+cv::Mat RoomsPlan(Rng& rng, int width, int height, int wall, Rng* symbols) {
   const int margin = 40;
   cv::Mat canvas(height + 2 * margin, width + 2 * margin, CV_8UC1, cv::Scalar(kUnknown));
   const cv::Rect outline(margin, margin, width, height);
@@ -128,7 +193,7 @@ cv::Mat RoomsPlan(Rng& rng, int width, int height, int wall) {
   } else {
     Split(outline, UniformInt(rng, 70, 120), wall, rng, &block);
   }
-  DrawBlock(block, outline, wall, &canvas);
+  DrawBlock(block, outline, wall, &canvas, symbols);
   return canvas;
 }
 
@@ -147,7 +212,7 @@ cv::Rect DoorOn(const cv::Rect& r, int side, int wall, Rng& rng) {
 
 // A wide hall running all the way around a core of rooms, rooms along most outer walls: the
 // core is an island inside the hall's region (a face with a hole).
-cv::Mat RingHallPlan(Rng& rng, int wall) {
+cv::Mat RingHallPlan(Rng& rng, int wall, Rng* symbols) {
   const int margin = 40, h = wall / 2;
   const int width = UniformInt(rng, 600, 850), height = UniformInt(rng, 500, 700);
   const int hall = UniformInt(rng, 60, 100), band = UniformInt(rng, 80, 120);
@@ -192,16 +257,16 @@ cv::Mat RingHallPlan(Rng& rng, int wall) {
       if (sides[s] && Uniform(rng, 0, 1) < 0.6) middle.doors.push_back(DoorOn(r, s, wall, rng));
     }
   }
-  DrawBlock(outer, outline, wall, &canvas);
+  DrawBlock(outer, outline, wall, &canvas, symbols);
   cv::rectangle(canvas,
                 cv::Rect(inner.x + h, inner.y + h, inner.width - 2 * h, inner.height - 2 * h),
                 cv::Scalar(kFree), cv::FILLED);
   for (const cv::Rect& d : outer.doors) cv::rectangle(canvas, d, cv::Scalar(kFree), cv::FILLED);
-  DrawBlock(middle, core, wall, &canvas);
+  DrawBlock(middle, core, wall, &canvas, symbols);
   return canvas;
 }
 
-cv::Mat IdenticalRoomsPlan(Rng& rng, int wall) {
+cv::Mat IdenticalRoomsPlan(Rng& rng, int wall, Rng* symbols) {
   const int rooms = UniformInt(rng, 5, 11);
   const int room_w = UniformInt(rng, 60, 90), room_h = UniformInt(rng, 70, 110);
   const int corridor = UniformInt(rng, 36, 56);
@@ -234,18 +299,20 @@ cv::Mat IdenticalRoomsPlan(Rng& rng, int wall) {
     }
     canvas =
         cv::Mat(height + 2 * margin, width + end.width + 2 * margin, CV_8UC1, cv::Scalar(kUnknown));
-    DrawBlock(block, {margin, margin, width + end.width, height}, wall, &canvas);
+    DrawBlock(block, {margin, margin, width + end.width, height}, wall, &canvas, symbols);
     return canvas;
   }
-  DrawBlock(block, {margin, margin, width, height}, wall, &canvas);
+  DrawBlock(block, {margin, margin, width, height}, wall, &canvas, symbols);
   return canvas;
 }
 
 // A Manhattan block with a wing turned by 20-70 degrees attached at its right side: walls at
 // two unrelated angles in one building.
-cv::Mat TwoAnglesPlan(Rng& rng, int wall) {
-  const cv::Mat main = RoomsPlan(rng, UniformInt(rng, 400, 600), UniformInt(rng, 300, 450), wall);
-  const cv::Mat wing = RoomsPlan(rng, UniformInt(rng, 220, 340), UniformInt(rng, 160, 240), wall);
+cv::Mat TwoAnglesPlan(Rng& rng, int wall, Rng* symbols) {
+  const cv::Mat main =
+      RoomsPlan(rng, UniformInt(rng, 400, 600), UniformInt(rng, 300, 450), wall, symbols);
+  const cv::Mat wing =
+      RoomsPlan(rng, UniformInt(rng, 220, 340), UniformInt(rng, 160, 240), wall, symbols);
   const double angle = Uniform(rng, 20, 70) * (Uniform(rng, 0, 1) < 0.5 ? 1 : -1);
   const int margin = 40;
   // The wing's left-middle point (inside its outline by one wall) goes to the main block's
@@ -344,18 +411,21 @@ const char* PlanStyleName(PlanStyle style) {
   return "?";
 }
 
-MapImage GeneratePlan(PlanStyle style, unsigned seed) {
+MapImage GeneratePlan(PlanStyle style, unsigned seed, bool symbols) {
   Rng rng(seed);
+  // The symbols draw from their own generator: with or without them, the same building.
+  Rng symbol_rng(seed ^ 0x9e3779b9u);
+  Rng* const s = symbols ? &symbol_rng : nullptr;
   const int wall = UniformInt(rng, 4, 8);
   switch (style) {
     case PlanStyle::kRooms:
-      return FromMat(RoomsPlan(rng, UniformInt(rng, 450, 850), UniformInt(rng, 350, 700), wall));
+      return FromMat(RoomsPlan(rng, UniformInt(rng, 450, 850), UniformInt(rng, 350, 700), wall, s));
     case PlanStyle::kIdentical:
-      return FromMat(IdenticalRoomsPlan(rng, wall));
+      return FromMat(IdenticalRoomsPlan(rng, wall, s));
     case PlanStyle::kTwoAngles:
-      return FromMat(TwoAnglesPlan(rng, wall));
+      return FromMat(TwoAnglesPlan(rng, wall, s));
     case PlanStyle::kRingHall:
-      return FromMat(RingHallPlan(rng, wall));
+      return FromMat(RingHallPlan(rng, wall, s));
   }
   return {};
 }

@@ -23,8 +23,9 @@ enum class PlanStyle {
 
 const char* PlanStyleName(PlanStyle style);
 
-// A clean floor plan: walls 0, rooms 255, outside 127.
-MapImage GeneratePlan(PlanStyle style, unsigned seed);
+// A clean floor plan: walls 0, rooms 255, outside 127. With `symbols`, as an architect's
+// drawing has them: doors' leaves and swing arcs, windows, room labels (the same building).
+MapImage GeneratePlan(PlanStyle style, unsigned seed, bool symbols = false);
 
 struct GeneratedPair {
   MapImage src;     // furnished, cropped, warped, noisy
