@@ -19,21 +19,22 @@ import math
 
 RAW = ["quality", "score", "runner_up", "wall_forward", "wall_reverse", "inside", "support",
        "faces", "conflict", "rival_conflict"]
-NAMES = RAW[:8] + ["near_tie", "conflict_root", "rival_excluded", "clean"]
+NAMES = RAW[:8] + ["near_tie", "conflict_root", "rival_excluded", "clean", "walls_landed"]
 
 
 def model_inputs(raw):
     """As Confidence() in coordinator.cpp: the raw features, then how far past 0.7 of the
     winner's quality the best different answer comes (success falls steeply there), the root of
     the winner's open space on walls, how much of a near-tie the rival's larger conflict rules
-    out, and how close to none of the open space lies on walls."""
+    out, how close to none of the open space lies on walls, and the source's walls that land on
+    destination walls of all of them (wall_forward counts those inside the destination only)."""
     x = raw[:8]
     conflict, rival_conflict = raw[8], raw[9]
     near_tie = max(0.0, x[2] - 0.7) / 0.3
     excluded = (near_tie * min(1.0, max(0.0, 1 - conflict / rival_conflict))
                 if rival_conflict > 0 else 0.0)
     clean = max(0.0, 1 - conflict / 0.005)
-    return x + [near_tie, math.sqrt(max(0.0, conflict)), excluded, clean]
+    return x + [near_tie, math.sqrt(max(0.0, conflict)), excluded, clean, x[3] * x[5]]
 
 
 def load(paths):

@@ -591,10 +591,14 @@ double Confidence(const ConfidenceFeatures& f, const proto::ConfidenceOptions& o
   // Seen open space that lands on no wall at all (under 0.5 % of it, from 1 at none): where the
   // two maps show the same walls, the right placement is clean and few wrong ones are.
   const double clean = std::max(0.0, 1 - f.conflict / 0.005);
+  // The source's walls that land on destination walls, of all of them: wall_forward counts only
+  // those inside the destination image, so a source placed mostly off the plan, a third of it
+  // on walls there, agreed as well as one placed all on the plan.
+  const double walls_landed = f.wall_forward * f.inside;
   const double x[] = {
       f.quality,      f.score,   f.runner_up, f.wall_forward, f.wall_reverse,
       f.inside,       f.support, f.faces,     near_tie,       std::sqrt(std::max(0.0, f.conflict)),
-      rival_excluded, clean};
+      rival_excluded, clean,     walls_landed};
   constexpr int kFeatures = sizeof(x) / sizeof(x[0]);
   if (options.weights_size() != kFeatures + 1) return 0;
   double z = options.weights(0);

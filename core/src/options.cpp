@@ -13,16 +13,15 @@
 namespace mapalign {
 
 // Bias, then quality, score, runner_up, wall_forward, wall_reverse, inside, support, faces,
-// near_tie, conflict_root, rival_excluded, clean (bench/fit_confidence.py).
-constexpr double kConfidenceWeights[] = {0.2405, 0.6838, 1.319,  -1.671,  0.1978, 0.1167, 1.086,
-                                         0.8349, 0.1684, -2.258, -0.5311, 0.3739, 1.497};
+// near_tie, conflict_root, rival_excluded, clean, walls_landed (bench/fit_confidence.py).
+constexpr double kConfidenceWeights[] = {0.03703, 0.5731, 1.322,  -1.661,  0.0393, 0.05259, 1.033,
+                                         0.7517,  0.1382, -2.255, -0.5097, 0.3742, 1.421,   0.798};
 
-// (model output, probability) knots, refitted for orientations voted by walls alone; the
-// threshold 0.9097 is the knot of output 0.795.
+// (model output, probability) knots, refitted with walls_landed; the threshold 0.9153 is the
+// knot of output 0.785.
 constexpr double kConfidenceCalibration[] = {
-    0.105, 0,     0.168, 0.056, 0.335, 0.065, 0.507, 0.167, 0.55,  0.238, 0.606, 0.385,
-    0.658, 0.4,   0.695, 0.667, 0.719, 0.778, 0.759, 0.862, 0.787, 0.9,   0.795, 0.9097,
-    0.801, 0.917, 0.817, 0.977, 0.839, 0.981, 0.884, 0.996, 0.957, 1};
+    0.066, 0,     0.146, 0.037, 0.322, 0.059, 0.532,  0.24,  0.583, 0.25, 0.631, 0.286, 0.684,
+    0.5,   0.723, 0.812, 0.784, 0.914, 0.785, 0.9153, 0.825, 0.969, 0.86, 0.993, 0.938, 1};
 
 proto::AlignOptions DefaultOptions() {
   proto::AlignOptions o;
@@ -112,7 +111,7 @@ proto::AlignOptions DefaultOptions() {
 
   // Fitted by bench/fit_confidence.py (README: Confidence).
   auto* co = o.mutable_confidence();
-  co->set_threshold(0.9097);
+  co->set_threshold(0.9153);
   co->set_same_answer_fraction(0.12);
   for (double w : kConfidenceWeights) co->add_weights(w);
   for (double k : kConfidenceCalibration) co->add_calibration(k);

@@ -122,7 +122,7 @@ TEST(PairGenerator, CropsThatFitAnotherPlaceAsWellAreDrawnAgain) {
 
 TEST(Confidence, IsTheLogisticOfTheWeightedFeatures) {
   proto::ConfidenceOptions options;
-  for (double w : {0.5, 1.0, 0.0, -2.0, 0.0, 0.0, 0.0, 0.0, 3.0, -4.0, 5.0, 6.0, 7.0}) {
+  for (double w : {0.5, 1.0, 0.0, -2.0, 0.0, 0.0, 0.0, 0.0, 3.0, -4.0, 5.0, 6.0, 7.0, 8.0}) {
     options.add_weights(w);
   }
   ConfidenceFeatures f;
@@ -132,8 +132,10 @@ TEST(Confidence, IsTheLogisticOfTheWeightedFeatures) {
   f.faces = 0.1;
   f.conflict = 0.0016;       // conflict_root 0.04, clean 1 - 0.0016 / 0.005
   f.rival_conflict = 0.004;  // rival_excluded = near_tie x (1 - 0.0016 / 0.004)
-  const double z =
-      0.5 + 0.3 - 2 * 0.85 + 3 * 0.1 - 4 * 0.5 + 5 * 0.04 + 6 * (0.5 * 0.6) + 7 * (1 - 0.32);
+  f.wall_forward = 0.5;      // weight 0, and walls_landed = 0.5 x inside
+  f.inside = 0.4;            // weight 0
+  const double z = 0.5 + 0.3 - 2 * 0.85 + 3 * 0.1 - 4 * 0.5 + 5 * 0.04 + 6 * (0.5 * 0.6) +
+                   7 * (1 - 0.32) + 8 * 0.2;
   EXPECT_NEAR(Confidence(f, options), 1 / (1 + std::exp(-z)), 1e-12);
   // No rival, or one with no conflict, rules nothing out.
   f.rival_conflict = 0;
@@ -145,7 +147,7 @@ TEST(Confidence, IsTheLogisticOfTheWeightedFeatures) {
 
 TEST(Confidence, TheCalibrationCurveMapsTheModelOutput) {
   proto::ConfidenceOptions options;
-  for (int k = 0; k < 13; ++k) options.add_weights(0);
+  for (int k = 0; k < 14; ++k) options.add_weights(0);
   ConfidenceFeatures f;  // the model gives sigmoid(0) = 0.5
   f.score = 0.2;
   for (double k : {0.2, 0.0, 0.6, 0.8, 0.9, 1.0}) options.add_calibration(k);
