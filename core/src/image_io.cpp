@@ -1,6 +1,5 @@
 #include "mapalign/image_io.h"
 
-#include <jpeglib.h>
 #include <png.h>
 
 #include <algorithm>
@@ -8,6 +7,9 @@
 #include <csetjmp>
 #include <cstdio>
 #include <cstring>
+
+// After <cstdio>: jpeglib.h uses FILE and size_t without declaring them.
+#include <jpeglib.h>
 
 namespace mapalign {
 namespace {
