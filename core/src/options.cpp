@@ -55,6 +55,7 @@ proto::AlignOptions DefaultOptions() {
   in->set_open_side_probe_px(20);
   in->set_open_side_fraction(0.5);
   in->set_drawing_outside(true);
+  in->set_known_window(true);
   in->set_fill_depth_px(12);
 
   auto* hy = o.mutable_hypothesizer();

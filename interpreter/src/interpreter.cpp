@@ -410,19 +410,21 @@ std::vector<double> DrawnOrientations(const std::vector<Segment>& segments,
   return out;
 }
 
-std::vector<WallPixel> WallPixels(const cv::Mat& gray, uint32_t wall_below) {
+// Pixel lists are in the map's coordinates: `at` is where `gray` (the window interpreted) lies.
+std::vector<WallPixel> WallPixels(const cv::Mat& gray, uint32_t wall_below, cv::Point at) {
   std::vector<WallPixel> out;
   for (int y = 0; y < gray.rows; ++y) {
     const uint8_t* row = gray.ptr<uint8_t>(y);
     for (int x = 0; x < gray.cols; ++x) {
-      if (row[x] < wall_below) out.push_back({x, y});
+      if (row[x] < wall_below) out.push_back({x + at.x, y + at.y});
     }
   }
   return out;
 }
 
 // Free pixels with an unknown 4-neighbour: where the explored part of the map ends.
-std::vector<WallPixel> FrontierPixels(const cv::Mat& gray, const proto::InterpreterOptions& o) {
+std::vector<WallPixel> FrontierPixels(const cv::Mat& gray, const proto::InterpreterOptions& o,
+                                      cv::Point at) {
   const double free_from = o.occupied_below(), unknown_from = o.wall_below();
   const cv::Mat free = gray >= free_from;
   const cv::Mat unknown = (gray >= unknown_from) & (gray < free_from);
@@ -433,7 +435,7 @@ std::vector<WallPixel> FrontierPixels(const cv::Mat& gray, const proto::Interpre
   for (int y = 0; y < frontier.rows; ++y) {
     const uint8_t* row = frontier.ptr<uint8_t>(y);
     for (int x = 0; x < frontier.cols; ++x) {
-      if (row[x]) out.push_back({x, y});
+      if (row[x]) out.push_back({x + at.x, y + at.y});
     }
   }
   return out;
@@ -465,7 +467,7 @@ std::vector<Segment> DetectLines(const std::vector<WallPixel>& wall_pixels,
 // Mean of the normalized distance image over the pixels within `radius` of the segment
 // (sampled on a 1 px lattice along and across it). Pixels outside the image count as 0:
 // beyond the map there is no open space.
-double MeanDistanceAlong(const cv::Mat& distance, const Segment& s, double radius) {
+double MeanDistanceAlong(const cv::Mat& distance, const Segment& s, double radius, cv::Point at) {
   const double dx = s.b.x - s.a.x, dy = s.b.y - s.a.y;
   const double length = std::hypot(dx, dy);
   if (!(length > 0)) return 0;
@@ -476,8 +478,8 @@ double MeanDistanceAlong(const cv::Mat& distance, const Segment& s, double radiu
   long count = 0;
   for (int t = 0; t <= steps; ++t) {
     for (int k = -across; k <= across; ++k) {
-      const int x = static_cast<int>(std::lround(s.a.x + t * ux - k * uy));
-      const int y = static_cast<int>(std::lround(s.a.y + t * uy + k * ux));
+      const int x = static_cast<int>(std::lround(s.a.x + t * ux - k * uy)) - at.x;
+      const int y = static_cast<int>(std::lround(s.a.y + t * uy + k * ux)) - at.y;
       ++count;
       if (x >= 0 && y >= 0 && x < distance.cols && y < distance.rows)
         sum += distance.at<float>(y, x);
@@ -488,13 +490,14 @@ double MeanDistanceAlong(const cv::Mat& distance, const Segment& s, double radiu
 
 // Occupancy of a face over its in-image pixels (pixel centers inside its polygon and outside its
 // holes: even-odd scanlines over all its rings); 1 when the face covers no pixel of the image
-// (beyond the map nothing is free).
+// (beyond the map nothing is free). The map is `size`; `gray` is its window at `at`, unknown
+// all around (its pixels beyond the window count as occupied).
 double FaceOccupancy(const Polygon& polygon, const std::vector<Polygon>& holes, const cv::Mat& gray,
-                     uint32_t occupied_below) {
+                     uint32_t occupied_below, cv::Point at, cv::Size size) {
   double y_min = 1e300, y_max = -1e300;
   for (const Point& p : polygon) y_min = std::min(y_min, p.y), y_max = std::max(y_max, p.y);
   const int y0 = std::max(0, static_cast<int>(std::ceil(y_min)));
-  const int y1 = std::min(gray.rows - 1, static_cast<int>(std::floor(y_max)));
+  const int y1 = std::min(size.height - 1, static_cast<int>(std::floor(y_max)));
   long inside = 0, occupied = 0;
   std::vector<double> crossings;
   for (int y = y0; y <= y1; ++y) {
@@ -512,11 +515,15 @@ double FaceOccupancy(const Polygon& polygon, const std::vector<Polygon>& holes, 
     cross(polygon);
     for (const Polygon& hole : holes) cross(hole);
     std::sort(crossings.begin(), crossings.end());
-    const uint8_t* row = gray.ptr<uint8_t>(y);
+    const bool in_window = y >= at.y && y < at.y + gray.rows;
+    const uint8_t* row = in_window ? gray.ptr<uint8_t>(y - at.y) : nullptr;
     for (size_t k = 0; k + 1 < crossings.size(); k += 2) {
       const int xa = std::max(0, static_cast<int>(std::ceil(crossings[k])));
-      const int xb = std::min(gray.cols - 1, static_cast<int>(std::floor(crossings[k + 1])));
-      for (int x = xa; x <= xb; ++x) occupied += row[x] < occupied_below ? 1 : 0;
+      const int xb = std::min(size.width - 1, static_cast<int>(std::floor(crossings[k + 1])));
+      for (int x = xa; x <= xb; ++x) {
+        occupied +=
+            !in_window || x < at.x || x >= at.x + gray.cols || row[x - at.x] < occupied_below;
+      }
       inside += std::max(0, xb - xa + 1);
     }
   }
@@ -531,7 +538,7 @@ double FaceOccupancy(const Polygon& polygon, const std::vector<Polygon>& holes, 
 // are. A frontier line can lie well inside the free pixels' end (a wall line nearby wins the
 // peak), hence the reach.
 uint8_t OpenSides(const std::array<Point, 4>& box, const cv::Mat& gray,
-                  const proto::InterpreterOptions& o) {
+                  const proto::InterpreterOptions& o, cv::Point at) {
   const double reach = o.open_side_probe_px();
   if (!(reach > 0)) return 0;
   const double wall_below = o.wall_below(), occupied_below = o.occupied_below();
@@ -553,8 +560,8 @@ uint8_t OpenSides(const std::array<Point, 4>& box, const cv::Mat& gray,
       const double px = a.x + t * ux, py = a.y + t * uy;
       ++samples;
       for (int k = from; k <= to; ++k) {
-        const int x = static_cast<int>(std::lround(px + k * nx));
-        const int y = static_cast<int>(std::lround(py + k * ny));
+        const int x = static_cast<int>(std::lround(px + k * nx)) - at.x;
+        const int y = static_cast<int>(std::lround(py + k * ny)) - at.y;
         if (x < 0 || y < 0 || x >= gray.cols || y >= gray.rows) {
           ++unknown;
           break;
@@ -653,7 +660,7 @@ std::vector<Point> SampleWallPoints(const std::vector<WallPixel>& wall_pixels, i
 // with every pixel within `margin` free too (the map's own pixels: furniture is not open
 // space), at those pixels' centroid.
 std::vector<Point> SampleFreePoints(const cv::Mat& gray, double free_from, double spacing,
-                                    double margin) {
+                                    double margin, cv::Point at, cv::Size size) {
   if (!(spacing >= 1)) return {};
   const cv::Mat free = gray >= free_from;
   cv::Mat core;
@@ -661,11 +668,11 @@ std::vector<Point> SampleFreePoints(const cv::Mat& gray, double free_from, doubl
   // Outside the image counts as not free: a map cut at its border saw nothing beyond.
   cv::erode(free, core, cv::getStructuringElement(cv::MORPH_RECT, {2 * m + 1, 2 * m + 1}), {-1, -1},
             1, cv::BORDER_CONSTANT, cv::Scalar(0));
-  CellMeans cells(core.cols, core.rows, static_cast<int>(spacing));
+  CellMeans cells(size.width, size.height, static_cast<int>(spacing));
   for (int y = 0; y < core.rows; ++y) {
     const uint8_t* row = core.ptr<uint8_t>(y);
     for (int x = 0; x < core.cols; ++x) {
-      if (row[x]) cells.Add(x, y);
+      if (row[x]) cells.Add(x + at.x, y + at.y);
     }
   }
   return cells.Means((cells.cell() * cells.cell() + 1) / 2);
@@ -715,12 +722,45 @@ double UnknownGray(const proto::InterpreterOptions& o) {
 // blurred edges put pixels in the unknown band, in strips along the walls a few pixels wide
 // (4 % of a small plan's pixels with a blur of 0.8 px). Unknown space is areas: what is left of
 // the band once strips up to 4 px wide are opened away must make a hundredth of the image.
-bool HasUnknown(const cv::Mat& gray, const proto::InterpreterOptions& o) {
+// `outside`: the map's pixels beyond the window `gray`, all unknown.
+bool HasUnknown(const cv::Mat& gray, const proto::InterpreterOptions& o, double outside) {
   cv::Mat unknown = (gray >= static_cast<double>(o.wall_below())) &
                     (gray < static_cast<double>(o.occupied_below()));
   cv::morphologyEx(unknown, unknown, cv::MORPH_OPEN,
                    cv::getStructuringElement(cv::MORPH_RECT, cv::Size(5, 5)));
-  return cv::countNonZero(unknown) >= 0.01 * static_cast<double>(gray.total());
+  return cv::countNonZero(unknown) + outside >=
+         0.01 * (static_cast<double>(gray.total()) + outside);
+}
+
+// The part of the map worth interpreting: the box of its pixels that are not unknown, grown by
+// a margin wider than any kernel of the steps below and aligned to their grids (sampling cells,
+// the orientation's downsampling), so that every step gives what it gives on the whole map:
+// beyond the box all is unknown, which each step treats as the map's end. The whole map when
+// the box is most of it, when the grids are not whole pixels, or for a drawing's segments.
+cv::Rect KnownWindow(const MapImage& map, const cv::Mat& gray, const proto::InterpreterOptions& o) {
+  const cv::Rect whole(0, 0, gray.cols, gray.rows);
+  if (!o.known_window() || !map.drawn_walls.empty()) return whole;
+  int align = 1;
+  for (double grid : {o.wall_point_spacing(), o.free_point_spacing(),
+                      static_cast<double>(std::max<uint32_t>(1, o.orientation_downsample()))}) {
+    if (!(grid >= 1 && grid <= 64) || grid != std::floor(grid)) return whole;
+    align = std::lcm(align, static_cast<int>(grid));
+  }
+  if (align > 256) return whole;
+  const cv::Mat known = (gray < static_cast<double>(o.wall_below())) |
+                        (gray >= static_cast<double>(o.occupied_below()));
+  const cv::Rect box = cv::boundingRect(known);
+  if (box.area() == 0) return whole;
+  const int margin = 64 + static_cast<int>(std::min<uint32_t>(
+                              1024, o.orientation_box_blur() + o.orientation_gaussian_blur() +
+                                        o.orientation_sobel_kernel() + o.free_erode_kernel() +
+                                        o.free_median_blur()));
+  const int x0 = std::max(0, (box.x - margin) / align * align);
+  const int y0 = std::max(0, (box.y - margin) / align * align);
+  const int x1 = std::min(gray.cols, box.x + box.width + margin);
+  const int y1 = std::min(gray.rows, box.y + box.height + margin);
+  const cv::Rect window(x0, y0, x1 - x0, y1 - y0);
+  return window.area() > 0.8 * whole.area() ? whole : window;
 }
 
 // A drawing with a white surround does not say where the building ends: its outside is free
@@ -752,14 +792,22 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
       map.pixels.size() != static_cast<size_t>(map.width) * map.height) {
     throw Error(Error::Kind::kInput, "map image has inconsistent size");
   }
-  cv::Mat gray = AsMat(map);
+  const cv::Mat whole = AsMat(map);
+  // A map mostly unknown (a fixed-size grid a robot mapped a corner of) is read in the window
+  // of what it shows; every result is in the map's own coordinates, as if read whole.
+  const cv::Rect window = KnownWindow(map, whole, o);
+  const cv::Point at = window.tl();
+  const cv::Size size(map.width, map.height);
+  const double outside = static_cast<double>(whole.total()) - static_cast<double>(window.area());
+  cv::Mat gray = whole(window);
   // The map's own pixels stay as they are: a step that changes pixels changes a copy.
+  bool owned = false;
   auto own = [&] {
-    if (gray.data == map.pixels.data()) gray = gray.clone();
+    if (!owned) gray = gray.clone(), owned = true;
   };
   // Whether it is a drawing on white is the map's own property: the unknown a fill becomes
   // (solid furniture, say) does not make it a map with unknown space.
-  const bool drawing = o.drawing_outside() && !HasUnknown(gray, o);
+  const bool drawing = o.drawing_outside() && !HasUnknown(gray, o, outside);
   // A fill becomes unknown, so that the rooms it borders are closed by frontier lines, as with
   // unknown space around them.
   if (o.fill_depth_px() > 0) {
@@ -773,14 +821,14 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
     own();
     MarkOutside(o, &gray);
   }
-  arrangement.free_points =
-      SampleFreePoints(gray, o.occupied_below(), o.free_point_spacing(), o.free_point_margin());
+  arrangement.free_points = SampleFreePoints(gray, o.occupied_below(), o.free_point_spacing(),
+                                             o.free_point_margin(), at, size);
   if (o.clutter_max_extent() > 0) {
     own();
     RemoveClutter(o.clutter_max_extent() * std::max(map.width, map.height), o.occupied_below(),
                   &gray);
   }
-  std::vector<WallPixel> wall_pixels = WallPixels(gray, o.wall_below());
+  std::vector<WallPixel> wall_pixels = WallPixels(gray, o.wall_below(), at);
   arrangement.wall_points =
       SampleWallPoints(wall_pixels, map.width, map.height, o.wall_point_spacing());
   if (wall_pixels.empty()) return arrangement;
@@ -792,7 +840,13 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
   if (!drawn_walls.empty()) {
     arrangement.orientations_deg = DrawnOrientations(drawn_walls, o);
   } else {
-    arrangement.orientations_deg = DominantOrientations(gray, o);
+    // On the whole map's extent: its downsampling's cells depend on the image's size.
+    cv::Mat extent = gray;
+    if (window.size() != whole.size()) {
+      extent = cv::Mat(whole.size(), CV_8UC1, cv::Scalar(255));
+      gray.copyTo(extent(window));
+    }
+    arrangement.orientations_deg = DominantOrientations(extent, o);
     if (!arrangement.orientations_deg.empty() && o.orientation_refine_deg() > 0) {
       if (o.manhattan()) {
         const double refined = RefineOrientation(wall_pixels, arrangement.orientations_deg[0],
@@ -811,7 +865,7 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
   // of the map, frontier lines on or off).
   std::vector<WallPixel> line_pixels = std::move(wall_pixels);
   if (o.frontier_lines() && drawn_walls.empty()) {
-    const std::vector<WallPixel> frontier = FrontierPixels(gray, o);
+    const std::vector<WallPixel> frontier = FrontierPixels(gray, o, at);
     line_pixels.insert(line_pixels.end(), frontier.begin(), frontier.end());
   }
   arrangement.lines =
@@ -820,9 +874,10 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
 
   const cv::Mat distance = NormalizedDistanceImage(gray, o);
   const double radius = o.prune_edge_radius(), threshold = o.prune_distance_threshold();
-  const internal::Subdivision subdivision = internal::BuildSubdivision(
-      arrangement.lines,
-      [&](const Segment& edge) { return MeanDistanceAlong(distance, edge, radius) > threshold; });
+  const internal::Subdivision subdivision =
+      internal::BuildSubdivision(arrangement.lines, [&](const Segment& edge) {
+        return MeanDistanceAlong(distance, edge, radius, at) > threshold;
+      });
 
   std::vector<int> kept_index(subdivision.faces.size(), -1);
   double kept_area = 0;
@@ -830,7 +885,7 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
     const Polygon& polygon = subdivision.faces[i];
     if (polygon.size() < 3) continue;
     const std::vector<Polygon>& holes = subdivision.holes[i];
-    const double face_occupancy = FaceOccupancy(polygon, holes, gray, o.occupied_below());
+    const double face_occupancy = FaceOccupancy(polygon, holes, gray, o.occupied_below(), at, size);
     if (face_occupancy >= o.max_face_occupancy()) continue;
     Face face;
     face.polygon = polygon;
@@ -840,7 +895,7 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
     if (!(face.area > 0)) continue;
     face.occupancy = face_occupancy;
     face.ombb = internal::OrientedMinimumBoundingBox(polygon);
-    face.open_sides = OpenSides(face.ombb, gray, o);
+    face.open_sides = OpenSides(face.ombb, gray, o, at);
     // The vertex mean of a face around an island most likely falls in the island, where no
     // face could be associated with it: such a face always gets a point of its own.
     const bool interior =

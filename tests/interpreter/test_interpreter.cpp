@@ -342,6 +342,59 @@ TEST(InterpreterTest, ABlurredDrawingOnWhiteIsStillADrawing) {
   ExpectOnlyTheBuilding(white, building);
 }
 
+// Every number of an arrangement, for comparing two bit for bit.
+std::vector<double> Numbers(const Arrangement& a) {
+  std::vector<double> v = {double(a.image_width), double(a.image_height)};
+  auto points = [&](const std::vector<Point>& ps) {
+    v.push_back(double(ps.size()));
+    for (const Point& p : ps) v.insert(v.end(), {p.x, p.y});
+  };
+  v.insert(v.end(), a.orientations_deg.begin(), a.orientations_deg.end());
+  for (const std::vector<Segment>* segments : {&a.lines, &a.walls}) {
+    v.push_back(double(segments->size()));
+    for (const Segment& s : *segments) v.insert(v.end(), {s.a.x, s.a.y, s.b.x, s.b.y});
+  }
+  for (const Face& f : a.faces) {
+    points(f.polygon);
+    for (const Polygon& hole : f.holes) points(hole);
+    points(std::vector<Point>(f.ombb.begin(), f.ombb.end()));
+    v.insert(v.end(),
+             {f.area, f.occupancy, f.center.x, f.center.y, f.area_weight, double(f.open_sides)});
+    v.insert(v.end(), f.neighbors.begin(), f.neighbors.end());
+  }
+  points(a.wall_points);
+  points(a.free_points);
+  return v;
+}
+
+// A small map in a large grid of unknown (as a robot's fixed-size grid, mapped in one corner)
+// is read in the window of what it shows, and gives what reading the whole grid gives.
+TEST(InterpreterTest, AMostlyUnknownMapReadInItsWindowIsReadAsWhole) {
+  const MapImage office = testing::Draw(testing::OfficePlan());
+  MapImage grid;
+  grid.width = 2000, grid.height = 1500;
+  grid.pixels.assign(size_t(grid.width) * grid.height, 127);
+  const int ox = 1203, oy = 517;  // on no grid of the interpreter's
+  for (int y = 0; y < office.height; ++y) {
+    for (int x = 0; x < office.width; ++x) {
+      grid.pixels[size_t(y + oy) * grid.width + x + ox] =
+          office.pixels[size_t(y) * office.width + x];
+    }
+  }
+  proto::InterpreterOptions whole = Options();
+  whole.set_known_window(false);
+  const Arrangement windowed = Interpret(grid, Options());
+  ASSERT_GE(windowed.faces.size(), 5u);
+  EXPECT_EQ(Numbers(windowed), Numbers(Interpret(grid, whole)));
+  // Every face lies where the office is.
+  for (const Face& f : windowed.faces) {
+    EXPECT_GT(f.center.x, ox);
+    EXPECT_LT(f.center.x, ox + office.width);
+    EXPECT_GT(f.center.y, oy);
+    EXPECT_LT(f.center.y, oy + office.height);
+  }
+}
+
 TEST(InterpreterTest, ARoomCutByACropOfADrawingOnWhiteIsACutRegion) {
   MapImage map = testing::Draw(testing::TwoRoomPlan());
   const int cut = 280;  // the right room spans x 196..350
