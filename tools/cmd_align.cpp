@@ -24,7 +24,8 @@ int RunAlign(const AlignFlags& f) {
   const LoadedMap src = LoadMapFile(f.src, options);
   const LoadedMap dst = LoadMapFile(f.dst, options);
   const ResultMaps maps = MapsOf(src, dst, frames);
-  AlignmentResult result = Align(src.image, dst.image, options);
+  AlignmentResult result =
+      Align(src.image, dst.image, OptionsForFrames(options, src.frame, dst.frame));
   // Total includes loading the two files.
   result.times.total_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();

@@ -79,14 +79,16 @@ int RunEval(const EvalFlags& f) {
   std::map<std::string, Arrangement> cache;
   std::map<std::string, std::string> unreadable;  // map name -> why
   std::map<std::string, double> interpret_seconds;
+  std::map<std::string, std::optional<MapFrame>> frames;
   auto arrangement = [&](const std::string& name) -> const Arrangement* {
     auto it = cache.find(name);
     if (it != cache.end()) return &it->second;
     if (unreadable.count(name)) return nullptr;
     try {
-      const MapImage map = LoadMapFile(gt.MapPath(name), options).image;
+      const LoadedMap map = LoadMapFile(gt.MapPath(name), options);
+      frames[name] = map.frame;
       const auto start = Clock::now();
-      Arrangement a = Interpret(map, options.interpreter());
+      Arrangement a = Interpret(map.image, options.interpreter());
       interpret_seconds[name] = SecondsSince(start);
       return &cache.emplace(name, std::move(a)).first->second;
     } catch (const Error& e) {
@@ -114,7 +116,9 @@ int RunEval(const EvalFlags& f) {
     const Arrangement* dst = arrangement(p.dst);
     const auto start = Clock::now();
     AlignmentResult r;
-    if (src != nullptr && dst != nullptr) r = AlignArrangements(*src, *dst, options);
+    if (src != nullptr && dst != nullptr) {
+      r = AlignArrangements(*src, *dst, OptionsForFrames(options, frames[p.src], frames[p.dst]));
+    }
     const double align = SecondsSince(start);
     auto interpreted = [&](const std::string& name) {
       const auto it = interpret_seconds.find(name);

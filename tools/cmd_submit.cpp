@@ -136,7 +136,6 @@ int RunSubmit(const SubmitFlags& f) {
   // The job's options travel with it; this client's credentials directory is nobody's business.
   proto::AlignOptions job_options = options;
   job_options.clear_security();
-  const std::string config = OptionsToText(job_options);
   const std::string client = "mapalign submit " + ClientId();
   const std::string job_base = ClientId();
   std::map<std::string, size_t> index_of_job;
@@ -149,7 +148,8 @@ int RunSubmit(const SubmitFlags& f) {
     r.src_version = images.at(pairs[i].first).second;
     r.dst_map_id = pairs[i].second;
     r.dst_version = images.at(pairs[i].second).second;
-    r.config = config;
+    r.config = OptionsToText(OptionsForFrames(job_options, images.at(pairs[i].first).first.frame,
+                                              images.at(pairs[i].second).first.frame));
     r.timeout_ms = static_cast<uint32_t>(f.timeout_s * 1000);
     r.client = client;
     RequestOut req(r);

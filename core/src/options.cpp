@@ -69,6 +69,7 @@ proto::AlignOptions DefaultOptions() {
   hy->set_wall_profile_hypotheses(32);
   hy->set_wall_correlation_hypotheses(0);
   hy->set_wall_correlation_cell_px(12);
+  hy->set_scale_about_resolutions(true);
 
   o.mutable_scorer()->set_threads(0);
 

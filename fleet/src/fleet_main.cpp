@@ -116,7 +116,6 @@ class FleetNode {
  public:
   FleetNode(const Args& args)
       : options_(NodeOptions(args)),
-        config_(JobConfig(options_)),
         pattern_(args.Get("pattern", "rt/*/map")),
         participant_(args.GetInt("domain", 0)),
         maps_topic_(participant_, &mapalign_wire_MapSample_desc, kMapsTopic),
@@ -414,6 +413,11 @@ class FleetNode {
     return it == robots_.end() ? nullptr : &it->second;
   }
 
+  std::optional<MapFrame> FrameOfVersion(const std::string& name, uint64_t version) const {
+    const HeldMap* held = Held(name);
+    return held == nullptr ? std::nullopt : held->FrameOf(version);
+  }
+
   // Sends a map version once: the pipeline keeps it (TRANSIENT_LOCAL) and caches its
   // arrangement, so a reference or robot version it holds is never sent again.
   void EnsurePublished(const std::string& name, uint64_t version) {
@@ -453,7 +457,8 @@ class FleetNode {
     r.src_version = job.src_version;
     r.dst_map_id = MapIdOf(job.dst);
     r.dst_version = job.dst_version;
-    r.config = config_;
+    r.config = JobConfig(OptionsForFrames(options_, FrameOfVersion(job.src, job.src_version),
+                                          FrameOfVersion(job.dst, job.dst_version)));
     r.timeout_ms = static_cast<uint32_t>(1000 * job_timeout_s_);
     r.client = "mapalign-fleet " + job_prefix_;  // unique per fleet process
     RequestOut out(r);
@@ -619,7 +624,6 @@ class FleetNode {
   }
 
   proto::AlignOptions options_;
-  std::string config_;
   std::string pattern_;
   Limits limits_;
   Participant participant_;

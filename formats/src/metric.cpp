@@ -38,4 +38,19 @@ MetricTransform ToMetric(const Transform& pixel_transform, const MapFrame& src, 
   return out;
 }
 
+proto::AlignOptions OptionsForFrames(const proto::AlignOptions& options,
+                                     const std::optional<MapFrame>& src,
+                                     const std::optional<MapFrame>& dst) {
+  if (!options.hypothesizer().scale_about_resolutions() || !src || !dst ||
+      !src->resolution_measured || !dst->resolution_measured || !(src->resolution > 0) ||
+      !(dst->resolution > 0)) {
+    return options;
+  }
+  const double ratio = src->resolution / dst->resolution;
+  proto::AlignOptions moved = options;
+  moved.mutable_hypothesizer()->set_min_scale(options.hypothesizer().min_scale() * ratio);
+  moved.mutable_hypothesizer()->set_max_scale(options.hypothesizer().max_scale() * ratio);
+  return moved;
+}
+
 }  // namespace mapalign

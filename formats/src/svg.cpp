@@ -495,6 +495,7 @@ Canvas RootCanvas(const pugi::xml_node& root, const proto::FormatOptions& option
   if (width_physical && height_physical) {
     MapFrame frame;
     frame.resolution = 0.0254 / 96 / scale;
+    frame.resolution_measured = false;
     canvas.frame = frame;
   }
   return canvas;

@@ -107,6 +107,44 @@ TEST(FormatsCli, RosMapPairGivesTheMetricTransformBetweenTheirFrames) {
   EXPECT_DOUBLE_EQ(record.metric().y(), estimate.m[5]);
 }
 
+// Two robots mapping at 0.05 m and 0.02 m: 2.5 pixels of one for a pixel of the other, beyond
+// the scale window about 1 (configs/default.textproto: 0.5-2), within it about their ratio.
+TEST(FormatsCli, MapsAtResolutionsFarApartAlignByTheirRatio) {
+  const std::string dir = TempDir("formats_resolutions");
+  const MapImage a = Draw(OfficePlan());
+  MapFrame frame_a;
+  frame_a.resolution = 0.05;
+  Distortion d;
+  d.similarity = {2.5, -35.0, 500.0, 100.0};
+  d.width = 1900, d.height = 1700;
+  d.seed = 3;
+  MapFrame frame_b;
+  frame_b.resolution = 0.02, frame_b.origin_x = 1, frame_b.origin_y = 2;
+  const std::string yaml_a = WriteRosMap(dir, "a", a, frame_a, "0.196");
+  const std::string yaml_b = WriteRosMap(dir, "b", Distort(a, d), frame_b, "0.25");
+
+  const CommandResult r = RunMapalign({"align", yaml_a, yaml_b, "--record", dir + "/r.json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const proto::AlignmentRecord record = ReadRecord(dir + "/r.json");
+  ASSERT_EQ(record.matrix_size(), 9);
+  Transform estimate;
+  for (int i = 0; i < 6; ++i) estimate.m[i] = record.matrix(i);
+  const Transform truth = FromSimilarity(d.similarity);
+  for (Point p : {Point{40, 60}, Point{600, 60}, Point{600, 440}, Point{40, 420}}) {
+    const Point want = truth.Apply(p), got = estimate.Apply(p);
+    EXPECT_LT(std::hypot(want.x - got.x, want.y - got.y), 6.0) << p.x << ", " << p.y;
+  }
+  EXPECT_NEAR(record.metric().scale(), 1.0, 0.01);
+
+  // About 1, the pixel scale 2.5 is out of reach.
+  std::ofstream(dir + "/about_one.textproto")
+      << "hypothesizer { scale_about_resolutions: false }\n";
+  const CommandResult about_one =
+      RunMapalign({"align", yaml_a, yaml_b, "--config", dir + "/about_one.textproto", "--record",
+                   dir + "/1.json"});
+  EXPECT_EQ(about_one.exit_code, 4) << about_one.out;
+}
+
 TEST(FormatsCli, ImagesWithoutFramesGiveNoMetric) {
   const std::string samples = std::string(MAPALIGN_SOURCE_DIR) + "/samples/";
   const CommandResult r =

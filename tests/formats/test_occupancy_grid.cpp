@@ -2,6 +2,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <optional>
+#include <utility>
+#include <vector>
 
 #include "floor_plan.h"
 #include "mapalign/formats.h"
@@ -133,6 +136,27 @@ TEST(MetricFrameTest, MetricTransformOfAKnownPlacement) {
   EXPECT_NEAR(m.scale, 1, 1e-9);
   // The pixel transform itself is a similarity with scale 0.05 / 0.08 (dst px per src px).
   EXPECT_NEAR(ToSimilarity(pixel).scale, 0.05 / 0.08, 1e-9);
+}
+
+TEST(MetricFrameTest, MeasuredResolutionsMoveTheScaleWindowToTheirRatio) {
+  const proto::AlignOptions options = DefaultOptions();
+  MapFrame fine, coarse, drawing;
+  fine.resolution = 0.025, coarse.resolution = 0.1;
+  drawing.resolution = 0.0254 / 96, drawing.resolution_measured = false;
+  // A source cell of 0.1 m is 4 destination cells of 0.025 m: the window is about 4.
+  const proto::HypothesizerOptions moved = OptionsForFrames(options, coarse, fine).hypothesizer();
+  EXPECT_DOUBLE_EQ(moved.min_scale(), 0.5 * 4);
+  EXPECT_DOUBLE_EQ(moved.max_scale(), 2.0 * 4);
+  EXPECT_DOUBLE_EQ(OptionsForFrames(options, fine, coarse).hypothesizer().max_scale(), 2.0 / 4);
+  // Unknown on one side, a drawing's units, or turned off: about 1, as configured.
+  for (const auto& [src, dst] :
+       std::vector<std::pair<std::optional<MapFrame>, std::optional<MapFrame>>>{
+           {coarse, std::nullopt}, {std::nullopt, fine}, {coarse, drawing}, {drawing, fine}}) {
+    EXPECT_EQ(OptionsForFrames(options, src, dst).SerializeAsString(), options.SerializeAsString());
+  }
+  proto::AlignOptions off = options;
+  off.mutable_hypothesizer()->set_scale_about_resolutions(false);
+  EXPECT_EQ(OptionsForFrames(off, coarse, fine).hypothesizer().min_scale(), 0.5);
 }
 
 }  // namespace

@@ -280,6 +280,7 @@ TEST(SvgUnits, MillimetersGiveAFrame) {
   EXPECT_EQ(map.image.height, 189);
   ASSERT_TRUE(map.frame.has_value());
   EXPECT_NEAR(map.frame->resolution, 0.0254 / 96, 1e-15);
+  EXPECT_FALSE(map.frame->resolution_measured);  // a plan may be drawn to a paper scale
   EXPECT_EQ(map.frame->origin_x, 0);
   EXPECT_EQ(map.frame->origin_y, 0);
   EXPECT_EQ(map.frame->origin_yaw, 0);

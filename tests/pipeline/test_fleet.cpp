@@ -126,6 +126,43 @@ TEST(Fleet, RobotsOnRosAndOwnTopicsEndWithOnePlacementEachForTheirLastVersion) {
       << c.Log("fleet");
 }
 
+// A robot mapping at 0.05 m placed in a plan drawn at 0.02 m a pixel (both ROS maps): a robot
+// pixel is 2.5 plan pixels, beyond the scale window about 1; each job carries the window about
+// the ratio of its two maps' resolutions.
+TEST(Fleet, RobotMappingAtAnotherResolutionIsPlaced) {
+  Cluster c(59, "fleet_resolution");
+  const std::string dir = c.dir();
+  auto view = [](Similarity s, int width, int height) {
+    Distortion d;
+    d.similarity = s;
+    d.width = width, d.height = height;
+    return d;
+  };
+  const Distortion plan = view({2.5, 0.0, 100.0, 100.0}, 1800, 1400);
+  const Distortion robot = view({1.0, 40.0, 450.0, 20.0}, 900, 900);
+  MapFrame plan_frame, robot_frame;
+  plan_frame.resolution = 0.02;
+  robot_frame.resolution = 0.05, robot_frame.origin_x = -4;
+  WriteRosMap(dir + "/plan.yaml", Distort(Draw(OfficePlan()), plan), plan_frame);
+  WriteRosMap(dir + "/robot.yaml", Distort(Draw(OfficePlan()), robot), robot_frame);
+  c.StartPipeline(2);
+  c.Start("mapalign-fleet", {"--reference", dir + "/plan.yaml", "--min-interval", "0"}, "fleet");
+  const Finished p = c.RunCli({"publish", "--robot", "coarse", dir + "/robot.yaml", "--ros",
+                               "--domain", std::to_string(c.domain())},
+                              30);
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  Seen seen;
+  for (int attempt = 0; attempt < 30 && seen.status != "ok"; ++attempt) {
+    seen = ParseResults(
+        c.RunCli({"results", "--domain", std::to_string(c.domain()), "--wait", "1"}).out)["coarse"];
+  }
+  ASSERT_EQ(seen.status, "ok") << seen.line << "\n" << c.Log("fleet");
+  EXPECT_LT(
+      CornerError(seen.matrix, FromSimilarity(robot.similarity), FromSimilarity(plan.similarity)),
+      5.0)
+      << seen.line;
+}
+
 // A robot whose map publishers come and go, on either kind of topic: stale once its publisher
 // has exited, not stale while another one is there (with the map the fleet has, or a new one),
 // stale again once that one has exited too, its last placement kept all along. Publishers that

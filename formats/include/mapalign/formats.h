@@ -23,6 +23,9 @@ struct MapFrame {
   double origin_y = 0;
   double origin_yaw = 0;
   std::string frame_id = "map";
+  // false: `resolution` comes from a drawing's units (SVG), right only when the plan is drawn
+  // full size, not to a paper scale; metric answers still use it, the scale window does not.
+  bool resolution_measured = true;
 };
 
 // Image pixel (x = column, y = row from the top, pixel centers at integers: the convention of
@@ -42,6 +45,14 @@ struct MetricTransform {
 };
 MetricTransform ToMetric(const Transform& pixel_transform, const MapFrame& src, int src_height,
                          const MapFrame& dst, int dst_height);
+
+// The options of one job between maps with these frames. With
+// hypothesizer.scale_about_resolutions and both resolutions measured, the scale window
+// [min_scale, max_scale] is multiplied by source / destination resolution, the pixel scale at
+// which the two show the building at one size; otherwise the options are returned as they are.
+proto::AlignOptions OptionsForFrames(const proto::AlignOptions& options,
+                                     const std::optional<MapFrame>& src,
+                                     const std::optional<MapFrame>& dst);
 
 // An occupancy grid as SLAM publishes it (ROS nav_msgs/OccupancyGrid): `cells` row-major,
 // width x height, cells[0] the cell at the origin, rows growing along the frame's +y (so an
