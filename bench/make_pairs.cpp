@@ -1,7 +1,8 @@
 // Writes a set of generated alignment pairs (tests/support/pair_generator.h) as a ground-truth
 // directory that `mapalign eval --gt OUT/gt.json` and align_bench read: maps/*.png + gt.json.
 //
-// usage: make_pairs OUT_DIR [--count N] [--seed S] [--styles rooms,identical,two_angles,ring_hall]
+// usage: make_pairs OUT_DIR [--count N] [--seed S] [--styles
+// rooms,identical,two_angles,ring_hall,curved_wing]
 //                   [--layout NAME=FILE]... [--ambiguous] [--white | --black] [--noise F]
 //                   [--blur SIGMA] [--symbols]
 //   N pairs per style (default 20) from procedural plans, and N per --layout from that image
@@ -36,11 +37,12 @@ using bench::Points;
 using namespace mapalign::testing;
 
 [[noreturn]] void Usage(const std::string& why) {
-  std::fprintf(stderr,
-               "make_pairs: %s\nusage: make_pairs OUT_DIR [--count N] [--seed S] "
-               "[--styles rooms,identical,two_angles,ring_hall] [--layout NAME=FILE]... "
-               "[--ambiguous] [--white | --black] [--noise F] [--blur SIGMA] [--symbols]\n",
-               why.c_str());
+  std::fprintf(
+      stderr,
+      "make_pairs: %s\nusage: make_pairs OUT_DIR [--count N] [--seed S] "
+      "[--styles rooms,identical,two_angles,ring_hall,curved_wing] [--layout NAME=FILE]... "
+      "[--ambiguous] [--white | --black] [--noise F] [--blur SIGMA] [--symbols]\n",
+      why.c_str());
   std::exit(2);
 }
 
@@ -104,8 +106,8 @@ int main(int argc, char** argv) {
       Usage("unknown flag " + flag);
     }
   }
-  for (const PlanStyle style :
-       {PlanStyle::kRooms, PlanStyle::kIdentical, PlanStyle::kTwoAngles, PlanStyle::kRingHall}) {
+  for (const PlanStyle style : {PlanStyle::kRooms, PlanStyle::kIdentical, PlanStyle::kTwoAngles,
+                                PlanStyle::kRingHall, PlanStyle::kCurvedWing}) {
     const std::string name = PlanStyleName(style);
     if (("," + styles + ",").find("," + name + ",") != std::string::npos) {
       sources.push_back({name, {}, style});

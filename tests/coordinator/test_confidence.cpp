@@ -42,8 +42,8 @@ AlignmentResult AlignPair(const MapImage& src, const MapImage& dst,
 }
 
 TEST(PairGenerator, IsDeterministicAndItsTruthMapsTheKeypoints) {
-  for (const PlanStyle style :
-       {PlanStyle::kRooms, PlanStyle::kIdentical, PlanStyle::kTwoAngles, PlanStyle::kRingHall}) {
+  for (const PlanStyle style : {PlanStyle::kRooms, PlanStyle::kIdentical, PlanStyle::kTwoAngles,
+                                PlanStyle::kRingHall, PlanStyle::kCurvedWing}) {
     const GeneratedPair a = Pair(style, 7), b = Pair(style, 7);
     EXPECT_EQ(a.src.pixels, b.src.pixels);
     EXPECT_EQ(a.dst.pixels, b.dst.pixels);
@@ -161,7 +161,7 @@ TEST(Confidence, TheCalibrationCurveMapsTheModelOutput) {
 TEST(Confidence, OkAnswersOnGeneratedPairsAreRight) {
   const proto::AlignOptions options = DefaultOptions();
   int ok = 0;
-  for (const PlanStyle style : {PlanStyle::kRooms, PlanStyle::kTwoAngles}) {
+  for (const PlanStyle style : {PlanStyle::kRooms, PlanStyle::kTwoAngles, PlanStyle::kCurvedWing}) {
     for (unsigned seed = 1; seed <= 4; ++seed) {
       const GeneratedPair pair = Pair(style, seed);
       const AlignmentResult r = AlignPair(pair.src, pair.dst, options);

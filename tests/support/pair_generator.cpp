@@ -347,6 +347,84 @@ cv::Mat TwoAnglesPlan(Rng& rng, int wall, Rng* symbols) {
   return out;
 }
 
+// A Manhattan block and a curved wing: rooms in a ring sector around a courtyard beside the
+// block's right side, a corridor along the courtyard's arc, and a bridge across the courtyard to
+// the block. The wing's walls are arcs and radii, so they have no direction of their own.
+cv::Mat CurvedWingPlan(Rng& rng, int wall, Rng* symbols) {
+  const cv::Mat main =
+      RoomsPlan(rng, UniformInt(rng, 400, 600), UniformInt(rng, 300, 450), wall, symbols);
+  const int margin = 40;
+  const double courtyard = Uniform(rng, 110, 190), corridor = Uniform(rng, 40, 60),
+               depth = Uniform(rng, 80, 130), span = Uniform(rng, 50, 80);  // half, degrees
+  const double r1 = courtyard, r2 = r1 + corridor, r3 = r2 + depth;
+  const int rows = std::max(main.rows, int(2 * r3) + 2 * margin);
+  cv::Mat canvas(rows, main.cols + int(r3) + margin, CV_8UC1, cv::Scalar(kUnknown));
+  const int oy = (rows - main.rows) / 2;
+  main.copyTo(canvas(cv::Rect(0, oy, main.cols, main.rows)));
+  // The arcs' center is on the block's right wall, half way down.
+  const cv::Point2d c(main.cols - margin, oy + main.rows / 2.0);
+  cv::Mat wing(canvas.size(), CV_8UC1, cv::Scalar(kUnknown));
+  // Sub-pixel drawing: cv::ellipse and cv::line take fixed-point coordinates with `shift` bits.
+  constexpr int kShift = 4;
+  const double one = 1 << kShift;
+  auto at = [&](double radius, double deg) {
+    const double a = deg * M_PI / 180;
+    return cv::Point(int(std::lround((c.x + radius * std::cos(a)) * one)),
+                     int(std::lround((c.y + radius * std::sin(a)) * one)));
+  };
+  auto arc = [&](double radius, double from, double to, uint8_t value, int thickness) {
+    const cv::Point center(int(std::lround(c.x * one)), int(std::lround(c.y * one)));
+    const int r = int(std::lround(radius * one));
+    cv::ellipse(wing, center, cv::Size(r, r), 0, from, to, cv::Scalar(value), thickness, cv::LINE_8,
+                kShift);
+  };
+  // The sector r1..r3 open, its arcs and ends walls, then the rooms' radial walls.
+  std::vector<cv::Point> sector;
+  for (int k = 0; k <= 100; ++k) sector.push_back(at(r3, -span + 2 * span * k / 100));
+  for (int k = 100; k >= 0; --k) sector.push_back(at(r1, -span + 2 * span * k / 100));
+  cv::fillPoly(wing, std::vector<std::vector<cv::Point>>{sector}, cv::Scalar(kFree), cv::LINE_8,
+               kShift);
+  for (double r : {r1, r2, r3}) arc(r, -span, span, kWall, wall);
+  for (double a : {-span, span})
+    cv::line(wing, at(r1 - wall / 2.0, a), at(r3 + wall / 2.0, a), cv::Scalar(kWall), wall,
+             cv::LINE_8, kShift);
+  const int n = std::max(2, int(std::lround(2 * span / Uniform(rng, 14, 24))));
+  std::vector<double> cuts{-span};
+  for (int k = 1; k < n; ++k) cuts.push_back(-span + 2 * span * k / n + Uniform(rng, -2, 2));
+  cuts.push_back(span);
+  for (size_t k = 1; k + 1 < cuts.size(); ++k) {
+    cv::line(wing, at(r2, cuts[k]), at(r3, cuts[k]), cv::Scalar(kWall), wall, cv::LINE_8, kShift);
+  }
+  // Each room's door onto the corridor: a gap of 22-32 px in the middle arc, at most 0.4 of
+  // the room's side there (the rooms narrow towards the courtyard).
+  for (size_t k = 0; k + 1 < cuts.size(); ++k) {
+    const double side = (cuts[k + 1] - cuts[k]) * M_PI / 180 * r2;
+    const double half = std::min<double>(UniformInt(rng, 22, 32), 0.4 * side) / 2 / r2 * 180 / M_PI;
+    const double mid = (cuts[k] + cuts[k + 1]) / 2 + Uniform(rng, -2, 2);
+    arc(r2, mid - half, mid + half, kFree, wall + 2);
+  }
+  for (int y = 0; y < canvas.rows; ++y) {
+    for (int x = 0; x < canvas.cols; ++x) {
+      uint8_t& v = canvas.at<uint8_t>(y, x);
+      if (v == kUnknown) v = wing.at<uint8_t>(y, x);
+    }
+  }
+  // The bridge: a passage 28-40 px wide from the block through the courtyard into the corridor.
+  const int half_width = UniformInt(rng, 14, 20);
+  const int x0 = int(c.x) - wall, x1 = int(c.x + r1) + wall;
+  for (int side : {-1, 1}) {
+    const int y = int(c.y) + side * (half_width + wall / 2);
+    cv::line(canvas, {int(c.x), y}, {int(c.x + r1), y}, cv::Scalar(kWall), wall);
+  }
+  cv::rectangle(canvas, cv::Rect(x0, int(c.y) - half_width, x1 - x0, 2 * half_width),
+                cv::Scalar(kFree), cv::FILLED);
+  cv::Mat known = canvas != kUnknown;
+  const cv::Rect box = cv::boundingRect(known);
+  cv::Mat out(box.height + 2 * margin, box.width + 2 * margin, CV_8UC1, cv::Scalar(kUnknown));
+  canvas(box).copyTo(out(cv::Rect(margin, margin, box.width, box.height)));
+  return out;
+}
+
 // Tables, shelves and blobs on free pixels of the plan, some against walls.
 void Furnish(const cv::Mat& plan, double per_room, Rng& rng, cv::Mat* map) {
   std::vector<cv::Point> free;
@@ -407,6 +485,8 @@ const char* PlanStyleName(PlanStyle style) {
       return "two_angles";
     case PlanStyle::kRingHall:
       return "ring_hall";
+    case PlanStyle::kCurvedWing:
+      return "curved_wing";
   }
   return "?";
 }
@@ -426,6 +506,8 @@ MapImage GeneratePlan(PlanStyle style, unsigned seed, bool symbols) {
       return FromMat(TwoAnglesPlan(rng, wall, s));
     case PlanStyle::kRingHall:
       return FromMat(RingHallPlan(rng, wall, s));
+    case PlanStyle::kCurvedWing:
+      return FromMat(CurvedWingPlan(rng, wall, s));
   }
   return {};
 }

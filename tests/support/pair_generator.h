@@ -2,7 +2,8 @@
 // cover: a clean floor plan as the destination, and as the source the same building furnished
 // (tables, shelves, blobs touching walls), cropped to a part of it, turned by any angle, scaled
 // 0.7-1.4, with sensor-like noise and unknown space. Plans are procedural (random room
-// subdivisions, rows of identical rooms, a wing at a second unrelated angle) or any given
+// subdivisions, rows of identical rooms, a wing at a second unrelated angle, a curved wing, a
+// hall around a core) or any given
 // layout image (e.g. a dev building's). bench/make_pairs writes them as a gt.json set that
 // `mapalign eval` measures; tests use a few.
 #pragma once
@@ -15,10 +16,11 @@
 namespace mapalign::testing {
 
 enum class PlanStyle {
-  kRooms,      // random subdivision of a rectangular building into rooms, doors in every wall
-  kIdentical,  // corridors lined with rows of equal rooms
-  kTwoAngles,  // a Manhattan block and a wing at an unrelated angle (20-70 deg) joined to it
-  kRingHall,   // a wide hall all the way around a core of rooms (the core: an island in it)
+  kRooms,       // random subdivision of a rectangular building into rooms, doors in every wall
+  kIdentical,   // corridors lined with rows of equal rooms
+  kTwoAngles,   // a Manhattan block and a wing at an unrelated angle (20-70 deg) joined to it
+  kRingHall,    // a wide hall all the way around a core of rooms (the core: an island in it)
+  kCurvedWing,  // a Manhattan block and a wing of rooms along an arc, around a courtyard
 };
 
 const char* PlanStyleName(PlanStyle style);
