@@ -4,7 +4,7 @@
 // usage: make_pairs OUT_DIR [--count N] [--seed S] [--styles
 // rooms,identical,two_angles,ring_hall,curved_wing]
 //                   [--layout NAME=FILE]... [--ambiguous] [--white | --black] [--noise F]
-//                   [--blur SIGMA] [--symbols]
+//                   [--blur SIGMA] [--symbols] [--hollow]
 //   N pairs per style (default 20) from procedural plans, and N per --layout from that image
 //   (e.g. a dev building's layout: furnished, cropped and warped copies of it). The env of a
 //   pair is its style or layout name; its kind is "furnished->layout". Same seed, same set.
@@ -14,6 +14,7 @@
 //   the source's unknown space black (a crop turned with a black fill). --noise sets the
 //   fraction of the source's seen pixels flipped to random wall or free (default 0.002).
 //   --blur blurs both maps by a Gaussian of SIGMA px (anti-aliased or scanned drawings).
+//   --hollow draws the plan's walls as outlines (two 1 px edges, white between), as CAD does.
 //   --symbols draws procedural plans as architects do: door leaves and swing arcs, windows,
 //   room labels (in both maps: the source is made from the plan).
 #include <cstdio>
@@ -41,7 +42,7 @@ using namespace mapalign::testing;
       stderr,
       "make_pairs: %s\nusage: make_pairs OUT_DIR [--count N] [--seed S] "
       "[--styles rooms,identical,two_angles,ring_hall,curved_wing] [--layout NAME=FILE]... "
-      "[--ambiguous] [--white | --black] [--noise F] [--blur SIGMA] [--symbols]\n",
+      "[--ambiguous] [--white | --black] [--noise F] [--blur SIGMA] [--symbols] [--hollow]\n",
       why.c_str());
   std::exit(2);
 }
@@ -69,13 +70,13 @@ int main(int argc, char** argv) {
   std::vector<Source> sources;
   std::string styles = "rooms,identical,two_angles";
   std::vector<std::pair<std::string, std::string>> layouts;
-  bool ambiguous = false, white = false, black = false, symbols = false;
+  bool ambiguous = false, white = false, black = false, symbols = false, hollow = false;
   double noise = PairRecipe().noise_fraction;
   double blur = 0;
   for (int i = 2; i < argc; ++i) {
     const std::string flag = argv[i];
-    if (flag == "--ambiguous" || flag == "--symbols") {
-      (flag == "--ambiguous" ? ambiguous : symbols) = true;
+    if (flag == "--ambiguous" || flag == "--symbols" || flag == "--hollow") {
+      (flag == "--ambiguous" ? ambiguous : flag == "--symbols" ? symbols : hollow) = true;
       continue;
     }
     if (flag == "--white" || flag == "--black") {
@@ -136,6 +137,7 @@ int main(int argc, char** argv) {
       recipe.black_surround = black;
       recipe.noise_fraction = noise;
       recipe.blur_px = blur;
+      recipe.hollow_walls = hollow;
       // A procedural plan with no crop anyone could place (a building symmetric under a half
       // turn: every part of it fits its opposite part) is drawn again.
       MapImage plan;
@@ -184,7 +186,7 @@ int main(int argc, char** argv) {
          : black ? " black"
                  : "")
      << " noise " << noise << (blur > 0 ? " blur " + std::to_string(blur) : std::string())
-     << (symbols ? " symbols" : "") << "\",\n\"maps\": {\n"
+     << (symbols ? " symbols" : "") << (hollow ? " hollow" : "") << "\",\n\"maps\": {\n"
      << maps << "\n},\n\"pairs\": {\n"
      << pairs << "\n}\n}\n";
   std::printf("make_pairs: wrote %zu pairs to %s\n", sources.size() * count,

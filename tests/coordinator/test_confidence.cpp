@@ -179,6 +179,28 @@ TEST(Confidence, OkAnswersOnGeneratedPairsAreRight) {
   EXPECT_GE(ok, 3) << "too few confident answers to mean anything";
 }
 
+// CAD draws a wall as its two edges with white between (make_pairs --hollow, seed 7: 271/280
+// right, every ok right; drawn solid 273); the robot's map has it solid. Of these four pairs,
+// solid plans give three right answers, hollow ones two.
+TEST(Confidence, PlansWithHollowWallsAlignAndOkAnswersAreRight) {
+  const proto::AlignOptions options = DefaultOptions();
+  int right = 0;
+  for (const PlanStyle style : {PlanStyle::kRooms, PlanStyle::kIdentical}) {
+    for (unsigned seed = 1; seed <= 2; ++seed) {
+      testing::PairRecipe recipe;
+      recipe.seed = seed;
+      recipe.hollow_walls = true;
+      const GeneratedPair pair = testing::MakePair(testing::GeneratePlan(style, seed), recipe);
+      const AlignmentResult r = AlignPair(pair.src, pair.dst, options);
+      right += Right(pair, r);
+      if (r.aligned) {
+        EXPECT_TRUE(Right(pair, r)) << testing::PlanStyleName(style) << " " << seed;
+      }
+    }
+  }
+  EXPECT_GE(right, 2);
+}
+
 // A source from one building against the plan of another has no right answer. Generated plans
 // share suites of rooms now and then (two-building sets: 0-4 of 141 pairs ok, README
 // "Confidence"); of ten such pairs at most one may pass, and the others say why they do not.

@@ -664,6 +664,15 @@ GeneratedPair MakePair(const MapImage& plan_image, const PairRecipe& recipe) {
     repaint_unknown(&pair.src, kFree);
     repaint_unknown(&pair.dst, kFree);
   }
+  if (recipe.hollow_walls) {
+    // Wall pixels whose 8 neighbours are all wall are inside a wall: white.
+    const cv::Mat dst = ToMat(pair.dst);
+    cv::Mat inner;
+    cv::erode(dst < 64, inner, cv::Mat::ones(3, 3, CV_8UC1));
+    cv::Mat hollow = dst.clone();
+    hollow.setTo(kFree, inner);
+    pair.dst = FromMat(hollow);
+  }
   if (recipe.blur_px > 0) {
     for (MapImage* map : {&pair.src, &pair.dst}) {
       cv::Mat blurred;

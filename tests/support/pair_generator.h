@@ -64,6 +64,9 @@ struct PairRecipe {
   // Both maps blurred by a Gaussian of this sigma (px; 0: none), as plans exported with
   // anti-aliasing or scanned, and maps saved smoothed: wall edges ramp through every gray.
   double blur_px = 0;
+  // The plan's walls drawn as outlines, as CAD plans draw them: a wall is its two 1 px edges
+  // with white between them. The source (a robot's map) keeps them solid.
+  bool hollow_walls = false;
 };
 
 // The source is made from `plan` by the recipe; the destination is `plan` itself.
