@@ -70,6 +70,7 @@ proto::AlignOptions DefaultOptions() {
   hy->set_wall_correlation_hypotheses(0);
   hy->set_wall_correlation_cell_px(12);
   hy->set_scale_about_resolutions(true);
+  hy->set_measured_scale_tolerance(0.15);
 
   o.mutable_scorer()->set_threads(0);
 
@@ -240,6 +241,8 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
   Require(hy.min_scale() >= 0.001 && hy.min_scale() <= hy.max_scale(), where,
           "hypothesizer.min_scale", "must be >= 0.001 and <= max_scale");
   Require(hy.max_scale() <= 1000, where, "hypothesizer.max_scale", "must be <= 1000");
+  Require(hy.measured_scale_tolerance() >= 0 && hy.measured_scale_tolerance() <= 10, where,
+          "hypothesizer.measured_scale_tolerance", "must be in [0, 10]");
   Require(proto::HypothesizerOptions::Model_IsValid(hy.model()), where, "hypothesizer.model",
           "must be AFFINE or SIMILARITY");
   Require(hy.cut_slack() >= 0 && hy.cut_slack() <= 1, where, "hypothesizer.cut_slack",

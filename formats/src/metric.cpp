@@ -47,9 +47,11 @@ proto::AlignOptions OptionsForFrames(const proto::AlignOptions& options,
     return options;
   }
   const double ratio = src->resolution / dst->resolution;
+  const double t = options.hypothesizer().measured_scale_tolerance();
   proto::AlignOptions moved = options;
-  moved.mutable_hypothesizer()->set_min_scale(options.hypothesizer().min_scale() * ratio);
-  moved.mutable_hypothesizer()->set_max_scale(options.hypothesizer().max_scale() * ratio);
+  proto::HypothesizerOptions& h = *moved.mutable_hypothesizer();
+  h.set_min_scale(t > 0 ? ratio / (1 + t) : h.min_scale() * ratio);
+  h.set_max_scale(t > 0 ? ratio * (1 + t) : h.max_scale() * ratio);
   return moved;
 }
 

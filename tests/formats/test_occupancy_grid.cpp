@@ -143,11 +143,16 @@ TEST(MetricFrameTest, MeasuredResolutionsMoveTheScaleWindowToTheirRatio) {
   MapFrame fine, coarse, drawing;
   fine.resolution = 0.025, coarse.resolution = 0.1;
   drawing.resolution = 0.0254 / 96, drawing.resolution_measured = false;
-  // A source cell of 0.1 m is 4 destination cells of 0.025 m: the window is about 4.
+  // A source cell of 0.1 m is 4 destination cells of 0.025 m: the window is about 4, within
+  // the tolerance (0.15) of it; with no tolerance, the configured window times 4.
   const proto::HypothesizerOptions moved = OptionsForFrames(options, coarse, fine).hypothesizer();
-  EXPECT_DOUBLE_EQ(moved.min_scale(), 0.5 * 4);
-  EXPECT_DOUBLE_EQ(moved.max_scale(), 2.0 * 4);
-  EXPECT_DOUBLE_EQ(OptionsForFrames(options, fine, coarse).hypothesizer().max_scale(), 2.0 / 4);
+  EXPECT_DOUBLE_EQ(moved.min_scale(), 4 / 1.15);
+  EXPECT_DOUBLE_EQ(moved.max_scale(), 4 * 1.15);
+  EXPECT_DOUBLE_EQ(OptionsForFrames(options, fine, coarse).hypothesizer().max_scale(), 1.15 / 4);
+  proto::AlignOptions wide = options;
+  wide.mutable_hypothesizer()->set_measured_scale_tolerance(0);
+  EXPECT_DOUBLE_EQ(OptionsForFrames(wide, coarse, fine).hypothesizer().min_scale(), 0.5 * 4);
+  EXPECT_DOUBLE_EQ(OptionsForFrames(wide, coarse, fine).hypothesizer().max_scale(), 2.0 * 4);
   // Unknown on one side, a drawing's units, or turned off: about 1, as configured.
   for (const auto& [src, dst] :
        std::vector<std::pair<std::optional<MapFrame>, std::optional<MapFrame>>>{

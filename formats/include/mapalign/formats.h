@@ -47,9 +47,10 @@ MetricTransform ToMetric(const Transform& pixel_transform, const MapFrame& src, 
                          const MapFrame& dst, int dst_height);
 
 // The options of one job between maps with these frames. With
-// hypothesizer.scale_about_resolutions and both resolutions measured, the scale window
-// [min_scale, max_scale] is multiplied by source / destination resolution, the pixel scale at
-// which the two show the building at one size; otherwise the options are returned as they are.
+// hypothesizer.scale_about_resolutions and both resolutions measured, the scale window is
+// about source / destination resolution, the pixel scale at which the two show the building at
+// one size: within hypothesizer.measured_scale_tolerance of it (or, that 0, [min_scale,
+// max_scale] times it). Otherwise the options are returned as they are.
 proto::AlignOptions OptionsForFrames(const proto::AlignOptions& options,
                                      const std::optional<MapFrame>& src,
                                      const std::optional<MapFrame>& dst);
