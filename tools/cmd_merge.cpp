@@ -64,7 +64,8 @@ int RunMerge(const MergeFlags& f) {
       PrintLine(MapLine(maps[0].path, true, "", Transform{}, 1));
       continue;
     }
-    const AlignmentResult result = Align(maps[i].image, frame.image, options);
+    const AlignmentResult result =
+        Align(maps[i].image, frame.image, OptionsForFrames(options, maps[i].frame, frame.frame));
     if (result.aligned) {
       placed.push_back({&maps[i].image, result.transform});
       ++placed_maps;
