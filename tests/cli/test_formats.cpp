@@ -7,6 +7,7 @@
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <sstream>
 
 #include "floor_plan.h"
 #include "mapalign.pb.h"
@@ -143,6 +144,60 @@ TEST(FormatsCli, MapsAtResolutionsFarApartAlignByTheirRatio) {
       RunMapalign({"align", yaml_a, yaml_b, "--config", dir + "/about_one.textproto", "--record",
                    dir + "/1.json"});
   EXPECT_EQ(about_one.exit_code, 4) << about_one.out;
+}
+
+// `merge` of three robots' ROS maps at 0.02, 0.05 and 0.04 m: each placed in the first's frame
+// (2.5 and 2 of its pixels to one of theirs), the merged map a ROS map at its resolution.
+TEST(FormatsCli, MergeOfMapsAtThreeResolutionsPlacesEachInTheFirst) {
+  const std::string dir = TempDir("formats_merge");
+  const MapImage plan = Draw(OfficePlan());
+  auto view = [](Similarity s, int width, int height, Rect keep) {
+    Distortion d;
+    d.similarity = s;
+    d.width = width, d.height = height;
+    d.keep = keep;
+    d.seed = 11;
+    return d;
+  };
+  const std::vector<std::pair<Distortion, double>> robots = {
+      {view({2.5, 10.0, 250.0, 50.0}, 1900, 1600, {0, 0, 0, 0}), 0.02},
+      {view({1.0, 25.0, 250.0, 0.0}, 1100, 1100, {0, 0, 420, 480}), 0.05},
+      {view({1.25, -60.0, 100.0, 700.0}, 1100, 1100, {200, 0, 640, 480}), 0.04}};
+  std::vector<std::string> args{"merge"};
+  for (size_t i = 0; i < robots.size(); ++i) {
+    MapFrame frame;
+    frame.resolution = robots[i].second;
+    args.push_back(
+        WriteRosMap(dir, "r" + std::to_string(i), Distort(plan, robots[i].first), frame, "0.25"));
+  }
+  args.insert(args.end(), {"--out", dir + "/merged.yaml"});
+  const CommandResult r = RunMapalign(args);
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const Transform plan_to_frame = FromSimilarity(robots[0].first.similarity);
+  std::istringstream lines(r.out);
+  std::string line;
+  for (size_t i = 0; i < robots.size(); ++i) {
+    ASSERT_TRUE(std::getline(lines, line)) << r.out;
+    double m[6];
+    const size_t at = line.find("\"matrix\":[[");
+    ASSERT_NE(at, std::string::npos) << line;
+    ASSERT_EQ(std::sscanf(line.c_str() + at, "\"matrix\":[[%lf,%lf,%lf],[%lf,%lf,%lf]", &m[0],
+                          &m[1], &m[2], &m[3], &m[4], &m[5]),
+              6)
+        << line;
+    Transform estimate;
+    std::copy(m, m + 6, estimate.m.begin());
+    const Transform plan_to_robot = FromSimilarity(robots[i].first.similarity);
+    for (Point p : {Point{176, 60}, Point{360, 204}, Point{336, 266}}) {  // room corners
+      const Point got = estimate.Apply(plan_to_robot.Apply(p)), want = plan_to_frame.Apply(p);
+      EXPECT_LT(std::hypot(got.x - want.x, got.y - want.y), 6.0) << "map " << i << ": " << line;
+    }
+  }
+  const LoadedMap merged = LoadMapFile(dir + "/merged.yaml", DefaultOptions());
+  ASSERT_TRUE(merged.frame.has_value());
+  EXPECT_DOUBLE_EQ(merged.frame->resolution, 0.02);
+  EXPECT_GE(merged.image.width, 1900);
+  EXPECT_GE(merged.image.height, 1600);
 }
 
 TEST(FormatsCli, ImagesWithoutFramesGiveNoMetric) {
