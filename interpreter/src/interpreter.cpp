@@ -724,12 +724,15 @@ double UnknownGray(const proto::InterpreterOptions& o) {
 // the band once strips up to 4 px wide are opened away must make a hundredth of the image.
 // `outside`: the map's pixels beyond the window `gray`, all unknown.
 bool HasUnknown(const cv::Mat& gray, const proto::InterpreterOptions& o, double outside) {
+  const double enough = 0.01 * (static_cast<double>(gray.total()) + outside);
+  if (outside >= enough) return true;
   cv::Mat unknown = (gray >= static_cast<double>(o.wall_below())) &
                     (gray < static_cast<double>(o.occupied_below()));
+  // The opening only takes pixels away: decided without it when the band is short already.
+  if (cv::countNonZero(unknown) + outside < enough) return false;
   cv::morphologyEx(unknown, unknown, cv::MORPH_OPEN,
                    cv::getStructuringElement(cv::MORPH_RECT, cv::Size(5, 5)));
-  return cv::countNonZero(unknown) + outside >=
-         0.01 * (static_cast<double>(gray.total()) + outside);
+  return cv::countNonZero(unknown) + outside >= enough;
 }
 
 // The part of the map worth interpreting: the box of its pixels that are not unknown, grown by
