@@ -52,6 +52,44 @@ double Distance(const std::array<double, 4>& a, const std::array<double, 4>& b) 
   return std::sqrt(d);
 }
 
+// For each point, the others within eps, ascending. Points are binned in cells a little wider
+// than eps, so that a point's neighbours lie in the 3^4 cells around its own: the pairs tested
+// are those of nearby points, not all n^2 (150 000 hypotheses of a large plan took 30 s).
+std::vector<std::vector<uint32_t>> NeighborsWithin(const std::vector<std::array<double, 4>>& f,
+                                                   double eps) {
+  const size_t n = f.size();
+  const double cell = eps * (1 + 1e-9);
+  using Key = std::array<int64_t, 4>;
+  auto key_of = [&](const std::array<double, 4>& p) {
+    Key k;
+    for (int d = 0; d < 4; ++d) {
+      k[d] = static_cast<int64_t>(std::floor(std::clamp(p[d] / cell, -1e15, 1e15)));
+    }
+    return k;
+  };
+  std::map<Key, std::vector<uint32_t>> cells;
+  for (size_t i = 0; i < n; ++i) cells[key_of(f[i])].push_back(static_cast<uint32_t>(i));
+  std::vector<std::vector<uint32_t>> neighbors(n);
+  for (const auto& [key, members] : cells) {
+    for (int o = 0; o < 81; ++o) {
+      Key k = key;
+      for (int d = 0, code = o; d < 4; ++d, code /= 3) k[d] += code % 3 - 1;
+      const auto it = cells.find(k);
+      if (it == cells.end()) continue;
+      for (uint32_t i : members) {
+        for (uint32_t j : it->second) {
+          if (j > i && Distance(f[i], f[j]) <= eps) {
+            neighbors[i].push_back(j);
+            neighbors[j].push_back(i);
+          }
+        }
+      }
+    }
+  }
+  for (auto& list : neighbors) std::sort(list.begin(), list.end());
+  return neighbors;
+}
+
 // The four corners of the bounding box of the source faces (of the source image when there
 // are no faces): where two transforms are compared.
 std::array<Point, 4> ProbePoints(const Arrangement& src) {
@@ -489,15 +527,7 @@ ScoringPlan::ScoringPlan(const std::vector<Hypothesis>& hypotheses,
   const auto f = StandardizedFeatures(hypotheses);
   const double eps = options.dbscan_eps();
   const size_t min_samples = std::max<uint32_t>(1, options.dbscan_min_samples());
-  std::vector<std::vector<uint32_t>> neighbors(n);
-  for (size_t i = 0; i < n; ++i) {
-    for (size_t j = i + 1; j < n; ++j) {
-      if (Distance(f[i], f[j]) <= eps) {
-        neighbors[i].push_back(static_cast<uint32_t>(j));
-        neighbors[j].push_back(static_cast<uint32_t>(i));
-      }
-    }
-  }
+  const std::vector<std::vector<uint32_t>> neighbors = NeighborsWithin(f, eps);
   auto is_core = [&](size_t i) { return neighbors[i].size() + 1 >= min_samples; };
   std::vector<bool> visited(n, false);
   for (size_t i = 0; i < n; ++i) {
@@ -524,13 +554,17 @@ ScoringPlan::ScoringPlan(const std::vector<Hypothesis>& hypotheses,
   }
 
   // Medoid: the member with the smallest sum of distances to the others; lowest index on ties.
+  // Over a cluster of more than kMedoidSample members the sum runs over every k-th of them only
+  // (a large plan's clusters reach 17 000 members: 3 s for the exact sums of one pair).
+  constexpr size_t kMedoidSample = 4096;
   medoids_.resize(members_.size());
   for (size_t c = 0; c < members_.size(); ++c) {
     const auto& m = members_[c];
+    const size_t stride = (m.size() + kMedoidSample - 1) / kMedoidSample;
     double best = std::numeric_limits<double>::infinity();
     for (uint32_t a : m) {
       double sum = 0;
-      for (uint32_t b : m) sum += Distance(f[a], f[b]);
+      for (size_t k = 0; k < m.size(); k += stride) sum += Distance(f[a], f[m[k]]);
       if (sum < best) {
         best = sum;
         medoids_[c] = a;

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "arrangement_builders.h"
 #include "mapalign/coordinator.h"
@@ -83,6 +84,38 @@ TEST(ScoringPlan, ClusteringIsDeterministic) {
   for (uint32_t i : a.first_round()) scores.push_back({hs[i].id, 0.5});  // all tied
   std::vector<MatchScore> reversed(scores.rbegin(), scores.rend());
   EXPECT_EQ(a.SecondRound(scores), b.SecondRound(reversed));
+}
+
+// Hypotheses along a line of shifts, each within eps of the next (standardized, 200 of them:
+// 0.017 apart for eps 0.051), cross many of the cells neighbours are looked for in: still one
+// cluster. A second line far off is another; 5000 in one cluster take the sampled medoid,
+// which is in the middle of its line as the exact one is.
+std::vector<Hypothesis> Lines(int per_line) {
+  std::vector<Hypothesis> hs;
+  for (int k = 0; k < per_line; ++k) {
+    for (double start : {0.0, 1e6}) {
+      Hypothesis h;
+      h.id = static_cast<uint32_t>(hs.size());
+      h.transform = FromSimilarity({1.0, 0.0, start + k, 0.0});
+      hs.push_back(h);
+    }
+  }
+  return hs;
+}
+
+TEST(ScoringPlan, NeighboursAcrossCellsJoinOneCluster) {
+  for (const int per_line : {200, 5000}) {
+    const auto hs = Lines(per_line);
+    const ScoringPlan plan(hs, Clustering(10));
+    ASSERT_EQ(plan.first_round().size(), 2u) << per_line;  // two medoids, no noise
+    for (const uint32_t medoid : plan.first_round()) {
+      const double at = std::fmod(hs[medoid].transform.m[2], 1e6);
+      EXPECT_NEAR(at, (per_line - 1) / 2.0, 0.05 * per_line) << per_line;
+    }
+    std::vector<MatchScore> scores;
+    for (const uint32_t i : plan.first_round()) scores.push_back({hs[i].id, i % 2 ? 0.9 : 0.1});
+    EXPECT_EQ(plan.SecondRound(scores).size(), static_cast<size_t>(per_line - 1)) << per_line;
+  }
 }
 
 TEST(AlignArrangements, ClusteredPathIsDeterministicAndFindsTheTransform) {
