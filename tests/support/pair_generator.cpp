@@ -306,6 +306,17 @@ cv::Mat IdenticalRoomsPlan(Rng& rng, int wall, Rng* symbols) {
   return canvas;
 }
 
+// `layer` where `canvas` is unknown (a wing drawn beside a block: the block stands).
+void DrawOver(const cv::Mat& layer, cv::Mat* canvas) { layer.copyTo(*canvas, *canvas == kUnknown); }
+
+// The canvas cut to what is drawn on it, with `margin` of unknown around.
+cv::Mat CropToDrawn(const cv::Mat& canvas, int margin) {
+  const cv::Rect box = cv::boundingRect(canvas != kUnknown);
+  cv::Mat out(box.height + 2 * margin, box.width + 2 * margin, CV_8UC1, cv::Scalar(kUnknown));
+  canvas(box).copyTo(out(cv::Rect(margin, margin, box.width, box.height)));
+  return out;
+}
+
 // A Manhattan block with a wing turned by 20-70 degrees attached at its right side: walls at
 // two unrelated angles in one building.
 cv::Mat TwoAnglesPlan(Rng& rng, int wall, Rng* symbols) {
@@ -330,21 +341,11 @@ cv::Mat TwoAnglesPlan(Rng& rng, int wall, Rng* symbols) {
   cv::warpAffine(wing, warped, m, canvas.size(), cv::INTER_NEAREST, cv::BORDER_CONSTANT,
                  cv::Scalar(kUnknown));
   // Where both are drawn the main block stands; a passage joins them.
-  for (int y = 0; y < canvas.rows; ++y) {
-    for (int x = 0; x < canvas.cols; ++x) {
-      uint8_t& c = canvas.at<uint8_t>(y, x);
-      if (c == kUnknown) c = warped.at<uint8_t>(y, x);
-    }
-  }
+  DrawOver(warped, &canvas);
   cv::rectangle(canvas,
                 cv::Rect(int(main_anchor.x) - 2 * wall, int(main_anchor.y) - 14, 4 * wall, 28),
                 cv::Scalar(kFree), cv::FILLED);
-  // Crop to what is drawn.
-  cv::Mat known = canvas != kUnknown;
-  const cv::Rect box = cv::boundingRect(known);
-  cv::Mat out(box.height + 2 * margin, box.width + 2 * margin, CV_8UC1, cv::Scalar(kUnknown));
-  canvas(box).copyTo(out(cv::Rect(margin, margin, box.width, box.height)));
-  return out;
+  return CropToDrawn(canvas, margin);
 }
 
 // A Manhattan block and a curved wing: rooms in a ring sector around a courtyard beside the
@@ -403,12 +404,7 @@ cv::Mat CurvedWingPlan(Rng& rng, int wall, Rng* symbols) {
     const double mid = (cuts[k] + cuts[k + 1]) / 2 + Uniform(rng, -2, 2);
     arc(r2, mid - half, mid + half, kFree, wall + 2);
   }
-  for (int y = 0; y < canvas.rows; ++y) {
-    for (int x = 0; x < canvas.cols; ++x) {
-      uint8_t& v = canvas.at<uint8_t>(y, x);
-      if (v == kUnknown) v = wing.at<uint8_t>(y, x);
-    }
-  }
+  DrawOver(wing, &canvas);
   // The bridge: a passage 28-40 px wide from the block through the courtyard into the corridor.
   const int half_width = UniformInt(rng, 14, 20);
   const int x0 = int(c.x) - wall, x1 = int(c.x + r1) + wall;
@@ -418,11 +414,7 @@ cv::Mat CurvedWingPlan(Rng& rng, int wall, Rng* symbols) {
   }
   cv::rectangle(canvas, cv::Rect(x0, int(c.y) - half_width, x1 - x0, 2 * half_width),
                 cv::Scalar(kFree), cv::FILLED);
-  cv::Mat known = canvas != kUnknown;
-  const cv::Rect box = cv::boundingRect(known);
-  cv::Mat out(box.height + 2 * margin, box.width + 2 * margin, CV_8UC1, cv::Scalar(kUnknown));
-  canvas(box).copyTo(out(cv::Rect(margin, margin, box.width, box.height)));
-  return out;
+  return CropToDrawn(canvas, margin);
 }
 
 // Tables, shelves and blobs on free pixels of the plan, some against walls.
