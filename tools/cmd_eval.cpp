@@ -80,6 +80,7 @@ int RunEval(const EvalFlags& f) {
   std::map<std::string, std::string> unreadable;  // map name -> why
   std::map<std::string, double> interpret_seconds;
   std::map<std::string, std::optional<MapFrame>> frames;
+  size_t scaled_by_resolutions = 0;  // pairs whose scale window the maps' resolutions set
   auto arrangement = [&](const std::string& name) -> const Arrangement* {
     auto it = cache.find(name);
     if (it != cache.end()) return &it->second;
@@ -117,7 +118,9 @@ int RunEval(const EvalFlags& f) {
     const auto start = Clock::now();
     AlignmentResult r;
     if (src != nullptr && dst != nullptr) {
-      r = AlignArrangements(*src, *dst, OptionsForFrames(options, frames[p.src], frames[p.dst]));
+      const proto::AlignOptions job = OptionsForFrames(options, frames[p.src], frames[p.dst]);
+      scaled_by_resolutions += job.hypothesizer().min_scale() != options.hypothesizer().min_scale();
+      r = AlignArrangements(*src, *dst, job);
     }
     const double align = SecondsSince(start);
     auto interpreted = [&](const std::string& name) {
@@ -170,12 +173,19 @@ int RunEval(const EvalFlags& f) {
 
   std::vector<double> interpretations;
   for (const auto& [name, seconds] : interpret_seconds) interpretations.push_back(seconds);
-  char extra[512];
+  char extra[768];
   std::snprintf(extra, sizeof(extra),
                 "seconds per pair (interpret both maps + align): median %.3f, max %.3f (%s); "
-                "align only: median %.3f; interpretation per map: median %.3f (%zu maps)\n",
+                "align only: median %.3f; interpretation per map: median %.3f (%zu maps)\n%s",
                 Median(pair_seconds), slowest_seconds, slowest.c_str(), Median(align_seconds),
-                Median(interpretations), interpretations.size());
+                Median(interpretations), interpretations.size(),
+                scaled_by_resolutions == 0
+                    ? ""
+                    : ("scale window from the maps' resolutions (hypothesizer."
+                       "scale_about_resolutions): " +
+                       std::to_string(scaled_by_resolutions) + " of " +
+                       std::to_string(pairs.size()) + " pairs\n")
+                          .c_str());
   const double threshold = options.confidence().threshold();
   std::fputs(Report(verdicts, f.quiet, extra + CalibrationReport(calibration, threshold)).c_str(),
              stdout);
