@@ -52,6 +52,9 @@ proto::AlignOptions OptionsForFrames(const proto::AlignOptions& options,
   proto::HypothesizerOptions& h = *moved.mutable_hypothesizer();
   h.set_min_scale(t > 0 ? ratio / (1 + t) : h.min_scale() * ratio);
   h.set_max_scale(t > 0 ? ratio * (1 + t) : h.max_scale() * ratio);
+  // Resolutions 1000x apart are wrong, not a window to search (and not a valid one): about 1,
+  // the metric answer's scale will show the mismatch.
+  if (!(h.min_scale() >= 0.001 && h.max_scale() <= 1000)) return options;
   return moved;
 }
 

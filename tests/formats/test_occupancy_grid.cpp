@@ -159,6 +159,10 @@ TEST(MetricFrameTest, MeasuredResolutionsMoveTheScaleWindowToTheirRatio) {
            {coarse, std::nullopt}, {std::nullopt, fine}, {coarse, drawing}, {drawing, fine}}) {
     EXPECT_EQ(OptionsForFrames(options, src, dst).SerializeAsString(), options.SerializeAsString());
   }
+  // Resolutions 20 000x apart (a typo in a YAML) leave the window about 1, not an invalid one.
+  MapFrame typo;
+  typo.resolution = 500;
+  EXPECT_EQ(OptionsForFrames(options, fine, typo).SerializeAsString(), options.SerializeAsString());
   proto::AlignOptions off = options;
   off.mutable_hypothesizer()->set_scale_about_resolutions(false);
   EXPECT_EQ(OptionsForFrames(off, coarse, fine).hypothesizer().min_scale(), 0.5);
