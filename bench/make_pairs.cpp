@@ -4,7 +4,7 @@
 // usage: make_pairs OUT_DIR [--count N] [--seed S] [--styles
 // rooms,identical,two_angles,ring_hall,curved_wing]
 //                   [--layout NAME=FILE]... [--ambiguous] [--white | --black] [--noise F]
-//                   [--blur SIGMA] [--symbols] [--hollow]
+//                   [--blur SIGMA] [--symbols] [--hollow] [--scales LO,HI] [--ros-maps]
 //   N pairs per style (default 20) from procedural plans, and N per --layout from that image
 //   (e.g. a dev building's layout: furnished, cropped and warped copies of it). The env of a
 //   pair is its style or layout name; its kind is "furnished->layout". Same seed, same set.
@@ -16,12 +16,16 @@
 //   --blur blurs both maps by a Gaussian of SIGMA px (anti-aliased or scanned drawings).
 //   --hollow draws the plan's walls as outlines (two 1 px edges, white between), as CAD does.
 //   --symbols draws procedural plans as architects do: door leaves and swing arcs, windows,
-//   room labels (in both maps: the source is made from the plan).
+//   room labels (in both maps: the source is made from the plan). --scales sets the range the
+//   source is scaled in (default 0.7,1.4). --ros-maps writes every map as a ROS map (YAML +
+//   PGM) instead of a PNG: the plan at 0.05 m a pixel, the source at the resolution that makes
+//   the truth's scale, off by up to 3 % (a SLAM map's own scale error).
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -42,7 +46,8 @@ using namespace mapalign::testing;
       stderr,
       "make_pairs: %s\nusage: make_pairs OUT_DIR [--count N] [--seed S] "
       "[--styles rooms,identical,two_angles,ring_hall,curved_wing] [--layout NAME=FILE]... "
-      "[--ambiguous] [--white | --black] [--noise F] [--blur SIGMA] [--symbols] [--hollow]\n",
+      "[--ambiguous] [--white | --black] [--noise F] [--blur SIGMA] [--symbols] [--hollow]\n"
+      "                  [--scales LO,HI] [--ros-maps]\n",
       why.c_str());
   std::exit(2);
 }
@@ -53,6 +58,8 @@ std::string Matrix(const Transform& t) {
                 t.m[0], t.m[1], t.m[2], t.m[3], t.m[4], t.m[5]);
   return buffer;
 }
+
+constexpr double kPlanResolution = 0.05;  // m a pixel, of the plans written as ROS maps
 
 struct Source {
   std::string env;
@@ -70,13 +77,19 @@ int main(int argc, char** argv) {
   std::vector<Source> sources;
   std::string styles = "rooms,identical,two_angles";
   std::vector<std::pair<std::string, std::string>> layouts;
-  bool ambiguous = false, white = false, black = false, symbols = false, hollow = false;
+  bool ambiguous = false, white = false, black = false, symbols = false, hollow = false,
+       ros_maps = false;
+  double min_scale = PairRecipe().min_scale, max_scale = PairRecipe().max_scale;
   double noise = PairRecipe().noise_fraction;
   double blur = 0;
   for (int i = 2; i < argc; ++i) {
     const std::string flag = argv[i];
-    if (flag == "--ambiguous" || flag == "--symbols" || flag == "--hollow") {
-      (flag == "--ambiguous" ? ambiguous : flag == "--symbols" ? symbols : hollow) = true;
+    if (flag == "--ambiguous" || flag == "--symbols" || flag == "--hollow" ||
+        flag == "--ros-maps") {
+      (flag == "--ambiguous" ? ambiguous
+       : flag == "--symbols" ? symbols
+       : flag == "--hollow"  ? hollow
+                             : ros_maps) = true;
       continue;
     }
     if (flag == "--white" || flag == "--black") {
@@ -97,6 +110,11 @@ int main(int argc, char** argv) {
     } else if (flag == "--blur") {
       blur = std::atof(value.c_str());
       if (!(blur >= 0 && blur <= 10)) Usage("--blur takes a sigma in [0, 10] px");
+    } else if (flag == "--scales") {
+      if (std::sscanf(value.c_str(), "%lf,%lf", &min_scale, &max_scale) != 2 ||
+          !(min_scale > 0 && min_scale <= max_scale && max_scale <= 10)) {
+        Usage("--scales takes LO,HI with 0 < LO <= HI <= 10");
+      }
     } else if (flag == "--styles") {
       styles = value;
     } else if (flag == "--layout") {
@@ -138,6 +156,8 @@ int main(int argc, char** argv) {
       recipe.noise_fraction = noise;
       recipe.blur_px = blur;
       recipe.hollow_walls = hollow;
+      recipe.min_scale = min_scale;
+      recipe.max_scale = max_scale;
       // A procedural plan with no crop anyone could place (a building symmetric under a half
       // turn: every part of it fits its opposite part) is drawn again.
       MapImage plan;
@@ -152,18 +172,32 @@ int main(int argc, char** argv) {
       char id[64];
       std::snprintf(id, sizeof(id), "%s_%03d", source.env.c_str(), k);
       const std::string src = std::string(id) + "_src", dst = std::string(id) + "_dst";
-      WritePng(pair.src, (out / "maps" / (src + ".png")).string());
+      // As ROS maps: the source's resolution makes the truth's scale, up to its own error
+      // (drawn apart from the pair, so the maps are those of the PNG set).
+      std::mt19937 error_rng(pair_seed ^ 0x5bd1e995u);
+      const double src_resolution =
+          kPlanResolution * ToSimilarity(pair.truth).scale *
+          (1 + std::uniform_real_distribution<double>(-0.03, 0.03)(error_rng));
+      const std::string ext = ros_maps ? ".yaml" : ".png";
+      auto write = [&](const MapImage& map, const std::string& name, double resolution) {
+        const std::string path = (out / "maps" / (name + ext)).string();
+        if (!ros_maps) return WritePng(map, path);
+        MapFrame frame;
+        frame.resolution = resolution;
+        WriteRosMap(path, map, frame);
+      };
+      write(pair.src, src, src_resolution);
       std::string dst_name = dst;
       if (source.plan.pixels.empty()) {
-        WritePng(pair.dst, (out / "maps" / (dst + ".png")).string());
+        write(pair.dst, dst, kPlanResolution);
       } else {
         dst_name = source.env + "_layout";
-        if (k == 0) WritePng(pair.dst, (out / "maps" / (dst_name + ".png")).string());
+        if (k == 0) write(pair.dst, dst_name, kPlanResolution);
       }
       if (!maps.empty()) maps += ",\n";
-      maps += "  \"" + src + "\": \"maps/" + src + ".png\"";
+      maps += "  \"" + src + "\": \"maps/" + src + ext + "\"";
       if (dst_name == dst || k == 0)
-        maps += ",\n  \"" + dst_name + "\": \"maps/" + dst_name + ".png\"";
+        maps += ",\n  \"" + dst_name + "\": \"maps/" + dst_name + ext + "\"";
       if (!pairs.empty()) pairs += ",\n";
       char kept[32], other[32];
       std::snprintf(kept, sizeof(kept), "%.3f", pair.kept_fraction);
@@ -186,7 +220,8 @@ int main(int argc, char** argv) {
          : black ? " black"
                  : "")
      << " noise " << noise << (blur > 0 ? " blur " + std::to_string(blur) : std::string())
-     << (symbols ? " symbols" : "") << (hollow ? " hollow" : "") << "\",\n\"maps\": {\n"
+     << (symbols ? " symbols" : "") << (hollow ? " hollow" : "") << (ros_maps ? " ros_maps" : "")
+     << " scales " << min_scale << "," << max_scale << "\",\n\"maps\": {\n"
      << maps << "\n},\n\"pairs\": {\n"
      << pairs << "\n}\n}\n";
   std::printf("make_pairs: wrote %zu pairs to %s\n", sources.size() * count,
