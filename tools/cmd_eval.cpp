@@ -76,22 +76,24 @@ int RunEval(const EvalFlags& f) {
   // (interpreting both maps, then hypothesize, score, select), without reading the files.
   // A map that cannot be read fails its pairs (null matrix) without stopping the others; the
   // exit code says so at the end.
-  std::map<std::string, Arrangement> cache;
+  struct Interpreted {
+    Arrangement arrangement;
+    std::optional<MapFrame> frame;  // for the scale window (OptionsForFrames)
+  };
+  std::map<std::string, Interpreted> cache;
   std::map<std::string, std::string> unreadable;  // map name -> why
   std::map<std::string, double> interpret_seconds;
-  std::map<std::string, std::optional<MapFrame>> frames;
   size_t scaled_by_resolutions = 0;  // pairs whose scale window the maps' resolutions set
-  auto arrangement = [&](const std::string& name) -> const Arrangement* {
+  auto interpreted_map = [&](const std::string& name) -> const Interpreted* {
     auto it = cache.find(name);
     if (it != cache.end()) return &it->second;
     if (unreadable.count(name)) return nullptr;
     try {
       const LoadedMap map = LoadMapFile(gt.MapPath(name), options);
-      frames[name] = map.frame;
       const auto start = Clock::now();
       Arrangement a = Interpret(map.image, options.interpreter());
       interpret_seconds[name] = SecondsSince(start);
-      return &cache.emplace(name, std::move(a)).first->second;
+      return &cache.emplace(name, Interpreted{std::move(a), map.frame}).first->second;
     } catch (const Error& e) {
       if (e.kind() != Error::Kind::kInput) throw;
       unreadable[name] = e.what();
@@ -113,14 +115,14 @@ int RunEval(const EvalFlags& f) {
                    p.dst.c_str());
       std::fflush(stderr);
     }
-    const Arrangement* src = arrangement(p.src);
-    const Arrangement* dst = arrangement(p.dst);
+    const Interpreted* src = interpreted_map(p.src);
+    const Interpreted* dst = interpreted_map(p.dst);
     const auto start = Clock::now();
     AlignmentResult r;
     if (src != nullptr && dst != nullptr) {
-      const proto::AlignOptions job = OptionsForFrames(options, frames[p.src], frames[p.dst]);
+      const proto::AlignOptions job = OptionsForFrames(options, src->frame, dst->frame);
       scaled_by_resolutions += job.hypothesizer().min_scale() != options.hypothesizer().min_scale();
-      r = AlignArrangements(*src, *dst, job);
+      r = AlignArrangements(src->arrangement, dst->arrangement, job);
     }
     const double align = SecondsSince(start);
     auto interpreted = [&](const std::string& name) {
@@ -173,19 +175,18 @@ int RunEval(const EvalFlags& f) {
 
   std::vector<double> interpretations;
   for (const auto& [name, seconds] : interpret_seconds) interpretations.push_back(seconds);
-  char extra[768];
-  std::snprintf(extra, sizeof(extra),
+  char times[512];
+  std::snprintf(times, sizeof(times),
                 "seconds per pair (interpret both maps + align): median %.3f, max %.3f (%s); "
-                "align only: median %.3f; interpretation per map: median %.3f (%zu maps)\n%s",
+                "align only: median %.3f; interpretation per map: median %.3f (%zu maps)\n",
                 Median(pair_seconds), slowest_seconds, slowest.c_str(), Median(align_seconds),
-                Median(interpretations), interpretations.size(),
-                scaled_by_resolutions == 0
-                    ? ""
-                    : ("scale window from the maps' resolutions (hypothesizer."
-                       "scale_about_resolutions): " +
-                       std::to_string(scaled_by_resolutions) + " of " +
-                       std::to_string(pairs.size()) + " pairs\n")
-                          .c_str());
+                Median(interpretations), interpretations.size());
+  std::string extra = times;
+  if (scaled_by_resolutions > 0) {
+    extra += "scale window from the maps' resolutions (hypothesizer.scale_about_resolutions): " +
+             std::to_string(scaled_by_resolutions) + " of " + std::to_string(pairs.size()) +
+             " pairs\n";
+  }
   const double threshold = options.confidence().threshold();
   std::fputs(Report(verdicts, f.quiet, extra + CalibrationReport(calibration, threshold)).c_str(),
              stdout);

@@ -520,11 +520,13 @@ double FaceOccupancy(const Polygon& polygon, const std::vector<Polygon>& holes, 
     for (size_t k = 0; k + 1 < crossings.size(); k += 2) {
       const int xa = std::max(0, static_cast<int>(std::ceil(crossings[k])));
       const int xb = std::min(size.width - 1, static_cast<int>(std::floor(crossings[k + 1])));
-      for (int x = xa; x <= xb; ++x) {
-        occupied +=
-            !in_window || x < at.x || x >= at.x + gray.cols || row[x - at.x] < occupied_below;
-      }
-      inside += std::max(0, xb - xa + 1);
+      const int span = std::max(0, xb - xa + 1);
+      // Pixels beyond the window are unknown, so occupied; those in it are looked at.
+      const int wa = in_window ? std::max(xa, at.x) : 0;
+      const int wb = in_window ? std::min(xb, at.x + gray.cols - 1) : -1;
+      occupied += span - std::max(0, wb - wa + 1);
+      for (int x = wa; x <= wb; ++x) occupied += row[x - at.x] < occupied_below;
+      inside += span;
     }
   }
   return inside > 0 ? double(occupied) / inside : 1.0;
