@@ -4,7 +4,8 @@
 // usage: make_pairs OUT_DIR [--count N] [--seed S] [--styles
 // rooms,identical,two_angles,ring_hall,curved_wing]
 //                   [--layout NAME=FILE]... [--ambiguous] [--white | --black] [--noise F]
-//                   [--blur SIGMA] [--symbols] [--hollow] [--scales LO,HI] [--ros-maps]
+//                   [--blur SIGMA] [--symbols] [--hollow] [--bend DEG] [--scales LO,HI]
+//                   [--ros-maps]
 //   N pairs per style (default 20) from procedural plans, and N per --layout from that image
 //   (e.g. a dev building's layout: furnished, cropped and warped copies of it). The env of a
 //   pair is its style or layout name; its kind is "furnished->layout". Same seed, same set.
@@ -15,6 +16,9 @@
 //   fraction of the source's seen pixels flipped to random wall or free (default 0.002).
 //   --blur blurs both maps by a Gaussian of SIGMA px (anti-aliased or scanned drawings).
 //   --hollow draws the plan's walls as outlines (two 1 px edges, white between), as CAD does.
+//   --bend bends the source as a SLAM map drifts, its heading turning steadily by half to all of
+//   DEG degrees across it along an axis of its own: the truth is the least-squares similarity
+//   of the keypoints and rms_residual what it leaves (the Halmstad set's convention).
 //   --symbols draws procedural plans as architects do: door leaves and swing arcs, windows,
 //   room labels (in both maps: the source is made from the plan). --scales sets the range the
 //   source is scaled in (default 0.7,1.4). --ros-maps writes every map as a ROS map (YAML +
@@ -46,7 +50,8 @@ using namespace mapalign::testing;
       stderr,
       "make_pairs: %s\nusage: make_pairs OUT_DIR [--count N] [--seed S] "
       "[--styles rooms,identical,two_angles,ring_hall,curved_wing] [--layout NAME=FILE]... "
-      "[--ambiguous] [--white | --black] [--noise F] [--blur SIGMA] [--symbols] [--hollow]\n"
+      "[--ambiguous] [--white | --black] [--noise F] [--blur SIGMA] [--symbols] [--hollow] [--bend "
+      "DEG]\n"
       "                  [--scales LO,HI] [--ros-maps]\n",
       why.c_str());
   std::exit(2);
@@ -81,7 +86,7 @@ int main(int argc, char** argv) {
        ros_maps = false;
   double min_scale = PairRecipe().min_scale, max_scale = PairRecipe().max_scale;
   double noise = PairRecipe().noise_fraction;
-  double blur = 0;
+  double blur = 0, bend = 0;
   for (int i = 2; i < argc; ++i) {
     const std::string flag = argv[i];
     if (flag == "--ambiguous" || flag == "--symbols" || flag == "--hollow" ||
@@ -110,6 +115,9 @@ int main(int argc, char** argv) {
     } else if (flag == "--blur") {
       blur = std::atof(value.c_str());
       if (!(blur >= 0 && blur <= 10)) Usage("--blur takes a sigma in [0, 10] px");
+    } else if (flag == "--bend") {
+      bend = std::atof(value.c_str());
+      if (!(bend >= 0 && bend <= 90)) Usage("--bend takes degrees in [0, 90]");
     } else if (flag == "--scales") {
       if (std::sscanf(value.c_str(), "%lf,%lf", &min_scale, &max_scale) != 2 ||
           !(min_scale > 0 && min_scale <= max_scale && max_scale <= 10)) {
@@ -156,6 +164,7 @@ int main(int argc, char** argv) {
       recipe.noise_fraction = noise;
       recipe.blur_px = blur;
       recipe.hollow_walls = hollow;
+      recipe.bend_deg = bend;
       recipe.min_scale = min_scale;
       recipe.max_scale = max_scale;
       // A procedural plan with no crop anyone could place (a building symmetric under a half
@@ -199,14 +208,15 @@ int main(int argc, char** argv) {
       if (dst_name == dst || k == 0)
         maps += ",\n  \"" + dst_name + "\": \"maps/" + dst_name + ext + "\"";
       if (!pairs.empty()) pairs += ",\n";
-      char kept[32], other[32];
+      char kept[32], other[32], residual[32];
+      std::snprintf(residual, sizeof(residual), "%.4g", pair.rms_residual);
       std::snprintf(kept, sizeof(kept), "%.3f", pair.kept_fraction);
       std::snprintf(other, sizeof(other), "%.3f", pair.other_agreement);
       pairs += "  \"" + src + "->" + dst_name + "\": {\"src\": \"" + src + "\", \"dst\": \"" +
                dst_name + "\", \"env\": \"" + source.env +
                "\", \"kind\": \"furnished->layout\", \"matrix\": " + Matrix(pair.truth) +
                ", \"n_keypoints\": " + std::to_string(pair.src_keypoints.size()) +
-               ", \"rms_residual\": 0, \"kept_fraction\": " + kept +
+               ", \"rms_residual\": " + residual + ", \"kept_fraction\": " + kept +
                ", \"other_agreement\": " + other +
                ", \"src_keypoints\": " + Points(pair.src_keypoints) +
                ", \"dst_keypoints\": " + Points(pair.dst_keypoints) + "}";
@@ -220,8 +230,10 @@ int main(int argc, char** argv) {
          : black ? " black"
                  : "")
      << " noise " << noise << (blur > 0 ? " blur " + std::to_string(blur) : std::string())
-     << (symbols ? " symbols" : "") << (hollow ? " hollow" : "") << (ros_maps ? " ros_maps" : "")
-     << " scales " << min_scale << "," << max_scale << "\",\n\"maps\": {\n"
+     << (symbols ? " symbols" : "") << (hollow ? " hollow" : "")
+     << (bend > 0 ? " bend " + std::to_string(bend) : std::string())
+     << (ros_maps ? " ros_maps" : "") << " scales " << min_scale << "," << max_scale
+     << "\",\n\"maps\": {\n"
      << maps << "\n},\n\"pairs\": {\n"
      << pairs << "\n}\n}\n";
   std::printf("make_pairs: wrote %zu pairs to %s\n", sources.size() * count,

@@ -432,7 +432,7 @@ AlignmentResult ApplyRefined(const Arrangement& src, const Arrangement& dst, Ran
   AlignmentResult result = r.result;
   if (best != nullptr) {
     result.hypothesis_id = best->hypothesis_id;
-    result.transform = best->transform;
+    result.transform = walls != nullptr ? walls->Compromise(best->transform) : best->transform;
     result.score = best->score;
   }
   ApplyConfidence(src, dst, r, best, ranked, walls, options, &result);

@@ -97,6 +97,8 @@ proto::AlignOptions DefaultOptions() {
   re->set_profile_candidates(4);
   re->set_score_exponent(0.25);
   re->set_agreement_px(11);
+  re->set_bend_parts(2);
+  re->set_bend_keep(0.99);
 
   auto* fo = o.mutable_formats();
   fo->set_min_side_px(8);
@@ -288,6 +290,9 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
           "must be <= 1000");
   Require(re.score_exponent() >= 0 && re.score_exponent() <= 10, where, "refinement.score_exponent",
           "must be in [0, 10]");
+  Require(re.bend_parts() <= 8, where, "refinement.bend_parts", "must be <= 8");
+  Require(re.bend_keep() >= 0 && re.bend_keep() <= 1, where, "refinement.bend_keep",
+          "must be in [0, 1]");
   Require(re.free_tie() >= 0 && re.free_tie() < 1, where, "refinement.free_tie",
           "must be in [0, 1)");
   Require(re.free_conflict_px() >= 0 && re.free_conflict_px() <= 10000, where,

@@ -297,6 +297,87 @@ std::vector<Point> RefinementContext::AgreeingWallPoints(const Transform& t) con
   return out;
 }
 
+Transform RefinementContext::Compromise(const Transform& t) const {
+  const Impl& c = *impl_;
+  const int per_axis = static_cast<int>(c.options.bend_parts());
+  if (per_axis < 1 || c.dst.wall_points.empty()) return t;
+  // A part's fit must rest on walls: this many points, this fraction of them on walls after it.
+  constexpr size_t kMinPartPoints = 40;
+  constexpr double kMinPartOnWalls = 0.3;
+
+  // The source's walls that land inside the destination, and their principal axes.
+  std::vector<Point> inside;
+  for (const Point& p : c.src.wall_points) {
+    const Point q = t.Apply(p);
+    if (q.x >= 0 && q.y >= 0 && q.x < c.dst.image_width && q.y < c.dst.image_height) {
+      inside.push_back(p);
+    }
+  }
+  if (inside.size() < kMinPartPoints) return t;
+  double mx = 0, my = 0;
+  for (const Point& p : inside) mx += p.x, my += p.y;
+  mx /= static_cast<double>(inside.size()), my /= static_cast<double>(inside.size());
+  double cxx = 0, cxy = 0, cyy = 0;
+  for (const Point& p : inside) {
+    cxx += (p.x - mx) * (p.x - mx), cxy += (p.x - mx) * (p.y - my), cyy += (p.y - my) * (p.y - my);
+  }
+  const double axis = 0.5 * std::atan2(2 * cxy, cxx - cyy);
+  const double ux = std::cos(axis), uy = std::sin(axis);
+
+  // Parts of equal counts: cut at the quantiles of both coordinates.
+  std::vector<double> along(inside.size()), across(inside.size());
+  for (size_t i = 0; i < inside.size(); ++i) {
+    along[i] = (inside[i].x - mx) * ux + (inside[i].y - my) * uy;
+    across[i] = -(inside[i].x - mx) * uy + (inside[i].y - my) * ux;
+  }
+  auto cuts = [per_axis](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    std::vector<double> out;
+    for (int k = 1; k < per_axis; ++k) out.push_back(v[v.size() * k / per_axis]);
+    return out;
+  };
+  auto slot = [](const std::vector<double>& cut, double v) {
+    return static_cast<int>(std::upper_bound(cut.begin(), cut.end(), v) - cut.begin());
+  };
+  const std::vector<double> along_cuts = cuts(along), across_cuts = cuts(across);
+  std::vector<std::vector<Point>> parts(size_t(per_axis) * per_axis);
+  for (size_t i = 0; i < inside.size(); ++i) {
+    parts[slot(along_cuts, along[i]) * per_axis + slot(across_cuts, across[i])].push_back(
+        inside[i]);
+  }
+
+  // Each part where its own fit puts it, the part's points taken evenly over all of it and as
+  // many as its fit brings onto walls (a part counts by its evidence). A part's fit starts
+  // within the agreement radius: a bent part's walls lie that near the destination's, and a
+  // wider gate lets a part of few walls slide along them.
+  proto::RefinementOptions part_options = c.options;
+  part_options.set_gate_px(c.options.agreement_px());
+  std::vector<Point> from, to;
+  for (const std::vector<Point>& part : parts) {
+    if (part.size() < kMinPartPoints) continue;
+    const Transform fit = RefineByWalls(part, c.dst_grid, c.dst.wall_points, t, part_options);
+    size_t on_walls = 0;
+    for (const Point& p : part) {
+      double d2 = 0;
+      if (c.dst_grid.Nearest(fit.Apply(p), c.options.final_gate_px(), &d2) >= 0) ++on_walls;
+    }
+    if (on_walls < kMinPartOnWalls * static_cast<double>(part.size())) continue;
+    for (size_t k = 0; k < on_walls; ++k) {
+      const Point& p = part[part.size() * k / on_walls];
+      from.push_back(p);
+      to.push_back(fit.Apply(p));
+    }
+  }
+  Transform compromise;
+  if (!FitSimilarity(from, to, &compromise)) return t;
+  const bool reverse = c.options.reverse_check();
+  if (MeasureWalls(compromise).Agreement(reverse) <
+      c.options.bend_keep() * MeasureWalls(t).Agreement(reverse)) {
+    return t;
+  }
+  return compromise;
+}
+
 double RefinementContext::OpenSpaceOnWalls(const Transform& t) const {
   const Impl& c = *impl_;
   const double radius = c.options.free_conflict_px();

@@ -19,15 +19,17 @@ namespace {
 using testing::GeneratedPair;
 using testing::PlanStyle;
 
-bool Right(const GeneratedPair& pair, const AlignmentResult& r) {
+cli::Verdict Judge(const GeneratedPair& pair, const AlignmentResult& r) {
   cli::GtPair gt;
   gt.src = "src", gt.dst = "dst", gt.env = "generated", gt.kind = "furnished->layout";
   gt.n_keypoints = static_cast<int>(pair.src_keypoints.size());
   gt.src_keypoints = pair.src_keypoints;
   gt.dst_keypoints = pair.dst_keypoints;
-  return cli::Judge(gt, r.has_estimate ? std::optional<Transform>(r.transform) : std::nullopt)
-      .success;
+  gt.rms_residual = pair.rms_residual;
+  return cli::Judge(gt, r.has_estimate ? std::optional<Transform>(r.transform) : std::nullopt);
 }
+
+bool Right(const GeneratedPair& pair, const AlignmentResult& r) { return Judge(pair, r).success; }
 
 GeneratedPair Pair(PlanStyle style, unsigned seed, bool symbols = false) {
   testing::PairRecipe recipe;
@@ -62,6 +64,31 @@ TEST(PairGenerator, IsDeterministicAndItsTruthMapsTheKeypoints) {
 
 // An architect's symbols are ink added to the same building: inside rooms (door leaves and
 // arcs, labels) and in window openings of the outer wall, whose ends stay wall.
+// A bent source (make_pairs --bend): no similarity maps every keypoint, the truth is their
+// least-squares fit and the residual what it leaves; without a bend the pair is as it was.
+TEST(PairGenerator, ABentSourceHasTheLeastSquaresTruthAndItsResidual) {
+  const MapImage plan = testing::GeneratePlan(PlanStyle::kRooms, 3);
+  testing::PairRecipe recipe;
+  recipe.seed = 3;
+  const GeneratedPair straight = testing::MakePair(plan, recipe);
+  EXPECT_EQ(straight.rms_residual, 0);
+  recipe.bend_deg = 0;
+  EXPECT_EQ(testing::MakePair(plan, recipe).src.pixels, straight.src.pixels);
+  recipe.bend_deg = 40;
+  const GeneratedPair bent = testing::MakePair(plan, recipe);
+  EXPECT_NE(bent.src.pixels, straight.src.pixels);
+  EXPECT_GT(bent.rms_residual, 1.0);
+  Transform fit;
+  ASSERT_TRUE(FitSimilarity(bent.src_keypoints, bent.dst_keypoints, &fit));
+  for (int k = 0; k < 6; ++k) EXPECT_NEAR(fit.m[k], bent.truth.m[k], 1e-9);
+  AlignmentResult truth;
+  truth.has_estimate = true;
+  truth.transform = bent.truth;
+  const cli::Verdict v = Judge(bent, truth);
+  EXPECT_TRUE(v.success);
+  EXPECT_NEAR(*v.excess, 0, 1e-6);
+}
+
 TEST(PairGenerator, SymbolsAreInkOnTheSameBuilding) {
   for (const PlanStyle style : {PlanStyle::kRooms, PlanStyle::kIdentical}) {
     const MapImage plain = testing::GeneratePlan(style, 3);
@@ -118,6 +145,32 @@ TEST(PairGenerator, CropsThatFitAnotherPlaceAsWellAreDrawnAgain) {
   for (unsigned seed = 1; seed <= 3; ++seed) {
     EXPECT_LT(Pair(PlanStyle::kRooms, seed).other_agreement, 0.95) << "seed " << seed;
   }
+}
+
+// A map bent by drift (here by 40 degrees across it, about the most of the Halmstad sensor
+// maps): ICP registers the part that fits best and turns the rest off by the bend; the
+// compromise over its parts (RefinementOptions.bend_parts) lands nearer the least-squares truth.
+TEST(Refinement, BentMapsLandNearerTheTruthWithTheCompromiseOfTheirParts) {
+  const proto::AlignOptions with = DefaultOptions();
+  proto::AlignOptions without = with;
+  without.mutable_refinement()->set_bend_parts(0);
+  double error_with = 0, error_without = 0;
+  int right_with = 0, right_without = 0;
+  // Of seeds 1-8, these are placed right (2 and 8 are placed elsewhere with either).
+  for (const unsigned seed : {1u, 3u, 4u, 5u, 6u, 7u}) {
+    testing::PairRecipe recipe;
+    recipe.seed = seed;
+    recipe.bend_deg = 40;
+    const GeneratedPair pair =
+        testing::MakePair(testing::GeneratePlan(PlanStyle::kRooms, seed), recipe);
+    const cli::Verdict a = Judge(pair, AlignPair(pair.src, pair.dst, with));
+    const cli::Verdict b = Judge(pair, AlignPair(pair.src, pair.dst, without));
+    ASSERT_TRUE(a.score && b.score) << "seed " << seed;
+    error_with += *a.score, error_without += *b.score;
+    right_with += a.success, right_without += b.success;
+  }
+  EXPECT_LT(error_with, 0.9 * error_without);
+  EXPECT_GE(right_with, right_without);
 }
 
 TEST(Confidence, IsTheLogisticOfTheWeightedFeatures) {

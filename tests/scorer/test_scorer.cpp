@@ -180,5 +180,48 @@ TEST(Refinement, QualityDampsTheRegionScoreByItsExponent) {
   }
 }
 
+// A drifting robot's map is bent: here the walls of a 3 x 3 grid of rooms, each half turned 2
+// degrees the other way about the middle. Refinement from the fit of the left half alone
+// leaves the right half 4 degrees off; the compromise over the parts lies between, where the
+// least-squares fit of the whole is (the identity).
+TEST(Refinement, TheCompromiseOfABentMapLiesBetweenItsParts) {
+  Arrangement dst = MakeArrangement(400, 400, {RectFace(50, 50, 350, 350)});
+  for (double c = 50; c <= 350; c += 100) {
+    AddWall({50, c}, {350, c}, 4, &dst.wall_points);
+    AddWall({c, 50}, {c, 350}, 4, &dst.wall_points);
+  }
+  const Point middle{200, 200};
+  const Transform left_turn = FromSimilarity({1, -2, 0, 0});
+  const Transform right_turn = FromSimilarity({1, 2, 0, 0});
+  auto about_middle = [&](const Transform& t, Point p) {
+    const Point q = t.Apply({p.x - middle.x, p.y - middle.y});
+    return Point{q.x + middle.x, q.y + middle.y};
+  };
+  Arrangement src = dst;
+  for (Point& p : src.wall_points) p = about_middle(p.x < middle.x ? left_turn : right_turn, p);
+  // Source -> destination as the left half fits: the left turn undone, about the middle.
+  Transform left_fit;
+  ASSERT_TRUE(Invert(left_turn, &left_fit));
+  const Point moved = left_fit.Apply(middle);
+  left_fit.m[2] = middle.x - moved.x, left_fit.m[5] = middle.y - moved.y;
+  EXPECT_NEAR(left_fit.Apply(about_middle(left_turn, {100, 100})).x, 100, 1e-9);
+
+  proto::RefinementOptions o = DefaultOptions().refinement();
+  ASSERT_EQ(o.bend_parts(), 2u);
+  const RefinementContext walls(src, dst, o);
+  const Similarity compromise = ToSimilarity(walls.Compromise(left_fit));
+  EXPECT_LT(std::abs(compromise.rotation_deg), 1.0) << "still the left half's fit";
+  EXPECT_NEAR(compromise.scale, 1.0, 0.01);
+
+  // Unbent, every part fits where the whole does; off, the transform is left as it is.
+  const RefinementContext straight(dst, dst, o);
+  const Similarity same = ToSimilarity(straight.Compromise(Transform{}));
+  EXPECT_NEAR(same.rotation_deg, 0, 1e-6);
+  EXPECT_NEAR(same.tx, 0, 1e-6);
+  o.set_bend_parts(0);
+  const RefinementContext off(src, dst, o);
+  EXPECT_EQ(off.Compromise(left_fit).m, left_fit.m);
+}
+
 }  // namespace
 }  // namespace mapalign

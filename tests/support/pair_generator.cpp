@@ -564,6 +564,58 @@ double BestOtherAgreement(const HalfWalls& half, const cv::Rect& full_window) {
   return best;
 }
 
+// A bend about `centre` along the unit axis (ux, uy): the point `s` along the axis and `v` across
+// it lands on the arc of signed radius `radius` through the centre, at arc length s, v off it:
+// its heading has turned by s / radius. Lengths along the axis through the centre are kept.
+struct Bend {
+  Point centre;
+  double ux = 1, uy = 0;
+  double radius = 1e300;
+
+  Point Forward(Point p) const {
+    const double s = (p.x - centre.x) * ux + (p.y - centre.y) * uy;
+    const double v = -(p.x - centre.x) * uy + (p.y - centre.y) * ux;
+    const double phi = s / radius;
+    const double a = (radius - v) * std::sin(phi), b = radius - (radius - v) * std::cos(phi);
+    return {centre.x + a * ux - b * uy, centre.y + a * uy + b * ux};
+  }
+  Point Inverse(Point q) const {
+    const double a = (q.x - centre.x) * ux + (q.y - centre.y) * uy;
+    const double b = -(q.x - centre.x) * uy + (q.y - centre.y) * ux;
+    const double d = std::copysign(std::hypot(a, radius - b), radius);  // radius - v
+    const double s = radius * std::atan2(a / d, (radius - b) / d), v = radius - d;
+    return {centre.x + s * ux - v * uy, centre.y + s * uy + v * ux};
+  }
+};
+
+// `map` bent by `bend`, on a canvas grown to hold all of it; *offset: where the bent image of
+// the old canvas's origin frame lies in the new one (add it to Bend::Forward's points).
+MapImage ApplyBend(const MapImage& map, const Bend& bend, Point* offset) {
+  double lo_x = 1e300, lo_y = 1e300, hi_x = -1e300, hi_y = -1e300;
+  const double w = map.width, h = map.height;
+  for (int k = 0; k <= 16; ++k) {  // the canvas's edges, sampled: a bend bows them
+    const double f = k / 16.0;
+    for (const Point p : {Point{f * w, 0}, Point{f * w, h}, Point{0, f * h}, Point{w, f * h}}) {
+      const Point q = bend.Forward(p);
+      lo_x = std::min(lo_x, q.x), lo_y = std::min(lo_y, q.y);
+      hi_x = std::max(hi_x, q.x), hi_y = std::max(hi_y, q.y);
+    }
+  }
+  *offset = {-std::floor(lo_x), -std::floor(lo_y)};
+  const cv::Mat from = ToMat(map);
+  cv::Mat to(int(std::ceil(hi_y) - std::floor(lo_y)) + 1,
+             int(std::ceil(hi_x) - std::floor(lo_x)) + 1, CV_8UC1, cv::Scalar(kUnknown));
+  for (int y = 0; y < to.rows; ++y) {
+    for (int x = 0; x < to.cols; ++x) {
+      const Point p = bend.Inverse({x + 0.5 - offset->x, y + 0.5 - offset->y});
+      const int sx = int(std::floor(p.x)), sy = int(std::floor(p.y));
+      if (sx >= 0 && sy >= 0 && sx < from.cols && sy < from.rows)
+        to.at<uint8_t>(y, x) = from.at<uint8_t>(sy, sx);
+    }
+  }
+  return FromMat(to);
+}
+
 GeneratedPair MakePair(const MapImage& plan_image, const PairRecipe& recipe) {
   Rng rng(recipe.seed * 7919u + 17u);
   const cv::Mat plan = ToMat(plan_image);
@@ -616,6 +668,26 @@ GeneratedPair MakePair(const MapImage& plan_image, const PairRecipe& recipe) {
 
   GeneratedPair pair;
   pair.src = Distort(FromMat(furnished), d);
+  // The bend's axis lies in a direction of its own; its radius turns the heading by the drawn
+  // angle over the canvas's extent along that axis.
+  Bend bend;
+  Point bend_offset{0, 0};
+  if (recipe.bend_deg > 0) {
+    const double axis = Uniform(rng, 0, M_PI);
+    const double turn_rad =
+        Uniform(rng, 0.5, 1.0) * recipe.bend_deg * M_PI / 180 * (Uniform(rng, 0, 1) < 0.5 ? 1 : -1);
+    bend.ux = std::cos(axis), bend.uy = std::sin(axis);
+    bend.centre = {pair.src.width / 2.0, pair.src.height / 2.0};
+    const double length = std::abs(pair.src.width * bend.ux) + std::abs(pair.src.height * bend.uy);
+    bend.radius = length / turn_rad;
+    pair.src = ApplyBend(pair.src, bend, &bend_offset);
+  }
+  auto to_source = [&](Point p) {  // plan px -> the source's px
+    const Point q = FromSimilarity(turn).Apply(p);
+    if (!(recipe.bend_deg > 0)) return q;
+    const Point b = bend.Forward(q);
+    return Point{b.x + bend_offset.x, b.y + bend_offset.y};
+  };
   // Sensor noise where the robot has seen something: spurious hits and misses, never in the
   // unknown around it.
   std::uniform_real_distribution<double> u(0, 1);
@@ -623,7 +695,7 @@ GeneratedPair MakePair(const MapImage& plan_image, const PairRecipe& recipe) {
     if (v != kUnknown && u(rng) < recipe.noise_fraction) v = u(rng) < 0.5 ? kWall : kFree;
   }
   pair.dst = plan_image;
-  Invert(FromSimilarity(turn), &pair.truth);
+  Invert(FromSimilarity(turn), &pair.truth);  // without a bend
   const cv::Rect window(x0, y0, w, h);
   pair.kept_fraction = cv::countNonZero(building(window & box)) / std::max(building_px, 1.0);
   pair.other_agreement = recipe.identifiable_only ? other : BestOtherAgreement(walls, window);
@@ -633,7 +705,7 @@ GeneratedPair MakePair(const MapImage& plan_image, const PairRecipe& recipe) {
       const Point p{x0 + (j + 0.5) * w / 4.0, y0 + (i + 0.5) * h / 4.0};
       if (!building.at<uint8_t>(int(p.y), int(p.x))) continue;
       pair.dst_keypoints.push_back(p);
-      pair.src_keypoints.push_back(FromSimilarity(turn).Apply(p));
+      pair.src_keypoints.push_back(to_source(p));
     }
   }
   if (pair.dst_keypoints.size() < 3) {
@@ -642,8 +714,17 @@ GeneratedPair MakePair(const MapImage& plan_image, const PairRecipe& recipe) {
     for (const Point p : {Point{double(x0), double(y0)}, Point{double(x0 + w), double(y0)},
                           Point{double(x0 + w), double(y0 + h)}}) {
       pair.dst_keypoints.push_back(p);
-      pair.src_keypoints.push_back(FromSimilarity(turn).Apply(p));
+      pair.src_keypoints.push_back(to_source(p));
     }
+  }
+  if (recipe.bend_deg > 0 && FitSimilarity(pair.src_keypoints, pair.dst_keypoints, &pair.truth)) {
+    double sum = 0;
+    for (size_t k = 0; k < pair.src_keypoints.size(); ++k) {
+      const Point q = pair.truth.Apply(pair.src_keypoints[k]);
+      sum +=
+          std::pow(q.x - pair.dst_keypoints[k].x, 2) + std::pow(q.y - pair.dst_keypoints[k].y, 2);
+    }
+    pair.rms_residual = std::sqrt(sum / pair.src_keypoints.size());
   }
   // The unknown fill, and a dev layout's outside (128); its anti-aliased wall edges stay.
   auto repaint_unknown = [](MapImage* map, uint8_t to) {

@@ -40,6 +40,9 @@ struct GeneratedPair {
   // How well the crop's walls fit the plan at the best placement other than the truth (1: as
   // well as at the truth, so no one could place it). See PairRecipe::identifiable_only.
   double other_agreement = 0;
+  // RMS distance of the truth's image of the source keypoints from the destination keypoints:
+  // 0 unless the source is bent (PairRecipe::bend_deg), when no similarity maps all of it.
+  double rms_residual = 0;
 };
 
 struct PairRecipe {
@@ -67,6 +70,12 @@ struct PairRecipe {
   // The plan's walls drawn as outlines, as CAD plans draw them: a wall is its two 1 px edges
   // with white between them. The source (a robot's map) keeps them solid.
   bool hollow_walls = false;
+  // The source bent as a SLAM map drifts: its heading turns steadily along one axis (in a
+  // direction of its own) by up to this much across its extent (degrees; drawn in [half, all],
+  // either way round), so that no similarity fits all of it. The truth is then the
+  // least-squares similarity of the keypoints, as the Halmstad set's is, and rms_residual what
+  // it leaves.
+  double bend_deg = 0;
 };
 
 // The source is made from `plan` by the recipe; the destination is `plan` itself.

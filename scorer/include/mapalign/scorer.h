@@ -82,6 +82,10 @@ class RefinementContext {
   // `t`: where the two maps are seen to coincide.
   std::vector<Point> AgreeingWallPoints(const Transform& t) const;
 
+  // `t` made a compromise over the parts of a bent map (RefinementOptions.bend_parts), or `t`
+  // itself where that is off, finds no part to fit or would lose wall agreement.
+  Transform Compromise(const Transform& t) const;
+
   // RefinedCandidate::conflict of `t`.
   double OpenSpaceOnWalls(const Transform& t) const;
 
