@@ -17,11 +17,11 @@ namespace mapalign {
 constexpr double kConfidenceWeights[] = {0.03703, 0.5731, 1.322,  -1.661,  0.0393, 0.05259, 1.033,
                                          0.7517,  0.1382, -2.255, -0.5097, 0.3742, 1.421,   0.798};
 
-// (model output, probability) knots, refitted with walls_landed (session 17); the threshold
-// 0.708 is the knot of output 0.71 (session 19, on a segment of the curve).
+// (model output, probability) knots, refitted with walls_landed; the threshold 0.9153 is the
+// knot of output 0.785.
 constexpr double kConfidenceCalibration[] = {
-    0.066, 0,     0.146, 0.037, 0.322, 0.059, 0.532, 0.24,   0.583, 0.25,  0.631, 0.286, 0.684, 0.5,
-    0.71,  0.708, 0.723, 0.812, 0.784, 0.914, 0.785, 0.9153, 0.825, 0.969, 0.86,  0.993, 0.938, 1};
+    0.066, 0,     0.146, 0.037, 0.322, 0.059, 0.532,  0.24,  0.583, 0.25, 0.631, 0.286, 0.684,
+    0.5,   0.723, 0.812, 0.784, 0.914, 0.785, 0.9153, 0.825, 0.969, 0.86, 0.993, 0.938, 1};
 
 proto::AlignOptions DefaultOptions() {
   proto::AlignOptions o;
@@ -116,7 +116,7 @@ proto::AlignOptions DefaultOptions() {
 
   // Fitted by bench/fit_confidence.py (README: Confidence).
   auto* co = o.mutable_confidence();
-  co->set_threshold(0.708);
+  co->set_threshold(0.9153);
   co->set_same_answer_fraction(0.12);
   for (double w : kConfidenceWeights) co->add_weights(w);
   for (double k : kConfidenceCalibration) co->add_calibration(k);
