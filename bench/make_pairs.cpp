@@ -50,9 +50,8 @@ using namespace mapalign::testing;
       stderr,
       "make_pairs: %s\nusage: make_pairs OUT_DIR [--count N] [--seed S] "
       "[--styles rooms,identical,two_angles,ring_hall,curved_wing] [--layout NAME=FILE]... "
-      "[--ambiguous] [--white | --black] [--noise F] [--blur SIGMA] [--symbols] [--hollow] [--bend "
-      "DEG]\n"
-      "                  [--scales LO,HI] [--ros-maps]\n",
+      "[--ambiguous] [--white | --black] [--noise F] [--blur SIGMA] [--symbols] [--hollow]\n"
+      "                  [--bend DEG] [--scales LO,HI] [--ros-maps]\n",
       why.c_str());
   std::exit(2);
 }

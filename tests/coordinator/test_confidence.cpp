@@ -62,8 +62,6 @@ TEST(PairGenerator, IsDeterministicAndItsTruthMapsTheKeypoints) {
   }
 }
 
-// An architect's symbols are ink added to the same building: inside rooms (door leaves and
-// arcs, labels) and in window openings of the outer wall, whose ends stay wall.
 // A bent source (make_pairs --bend): no similarity maps every keypoint, the truth is their
 // least-squares fit and the residual what it leaves; without a bend the pair is as it was.
 TEST(PairGenerator, ABentSourceHasTheLeastSquaresTruthAndItsResidual) {
@@ -89,6 +87,8 @@ TEST(PairGenerator, ABentSourceHasTheLeastSquaresTruthAndItsResidual) {
   EXPECT_NEAR(*v.excess, 0, 1e-6);
 }
 
+// An architect's symbols are ink added to the same building: inside rooms (door leaves and
+// arcs, labels) and in window openings of the outer wall, whose ends stay wall.
 TEST(PairGenerator, SymbolsAreInkOnTheSameBuilding) {
   for (const PlanStyle style : {PlanStyle::kRooms, PlanStyle::kIdentical}) {
     const MapImage plain = testing::GeneratePlan(style, 3);
