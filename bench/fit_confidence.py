@@ -11,7 +11,9 @@ is fitted on the --fit files; the AUC and what the threshold keeps are printed f
 and for the --check files (pairs not used for fitting), then the weights and the calibration
 curve (isotonic regression of success on the model's output over the fitted pairs) as a
 config block.
-Pairs without an estimate (all-zero features) cannot be ok and are left out of the fit.
+Pairs without an estimate (all-zero features) cannot be ok and are left out of the fit, and so
+are ties (a rival as good as the winner, not ruled out by its open space): Confidence() caps
+them at 0.5 whatever the model says, so they are scored here as at most 0.5.
 """
 import argparse
 import json
@@ -37,6 +39,13 @@ def model_inputs(raw):
     return x + [near_tie, math.sqrt(max(0.0, conflict)), excluded, clean, x[3] * x[5]]
 
 
+def tie(raw):
+    """As Confidence(): a rival as good as the winner, not ruled out by its open space, caps the
+    confidence at 0.5 (never ok), whatever the model says."""
+    conflict, rival_conflict = raw[8], raw[9]
+    return raw[2] >= 0.995 and not (rival_conflict > 0 and conflict <= 0.5 * rival_conflict)
+
+
 def load(paths):
     rows = []
     for path in paths:
@@ -53,7 +62,7 @@ def load(paths):
                     raise SystemExit(f"{path}:{n}: {len(x)} features, not {len(RAW)} "
                                      "(an eval --out file of an older mapalign?)")
                 rows.append((model_inputs(x) if any(x) else [0.0] * len(NAMES),
-                             bool(r["success"]), r.get("env", "")))
+                             bool(r["success"]), any(x) and tie(x)))
     return rows
 
 
@@ -62,6 +71,13 @@ def predict(w, x):
         return 0.0
     z = w[0] + sum(wi * xi for wi, xi in zip(w[1:], x))
     return 1.0 / (1.0 + math.exp(-max(-60.0, min(60.0, z))))
+
+
+def output(w, x, tied):
+    """What the threshold is compared with: the model's output, at most 0.5 for a tie."""
+    if not any(x):
+        return 0.0
+    return min(predict(w, x), 0.5) if tied else predict(w, x)
 
 
 def solve(a, b):
@@ -82,26 +98,35 @@ def solve(a, b):
 
 
 def fit(rows, l2):
-    d = len(NAMES) + 1
-    w = [0.0] * d
+    """The weights on the inputs as they are. The penalty is on the weights of the standardized
+    inputs, so that it does not depend on each input's scale (a root of a small fraction or a
+    count-like feature would otherwise be penalized out of proportion)."""
+    d = len(NAMES)
+    n = len(rows)
+    mean = [sum(x[i] for x, _, _ in rows) / n for i in range(d)]
+    sd = [math.sqrt(sum((x[i] - mean[i]) ** 2 for x, _, _ in rows) / n) or 1.0 for i in range(d)]
+    std = [([(x[i] - mean[i]) / sd[i] for i in range(d)], y) for x, y, _ in rows]
+    w = [0.0] * (d + 1)
     for _ in range(50):
-        grad = [0.0] * d
-        hess = [[0.0] * d for _ in range(d)]
-        for x, y, _ in rows:
-            xs = [1.0] + list(x)
-            p = predict(w, x)
-            for i in range(d):
+        grad = [0.0] * (d + 1)
+        hess = [[0.0] * (d + 1) for _ in range(d + 1)]
+        for x, y in std:
+            xs = [1.0] + x
+            z = sum(wi * xi for wi, xi in zip(w, xs))
+            p = 1.0 / (1.0 + math.exp(-max(-60.0, min(60.0, z))))
+            for i in range(d + 1):
                 grad[i] += (p - float(y)) * xs[i]
-                for j in range(d):
+                for j in range(d + 1):
                     hess[i][j] += p * (1 - p) * xs[i] * xs[j]
-        for i in range(1, d):  # the bias is not penalized
-            grad[i] += l2 * len(rows) * w[i]
-            hess[i][i] += l2 * len(rows)
+        for i in range(1, d + 1):  # the bias is not penalized
+            grad[i] += l2 * n * w[i]
+            hess[i][i] += l2 * n
         step = solve(hess, grad)
         w = [wi - si for wi, si in zip(w, step)]
         if max(abs(s) for s in step) < 1e-9:
             break
-    return w
+    raw = [wi / sdi for wi, sdi in zip(w[1:], sd)]
+    return [w[0] - sum(r * m for r, m in zip(raw, mean))] + raw
 
 
 def auc(scored):
@@ -125,7 +150,7 @@ def auc(scored):
 
 def lowest_threshold(rows, w, precision):
     """The lowest threshold (in steps of 0.01) at which `precision` of the ok ones are right."""
-    scored = [(predict(w, x) if any(x) else 0.0, y) for x, y, _ in rows]
+    scored = [(output(w, x, tied), y) for x, y, tied in rows]
     for k in range(1, 100):
         t = k / 100
         ok = [y for c, y in scored if c >= t]
@@ -158,7 +183,7 @@ def calibrate(knots, p):
 
 
 def report(label, rows, w, threshold):
-    scored = [(predict(w, x) if any(x) else 0.0, y) for x, y, _ in rows]
+    scored = [(output(w, x, tied), y) for x, y, tied in rows]
     ok = [y for c, y in scored if c >= threshold]
     right = sum(y for _, y in scored)
     print(f"{label}: {len(rows)} pairs, {right} right; AUC {auc(scored):.3f}; at {threshold}: "
@@ -178,14 +203,14 @@ def main():
                     help="the fitted files the threshold is chosen on (default: all of them)")
     a = ap.parse_args()
     rows = load(a.fit)
-    w = fit([r for r in rows if any(r[0])], a.l2)
+    w = fit([r for r in rows if any(r[0]) and not r[2]], a.l2)
     if a.threshold is None:
         a.threshold = lowest_threshold(load(a.precision_on) if a.precision_on else rows, w,
                                        a.precision)
     report("fitted on", rows, w, a.threshold)
     for path in a.check:
         report(f"check {path}", load([path]), w, a.threshold)
-    knots = isotonic([(predict(w, x), y) for x, y, _ in rows if any(x)])
+    knots = isotonic([(predict(w, x), y) for x, y, tied in rows if any(x) and not tied])
     # A knot at the threshold, so that the calibrated threshold keeps exactly the same answers.
     knots = sorted(set(knots + [(a.threshold, calibrate(knots, a.threshold))]))
     print("confidence {")

@@ -609,6 +609,7 @@ std::vector<uint32_t> ScoringPlan::SecondRound(
 }
 
 double Confidence(const ConfidenceFeatures& f, const proto::ConfidenceOptions& options) {
+  constexpr double kTie = 0.995;  // runner_up: the rival's quality, of the winner's
   // Where the winner puts the source, none of its regions overlaps one of the destination's:
   // whatever the walls say (a source shrunk onto a corner agrees with any walls there, more so
   // when sensor noise covers it with specks), the method found no alignment.
@@ -637,7 +638,14 @@ double Confidence(const ConfidenceFeatures& f, const proto::ConfidenceOptions& o
   if (options.weights_size() != kFeatures + 1) return 0;
   double z = options.weights(0);
   for (int k = 0; k < kFeatures; ++k) z += options.weights(k + 1) * x[k];
-  return Calibrated(Sigmoid(z), options.calibration());
+  const double p = Calibrated(Sigmoid(z), options.calibration());
+  // A different answer as good as the winner, not ruled out by its open space, is a coin toss
+  // however well the winner fits (rows of identical rooms; 6 of 92 such winners were right in
+  // our sets): at most even odds, under the default threshold. The logistic cannot say this:
+  // the walls and support that make the winner look sure make its twin look the same.
+  const bool tie =
+      f.runner_up >= kTie && !(f.rival_conflict > 0 && f.conflict <= 0.5 * f.rival_conflict);
+  return tie ? std::min(p, 0.5) : p;
 }
 
 AlignmentResult Select(const Arrangement& src, const Arrangement& dst,

@@ -14,14 +14,13 @@ namespace mapalign {
 
 // Bias, then quality, score, runner_up, wall_forward, wall_reverse, inside, support, faces,
 // near_tie, conflict_root, rival_excluded, clean, walls_landed (bench/fit_confidence.py).
-constexpr double kConfidenceWeights[] = {0.03703, 0.5731, 1.322,  -1.661,  0.0393, 0.05259, 1.033,
-                                         0.7517,  0.1382, -2.255, -0.5097, 0.3742, 1.421,   0.798};
+constexpr double kConfidenceWeights[] = {-4.786, 3.615, 6.21,   -2.878, 0.8288, -2.142, 4.484,
+                                         1.439,  3.444, -2.235, -12.3,  1.187,  0.583,  2.46};
 
-// (model output, probability) knots, refitted with walls_landed; the threshold 0.9153 is the
-// knot of output 0.785.
+// (model output, probability) knots; the threshold 0.7803 is the knot of output 0.68.
 constexpr double kConfidenceCalibration[] = {
-    0.066, 0,     0.146, 0.037, 0.322, 0.059, 0.532,  0.24,  0.583, 0.25, 0.631, 0.286, 0.684,
-    0.5,   0.723, 0.812, 0.784, 0.914, 0.785, 0.9153, 0.825, 0.969, 0.86, 0.993, 0.938, 1};
+    0.034, 0,     0.189, 0.051, 0.332,  0.091, 0.375, 0.222, 0.424, 0.25,  0.485, 0.667, 0.603,
+    0.727, 0.663, 0.75,  0.68,  0.7803, 0.723, 0.857, 0.82,  0.923, 0.897, 0.989, 0.967, 1};
 
 proto::AlignOptions DefaultOptions() {
   proto::AlignOptions o;
@@ -116,7 +115,7 @@ proto::AlignOptions DefaultOptions() {
 
   // Fitted by bench/fit_confidence.py (README: Confidence).
   auto* co = o.mutable_confidence();
-  co->set_threshold(0.9153);
+  co->set_threshold(0.7803);
   co->set_same_answer_fraction(0.12);
   for (double w : kConfidenceWeights) co->add_weights(w);
   for (double k : kConfidenceCalibration) co->add_calibration(k);

@@ -58,7 +58,8 @@ AlignmentResult SelectRefined(const Arrangement& src, const Arrangement& dst,
                               const RefinementContext& walls, const proto::AlignOptions& options);
 
 // The calibrated probability that an alignment with these features is right: a logistic model
-// whose weights are ConfidenceOptions.weights (bias first). Selection fills in every aligned
+// whose weights are ConfidenceOptions.weights (bias first), at most 0.5 for a tie (a rival as
+// good as the winner that its open space does not rule out). Selection fills in every aligned
 // result's `confidence` with it and turns a result below the threshold into no_alignment
 // (reason low_confidence), keeping the transform as an estimate.
 double Confidence(const ConfidenceFeatures& features, const proto::ConfidenceOptions& options);
