@@ -169,7 +169,23 @@ def isotonic(points):
             blocks[-1][0] += b[0]
             blocks[-1][1] += b[1]
             blocks[-1][3] = b[3]
-    return [(round((b[2] + b[3]) / 2, 3), round(b[0] / b[1], 3)) for b in blocks]
+    # The end blocks are all right (or all wrong) in a fit of any size, and a flat curve beyond
+    # the last knot would make every answer there tie at 1, throwing away the model's order
+    # among the surest answers (the AUC of the confidence fell to 0.92 on a check set where the
+    # model output's was 0.98). So the ends are what n successes of n suggest, (n + 0.5) /
+    # (n + 1), and end knots at outputs 0 and 1 keep the curve rising to 0 and 1.
+    rates = [b[0] / b[1] for b in blocks]
+    top, bottom = blocks[-1], blocks[0]
+    if rates[-1] == 1 and (len(rates) == 1 or (top[1] + 0.5) / (top[1] + 1) > rates[-2]):
+        rates[-1] = (top[1] + 0.5) / (top[1] + 1)
+    if rates[0] == 0 and (len(rates) == 1 or 0.5 / (bottom[1] + 1) < rates[1]):
+        rates[0] = 0.5 / (bottom[1] + 1)
+    knots = [(round((b[2] + b[3]) / 2, 3), round(r, 4)) for b, r in zip(blocks, rates)]
+    if knots[0][0] > 0 and knots[0][1] > 0:
+        knots.insert(0, (0.0, 0.0))
+    if knots[-1][0] < 1 and knots[-1][1] < 1:
+        knots.append((1.0, 1.0))
+    return knots
 
 
 def calibrate(knots, p):

@@ -19,8 +19,9 @@ constexpr double kConfidenceWeights[] = {-4.786, 3.615, 6.21,   -2.878, 0.8288, 
 
 // (model output, probability) knots; the threshold 0.7803 is the knot of output 0.68.
 constexpr double kConfidenceCalibration[] = {
-    0.034, 0,     0.189, 0.051, 0.332,  0.091, 0.375, 0.222, 0.424, 0.25,  0.485, 0.667, 0.603,
-    0.727, 0.663, 0.75,  0.68,  0.7803, 0.723, 0.857, 0.82,  0.923, 0.897, 0.989, 0.967, 1};
+    0,     0,      0.034, 0.0015, 0.189, 0.0508, 0.332, 0.0909, 0.375, 0.2222,
+    0.424, 0.25,   0.485, 0.6667, 0.603, 0.7273, 0.663, 0.75,   0.68,  0.7803,
+    0.723, 0.8571, 0.82,  0.9231, 0.897, 0.9885, 0.967, 0.9997, 1,     1};
 
 proto::AlignOptions DefaultOptions() {
   proto::AlignOptions o;
