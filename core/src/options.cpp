@@ -17,11 +17,11 @@ namespace mapalign {
 constexpr double kConfidenceWeights[] = {-4.786, 3.615, 6.21,   -2.878, 0.8288, -2.142, 4.484,
                                          1.439,  3.444, -2.235, -12.3,  1.187,  0.583,  2.46};
 
-// (model output, probability) knots; the threshold 0.7803 is the knot of output 0.68.
+// (model output, probability) knots; the threshold 0.8959 is the knot of output 0.78.
 constexpr double kConfidenceCalibration[] = {
     0,     0,      0.034, 0.0015, 0.189, 0.0508, 0.332, 0.0909, 0.375, 0.2222,
-    0.424, 0.25,   0.485, 0.6667, 0.603, 0.7273, 0.663, 0.75,   0.68,  0.7803,
-    0.723, 0.8571, 0.82,  0.9231, 0.897, 0.9885, 0.967, 0.9997, 1,     1};
+    0.424, 0.25,   0.485, 0.6667, 0.603, 0.7273, 0.663, 0.75,   0.723, 0.8571,
+    0.78,  0.8959, 0.82,  0.9231, 0.897, 0.9885, 0.967, 0.9997, 1,     1};
 
 proto::AlignOptions DefaultOptions() {
   proto::AlignOptions o;
@@ -116,7 +116,7 @@ proto::AlignOptions DefaultOptions() {
 
   // Fitted by bench/fit_confidence.py (README: Confidence).
   auto* co = o.mutable_confidence();
-  co->set_threshold(0.7803);
+  co->set_threshold(0.8959);
   co->set_same_answer_fraction(0.12);
   for (double w : kConfidenceWeights) co->add_weights(w);
   for (double k : kConfidenceCalibration) co->add_calibration(k);

@@ -250,14 +250,12 @@ TEST(Confidence, OkAnswersOnGeneratedPairsAreRight) {
   EXPECT_GE(ok, 3) << "too few confident answers to mean anything";
 }
 
-// CAD draws a wall as its two edges with white between (make_pairs --hollow, seed 7: 271/280
+// CAD draws a wall as its two edges with white between (make_pairs --hollow, seed 7: 272/280
 // right, 99.3 % of the ok ones right); the robot's map has it solid. Of these four pairs, solid
-// plans give three right answers, hollow ones two. An ok answer just above the threshold is
-// right about four times in five (the calibration), so one of the four may be wrong, but not
-// with the confidence of the answers that are right 99 times in 100.
-TEST(Confidence, PlansWithHollowWallsAlignAndOnlyDoubtfulOkAnswersAreWrong) {
+// plans give three right answers, hollow ones two.
+TEST(Confidence, PlansWithHollowWallsAlignAndOkAnswersAreRight) {
   const proto::AlignOptions options = DefaultOptions();
-  int right = 0, wrong_ok = 0;
+  int right = 0;
   for (const PlanStyle style : {PlanStyle::kRooms, PlanStyle::kIdentical}) {
     for (unsigned seed = 1; seed <= 2; ++seed) {
       testing::PairRecipe recipe;
@@ -266,14 +264,12 @@ TEST(Confidence, PlansWithHollowWallsAlignAndOnlyDoubtfulOkAnswersAreWrong) {
       const GeneratedPair pair = testing::MakePair(testing::GeneratePlan(style, seed), recipe);
       const AlignmentResult r = AlignPair(pair.src, pair.dst, options);
       right += Right(pair, r);
-      if (r.aligned && !Right(pair, r)) {
-        ++wrong_ok;
-        EXPECT_LT(r.confidence, 0.9) << testing::PlanStyleName(style) << " " << seed;
+      if (r.aligned) {
+        EXPECT_TRUE(Right(pair, r)) << testing::PlanStyleName(style) << " " << seed;
       }
     }
   }
   EXPECT_GE(right, 2);
-  EXPECT_LE(wrong_ok, 1);
 }
 
 // A source from one building against the plan of another has no right answer. Generated plans
