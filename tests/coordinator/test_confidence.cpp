@@ -251,7 +251,7 @@ TEST(Confidence, OkAnswersOnGeneratedPairsAreRight) {
 }
 
 // CAD draws a wall as its two edges with white between (make_pairs --hollow, seed 7: 272/280
-// right, 99.3 % of the ok ones right); the robot's map has it solid. Of these four pairs, solid
+// right, 99.6 % of the ok ones right); the robot's map has it solid. Of these four pairs, solid
 // plans give three right answers, hollow ones two.
 TEST(Confidence, PlansWithHollowWallsAlignAndOkAnswersAreRight) {
   const proto::AlignOptions options = DefaultOptions();
@@ -272,11 +272,8 @@ TEST(Confidence, PlansWithHollowWallsAlignAndOkAnswersAreRight) {
   EXPECT_GE(right, 2);
 }
 
-// A source from one building against the plan of another has no right answer. Generated plans
-// share suites of rooms now and then (two-building sets: 0-4 of 141 pairs ok, README
-// "Confidence"); of ten such pairs at most one may pass, and the others say why they do not.
-// Door leaves and arcs, windows and labels (make_pairs --symbols: 150/160 right, every ok
-// right) may cost an answer, but do not make a wrong one confident.
+// Door leaves and arcs, windows and labels (make_pairs --symbols, seed 11: 150/160 right,
+// 98.7 % of the ok ones right) may cost an answer, but do not make a wrong one confident.
 TEST(Confidence, OkAnswersOnPlansDrawnWithSymbolsAreRight) {
   const proto::AlignOptions options = DefaultOptions();
   int ok = 0;
@@ -292,6 +289,9 @@ TEST(Confidence, OkAnswersOnPlansDrawnWithSymbolsAreRight) {
   EXPECT_GE(ok, 2) << "too few confident answers to mean anything";
 }
 
+// A source from one building against the plan of another has no right answer. Generated plans
+// share suites of rooms now and then (two-building sets: 2 of 1535 pairs ok, README
+// "Confidence"); of ten such pairs at most one may pass, and the others say why they do not.
 TEST(Confidence, TwoDifferentBuildingsAreAlmostNeverOk) {
   const proto::AlignOptions options = DefaultOptions();
   int ok = 0;
