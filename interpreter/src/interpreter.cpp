@@ -703,9 +703,18 @@ void RemoveClutter(double max_extent, uint32_t occupied_below, cv::Mat* gray) {
 
 // Occupied pixels deeper than `depth` inside an occupied mass, and the mass around them, are a
 // fill, not walls: a crop turned with black corners, an outside painted black. A wall, however
-// thick it is drawn, is thinner than twice that, and stays. Empty when there is none.
+// thick it is drawn, is thinner than twice that, and stays. Empty when there is none. Single
+// pixels of other colour inside the mass (speckle noise, a window's stray ray) belong to it:
+// free specks on half a percent of a black surround's pixels cut it into depths under 12 px,
+// and it stayed walls (make_pairs --noise 0.01 --black: 69 % of the pairs right, on gray 96 %).
 cv::Mat SolidFill(double depth, const proto::InterpreterOptions& o, const cv::Mat& gray) {
-  const cv::Mat occupied = gray < static_cast<double>(o.wall_below());
+  cv::Mat occupied = gray < static_cast<double>(o.wall_below());
+  // A speck: a pixel not occupied with at least 7 of its 8 neighbours occupied (one alone, or
+  // one of two side by side). Only those: a closing would also join furniture to the wall it
+  // stands a pixel from (each pixel of that gap has 6), into a mass deep enough to be a fill.
+  cv::Mat around;
+  cv::boxFilter(occupied / 255, around, CV_8U, cv::Size(3, 3), cv::Point(-1, -1), false);
+  occupied |= (around >= 7) & ~occupied;
   cv::Mat inside;
   cv::distanceTransform(occupied, inside, cv::DIST_L2, cv::DIST_MASK_3, CV_32F);
   const cv::Mat core = inside > depth;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 
 #include "floor_plan.h"
 #include "mapalign/interpreter.h"
@@ -436,6 +437,27 @@ TEST(InterpreterTest, ABlackFillAroundTheMapIsReadAsUnknown) {
   // The outer walls went with the fill: only the inner ones are left as wall points.
   EXPECT_LE(a.wall_points.size(), drawn_points);
   EXPECT_GT(a.wall_points.size(), drawn_points / 3);
+}
+
+// Free specks in the fill (speckle noise on half a percent of its pixels) do not make it walls:
+// without them taken into the mass, no pixel of it lay 12 px from free space.
+TEST(InterpreterTest, ABlackFillWithFreeSpecksIsUnknownAllTheSame) {
+  const MapImage drawn = testing::Draw(testing::OfficePlan());
+  MapImage specked = drawn;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0, 1);
+  size_t specks = 0;
+  for (uint8_t& v : specked.pixels) {
+    if (v != 127) continue;
+    const bool speck = u(rng) < 0.005;
+    v = speck ? 255 : 0;
+    specks += speck;
+  }
+  ASSERT_GT(specks, 100u);
+  const size_t drawn_points = Interpret(drawn, Options()).wall_points.size();
+  const Arrangement a = Interpret(specked, Options()), b = Interpret(drawn, Options());
+  EXPECT_EQ(a.faces.size(), b.faces.size());
+  EXPECT_LE(a.wall_points.size(), drawn_points);
 }
 
 TEST(InterpreterTest, ThickWallsAreNoFill) {
