@@ -31,19 +31,24 @@ def model_inputs(raw):
     out, how close to none of the open space lies on walls, and the source's walls that land on
     destination walls of all of them (wall_forward counts those inside the destination only)."""
     x = raw[:8]
-    conflict, rival_conflict = raw[8], raw[9]
+    conflict = raw[8]
     near_tie = max(0.0, x[2] - 0.7) / 0.3
-    excluded = (near_tie * min(1.0, max(0.0, 1 - conflict / rival_conflict))
-                if rival_conflict > 0 else 0.0)
+    excluded = near_tie * ruled_out(raw)
     clean = max(0.0, 1 - conflict / 0.005)
     return x + [near_tie, math.sqrt(max(0.0, conflict)), excluded, clean, x[3] * x[5]]
 
 
-def tie(raw):
-    """As Confidence(): a rival as good as the winner, not ruled out by its open space, caps the
-    confidence at 0.5 (never ok), whatever the model says."""
+def ruled_out(raw):
+    """As Confidence(): how much less of the source's open space the winner lays on walls than
+    its rival (0 without a rival or a conflict of the rival's)."""
     conflict, rival_conflict = raw[8], raw[9]
-    return raw[2] >= 0.995 and not (rival_conflict > 0 and conflict <= 0.5 * rival_conflict)
+    return min(1.0, max(0.0, 1 - conflict / rival_conflict)) if rival_conflict > 0 else 0.0
+
+
+def tie(raw):
+    """As Confidence(): a rival as good as the winner, not ruled out by its open space (at least
+    twice the winner's on walls), caps the confidence at 0.5 (never ok), whatever the model says."""
+    return raw[2] >= 0.995 and ruled_out(raw) < 0.5
 
 
 def load(paths):

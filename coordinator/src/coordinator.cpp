@@ -609,7 +609,6 @@ std::vector<uint32_t> ScoringPlan::SecondRound(
 }
 
 double Confidence(const ConfidenceFeatures& f, const proto::ConfidenceOptions& options) {
-  constexpr double kTie = 0.995;  // runner_up: the rival's quality, of the winner's
   // Where the winner puts the source, none of its regions overlaps one of the destination's:
   // whatever the walls say (a source shrunk onto a corner agrees with any walls there, more so
   // when sensor noise covers it with specks), the method found no alignment.
@@ -619,10 +618,11 @@ double Confidence(const ConfidenceFeatures& f, const proto::ConfidenceOptions& o
   // runner_up alone cannot follow that, a hinge past 0.7 can.
   const double near_tie = std::max(0.0, f.runner_up - 0.7) / 0.3;
   // A near-tie whose rival puts much more of the source's open space on destination walls is
-  // one the method has ruled out (rows of identical rooms: the placement one room over).
-  const double rival_excluded =
-      f.rival_conflict > 0 ? near_tie * std::clamp(1 - f.conflict / f.rival_conflict, 0.0, 1.0)
-                           : 0.0;
+  // one the method has ruled out (rows of identical rooms: the placement one room over):
+  // how much less of it the winner puts there, 0 without a rival or a conflict of the rival's.
+  const double ruled_out =
+      f.rival_conflict > 0 ? std::clamp(1 - f.conflict / f.rival_conflict, 0.0, 1.0) : 0.0;
+  const double rival_excluded = near_tie * ruled_out;
   // Seen open space that lands on no wall at all (under 0.5 % of it, from 1 at none): where the
   // two maps show the same walls, the right placement is clean and few wrong ones are.
   const double clean = std::max(0.0, 1 - f.conflict / 0.005);
@@ -643,8 +643,8 @@ double Confidence(const ConfidenceFeatures& f, const proto::ConfidenceOptions& o
   // however well the winner fits (rows of identical rooms; 6 of 92 such winners were right in
   // our sets): at most even odds, under the default threshold. The logistic cannot say this:
   // the walls and support that make the winner look sure make its twin look the same.
-  const bool tie =
-      f.runner_up >= kTie && !(f.rival_conflict > 0 && f.conflict <= 0.5 * f.rival_conflict);
+  // Ruled out: the rival lays at least twice the winner's open space on walls.
+  const bool tie = f.runner_up >= 0.995 && ruled_out < 0.5;
   return tie ? std::min(p, 0.5) : p;
 }
 

@@ -454,10 +454,9 @@ TEST(InterpreterTest, ABlackFillWithFreeSpecksIsUnknownAllTheSame) {
     specks += speck;
   }
   ASSERT_GT(specks, 100u);
-  const size_t drawn_points = Interpret(drawn, Options()).wall_points.size();
   const Arrangement a = Interpret(specked, Options()), b = Interpret(drawn, Options());
   EXPECT_EQ(a.faces.size(), b.faces.size());
-  EXPECT_LE(a.wall_points.size(), drawn_points);
+  EXPECT_LE(a.wall_points.size(), b.wall_points.size());
 }
 
 TEST(InterpreterTest, ThickWallsAreNoFill) {
