@@ -3,6 +3,7 @@
 
 usage: fit_confidence.py --fit A.jsonl [B.jsonl ...] [--check C.jsonl ...] [--l2 0.01]
                          [--threshold 0.5 | --precision 0.99 [--precision-on A.jsonl ...]]
+       fit_confidence.py --verify CONFIG.textproto A.jsonl [B.jsonl ...]
 
 Each line of an eval --out file carries the pair's ConfidenceFeatures ("features", core.h
 order) and whether its estimate passed the strict criterion ("success"). A logistic
@@ -14,10 +15,17 @@ config block.
 Pairs without an estimate (all-zero features) cannot be ok and are left out of the fit, and so
 are ties (a rival as good as the winner, not ruled out by its open space): Confidence() caps
 them at 0.5 whatever the model says, so they are scored here as at most 0.5.
+
+The model is written twice, in Confidence() (coordinator.cpp) and here. --verify recomputes every
+pair's confidence from its features with the weights and calibration of a config's confidence
+block and compares it with the confidence mapalign printed: it fails (exit 1) on any difference,
+so that a fit here never describes a model the binary does not compute.
 """
 import argparse
 import json
 import math
+import re
+import sys
 
 RAW = ["quality", "score", "runner_up", "wall_forward", "wall_reverse", "inside", "support",
        "faces", "conflict", "rival_conflict"]
@@ -203,6 +211,51 @@ def calibrate(knots, p):
     return knots[-1][1]
 
 
+def read_confidence_block(path):
+    """The weights and calibration knots of a textproto's `confidence { ... }` block."""
+    with open(path) as f:
+        text = f.read()
+    block = re.search(r"^confidence\s*\{(.*?)^\}", text, re.S | re.M)
+    if not block:
+        raise SystemExit(f"{path}: no confidence block")
+    values = {}
+    for name in ("weights", "calibration"):
+        m = re.search(name + r"\s*:\s*\[([^\]]*)\]", block.group(1))
+        if not m:
+            raise SystemExit(f"{path}: its confidence block has no {name}")
+        values[name] = [float(v) for v in m.group(1).split(",") if v.strip()]
+    knots = values["calibration"]
+    return values["weights"], list(zip(knots[0::2], knots[1::2]))
+
+
+def verify(config, paths):
+    """As Confidence(): the calibrated model output, at most 0.5 for a tie."""
+    w, knots = read_confidence_block(config)
+    if len(w) != len(NAMES) + 1:
+        raise SystemExit(f"{config}: {len(w)} weights, the model has {len(NAMES) + 1}")
+    checked, wrong = 0, 0
+    for path in paths:
+        with open(path) as f:
+            for n, line in enumerate(f, 1):
+                if not line.strip():
+                    continue
+                r = json.loads(line)
+                raw = r["features"]
+                if not any(raw):
+                    mine = 0.0
+                else:
+                    p = predict(w, model_inputs(raw))
+                    mine = calibrate(knots, p) if p > 0 else 0.0
+                    mine = min(mine, 0.5) if tie(raw) else mine
+                checked += 1
+                if abs(mine - r["confidence"]) > 1e-9:
+                    wrong += 1
+                    print(f"{path}:{n}: {r['src']} -> {r['dst']}: mapalign {r['confidence']:.12g}, "
+                          f"here {mine:.12g}")
+    print(f"{checked} pairs, {wrong} differ")
+    return wrong == 0 and checked > 0
+
+
 def report(label, rows, w, threshold):
     scored = [(output(w, x, tied), y) for x, y, tied in rows]
     ok = [y for c, y in scored if c >= threshold]
@@ -214,7 +267,9 @@ def report(label, rows, w, threshold):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--fit", nargs="+", required=True)
+    ap.add_argument("--fit", nargs="+")
+    ap.add_argument("--verify", nargs="+", metavar=("CONFIG", "FILE"),
+                    help="a config, then eval --out files: recompute their confidences")
     ap.add_argument("--check", nargs="*", default=[])
     ap.add_argument("--l2", type=float, default=0.01)
     ap.add_argument("--threshold", type=float, default=None,
@@ -223,6 +278,12 @@ def main():
     ap.add_argument("--precision-on", nargs="*", default=None,
                     help="the fitted files the threshold is chosen on (default: all of them)")
     a = ap.parse_args()
+    if a.verify:
+        if len(a.verify) < 2:
+            ap.error("--verify takes a config and at least one eval --out file")
+        sys.exit(0 if verify(a.verify[0], a.verify[1:]) else 1)
+    if not a.fit:
+        ap.error("--fit or --verify is required")
     rows = load(a.fit)
     w = fit([r for r in rows if any(r[0]) and not r[2]], a.l2)
     if a.threshold is None:

@@ -118,7 +118,8 @@ TEST(HalmstadRegression, SensorToLayoutIdenticalWithOneAndThreeThreads) {
 }
 
 // `mapalign eval` prints the same table and last line as the shared evaluate.py on the
-// results.jsonl it writes (skipped without Debian's python3 with numpy).
+// results.jsonl it writes, and the confidence fitter reads the same confidences from it (skipped
+// without Debian's python3 with numpy).
 TEST(HalmstadRegression, EvalAgreesWithEvaluatePy) {
   const std::string dir = MAPALIGN_HALMSTAD_DIR;
   if (!std::filesystem::exists(dir + "/gt.json") ||
@@ -151,6 +152,15 @@ TEST(HalmstadRegression, EvalAgreesWithEvaluatePy) {
     begin = end == std::string::npos ? ours.out.size() : end + 1;
   }
   EXPECT_EQ(without_times, theirs.out);
+
+  // bench/fit_confidence.py keeps its own copy of the confidence model to fit it: from the
+  // features eval wrote, with the default config's weights, it must compute the same confidences.
+  const std::string source = MAPALIGN_SOURCE_DIR;
+  const testing::CommandResult mirror =
+      testing::RunCommand(python, {source + "/bench/fit_confidence.py", "--verify",
+                                   source + "/configs/default.textproto", results});
+  EXPECT_EQ(mirror.exit_code, 0) << mirror.out << mirror.err;
+  EXPECT_NE(mirror.out.find("22 pairs, 0 differ"), std::string::npos) << mirror.out;
 }
 
 // The SVG drawings of the layouts (their lines taken from the drawing) align with the sensor maps
