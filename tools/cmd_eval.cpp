@@ -162,7 +162,8 @@ int RunEval(const EvalFlags& f) {
            << JsonNumber(c.quality) << "," << JsonNumber(c.score) << "," << JsonNumber(c.runner_up)
            << "," << JsonNumber(c.wall_forward) << "," << JsonNumber(c.wall_reverse) << ","
            << JsonNumber(c.inside) << "," << JsonNumber(c.support) << "," << JsonNumber(c.faces)
-           << "," << JsonNumber(c.conflict) << "," << JsonNumber(c.rival_conflict) << "]"
+           << "," << JsonNumber(c.conflict) << "," << JsonNumber(c.rival_conflict) << ","
+           << JsonNumber(c.reverse_conflict) << "]"
            << ",\"seconds\":" << JsonNumber(seconds) << "}\n";
       out->flush();
     }

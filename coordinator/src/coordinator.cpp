@@ -319,6 +319,7 @@ ConfidenceFeatures Assess(const Arrangement& src, const Arrangement& dst, const 
   f.wall_forward = fit.forward;
   f.wall_reverse = fit.reverse;
   f.inside = fit.inside;
+  f.reverse_conflict = walls.DestinationOpenSpaceOnWalls(transform);
   f.score = winner != nullptr ? winner->score : r.result.score;
   f.quality = winner != nullptr ? winner->quality : walls.Quality(r.result.score, fit);
   // Transforms within four times the tolerance of "the same candidate" are one answer here:
@@ -630,10 +631,17 @@ double Confidence(const ConfidenceFeatures& f, const proto::ConfidenceOptions& o
   // those inside the destination image, so a source placed mostly off the plan, a third of it
   // on walls there, agreed as well as one placed all on the plan.
   const double walls_landed = f.wall_forward * f.inside;
-  const double x[] = {
-      f.quality,      f.score,   f.runner_up, f.wall_forward, f.wall_reverse,
-      f.inside,       f.support, f.faces,     near_tie,       std::sqrt(std::max(0.0, f.conflict)),
-      rival_excluded, clean,     walls_landed};
+  // The destination's open space that the winner's source walls cross. A map of another building
+  // is placed where its own open space stays clear of the destination's walls, but its walls
+  // still cross the destination's rooms; a right placement of a cluttered sensor map has a low
+  // wall agreement and a near rival as often, and only this tells the two apart.
+  const double x[] = {f.quality,      f.score,
+                      f.runner_up,    f.wall_forward,
+                      f.wall_reverse, f.inside,
+                      f.support,      f.faces,
+                      near_tie,       std::sqrt(std::max(0.0, f.conflict)),
+                      rival_excluded, clean,
+                      walls_landed,   std::sqrt(std::max(0.0, f.reverse_conflict))};
   constexpr int kFeatures = sizeof(x) / sizeof(x[0]);
   if (options.weights_size() != kFeatures + 1) return 0;
   double z = options.weights(0);

@@ -81,10 +81,10 @@ class Reader {
   bool ok_ = true;
 };
 
-// 1: up to the identity; 2: + has_estimate, confidence and its features; 3: + the conflicts
-// (appended: a field added to results is appended under a new version, and older rows still
-// read).
-constexpr uint8_t kBodyVersion = 3;
+// 1: up to the identity; 2: + has_estimate, confidence and its features; 3: + the conflicts;
+// 4: + the reverse conflict (appended: a field added to results is appended under a new
+// version, and older rows still read).
+constexpr uint8_t kBodyVersion = 4;
 
 std::vector<double*> Features(ConfidenceFeatures& f) {
   return {&f.quality, &f.wall_forward, &f.wall_reverse, &f.inside,
@@ -123,6 +123,7 @@ std::string Encode(const wire::Result& r) {
   for (double* v : Features(features)) w.F64(*v);
   w.F64(features.conflict);
   w.F64(features.rival_conflict);
+  w.F64(features.reverse_conflict);
   return w.out();
 }
 
@@ -166,6 +167,7 @@ bool Decode(const std::string& job_id, const void* data, size_t size, wire::Resu
     a.features.conflict = rd.F64();
     a.features.rival_conflict = rd.F64();
   }
+  if (version >= 4) a.features.reverse_conflict = rd.F64();
   if (!rd.ok()) return false;
   *out = std::move(r);
   return true;

@@ -13,15 +13,17 @@
 namespace mapalign {
 
 // Bias, then quality, score, runner_up, wall_forward, wall_reverse, inside, support, faces,
-// near_tie, conflict_root, rival_excluded, clean, walls_landed (bench/fit_confidence.py).
-constexpr double kConfidenceWeights[] = {-4.786, 3.615, 6.21,   -2.878, 0.8288, -2.142, 4.484,
-                                         1.439,  3.444, -2.235, -12.3,  1.187,  0.583,  2.46};
+// near_tie, conflict_root, rival_excluded, clean, walls_landed, reverse_conflict_root
+// (bench/fit_confidence.py).
+constexpr double kConfidenceWeights[] = {-7.117, 2.344,  4.222,  -2.72,  0.6538, 2.632, 4.74, 1.905,
+                                         4.03,   -2.059, -8.447, 0.8408, 0.8048, 2.352, -10.1};
 
-// (model output, probability) knots; the threshold 0.8959 is the knot of output 0.78.
+// (model output, probability) knots; the threshold 0.9093 is the knot of output 0.78.
 constexpr double kConfidenceCalibration[] = {
-    0,     0,      0.034, 0.0015, 0.189, 0.0508, 0.332, 0.0909, 0.375, 0.2222,
-    0.424, 0.25,   0.485, 0.6667, 0.603, 0.7273, 0.663, 0.75,   0.723, 0.8571,
-    0.78,  0.8959, 0.82,  0.9231, 0.897, 0.9885, 0.967, 0.9997, 1,     1};
+    0,     0,      0.051, 0.0007, 0.122, 0.0303, 0.151, 0.0667, 0.176, 0.1111,
+    0.252, 0.125,  0.371, 0.2778, 0.463, 0.3333, 0.505, 0.5,    0.582, 0.6471,
+    0.666, 0.6667, 0.724, 0.8095, 0.769, 0.9,    0.78,  0.9093, 0.84,  0.96,
+    0.921, 0.9848, 0.958, 0.9957, 0.99,  0.9996, 1,     1};
 
 proto::AlignOptions DefaultOptions() {
   proto::AlignOptions o;
@@ -116,7 +118,7 @@ proto::AlignOptions DefaultOptions() {
 
   // Fitted by bench/fit_confidence.py (README: Confidence).
   auto* co = o.mutable_confidence();
-  co->set_threshold(0.8959);
+  co->set_threshold(0.9093);
   co->set_same_answer_fraction(0.12);
   for (double w : kConfidenceWeights) co->add_weights(w);
   for (double k : kConfidenceCalibration) co->add_calibration(k);

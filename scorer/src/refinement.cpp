@@ -385,4 +385,14 @@ double RefinementContext::OpenSpaceOnWalls(const Transform& t) const {
   return WallAgreement(c.src.free_points, c.dst_grid, c.dst, t, radius);
 }
 
+double RefinementContext::DestinationOpenSpaceOnWalls(const Transform& t) const {
+  const Impl& c = *impl_;
+  const double radius = c.options.free_conflict_px();
+  if (!(radius > 0)) return 0;
+  // Free points are in pixels of their own map: the radius follows the scale back.
+  const double scale = ToSimilarity(t).scale;
+  return ReverseWallAgreement(c.dst.free_points, c.src_grid, c.src_rooms, t,
+                              radius / std::max(scale, 1e-9));
+}
+
 }  // namespace mapalign

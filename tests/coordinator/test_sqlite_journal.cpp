@@ -46,6 +46,7 @@ TEST(SqliteJournal, JobsAndResultsSurviveReopening) {
   result.result.features.faces = 1.0 / 7;
   result.result.features.conflict = 1.0 / 9;
   result.result.features.rival_conflict = 1.0 / 11;
+  result.result.features.reverse_conflict = 1.0 / 13;
   result.scorers_used = 2;
   {
     std::unique_ptr<Journal> j = OpenSqliteJournal(path);
@@ -93,6 +94,7 @@ TEST(SqliteJournal, JobsAndResultsSurviveReopening) {
   EXPECT_EQ(r.result.features.faces, 1.0 / 7);
   EXPECT_EQ(r.result.features.conflict, 1.0 / 9);
   EXPECT_EQ(r.result.features.rival_conflict, 1.0 / 11);
+  EXPECT_EQ(r.result.features.reverse_conflict, 1.0 / 13);
   EXPECT_EQ(r.scorers_used, 2u);
   // A second result for the same job never replaces the first.
   wire::Result other = result;

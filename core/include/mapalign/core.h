@@ -137,6 +137,7 @@ struct ConfidenceFeatures {
   double faces = 0;           // the smaller face count, log-scaled to [0, 1]
   double conflict = 0;        // the winner's source open space on destination walls (fraction)
   double rival_conflict = 0;  // the same for the best distinct competitor (0: none)
+  double reverse_conflict = 0;  // the destination's open space on the winner's source walls
 };
 
 struct AlignmentResult {

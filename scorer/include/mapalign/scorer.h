@@ -89,6 +89,12 @@ class RefinementContext {
   // RefinedCandidate::conflict of `t`.
   double OpenSpaceOnWalls(const Transform& t) const;
 
+  // The same the other way: destination free points within free_conflict_px of a source wall
+  // point, of those that land in a room the source explored or on its walls. A map of another
+  // building can lay its open space clear of the destination's walls and still have the
+  // destination's rooms crossed by its own.
+  double DestinationOpenSpaceOnWalls(const Transform& t) const;
+
  private:
   struct Impl;
   Impl* impl_;
