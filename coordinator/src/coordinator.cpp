@@ -631,17 +631,19 @@ double Confidence(const ConfidenceFeatures& f, const proto::ConfidenceOptions& o
   // those inside the destination image, so a source placed mostly off the plan, a third of it
   // on walls there, agreed as well as one placed all on the plan.
   const double walls_landed = f.wall_forward * f.inside;
+  const double conflict_root = std::sqrt(std::max(0.0, f.conflict));
   // The destination's open space that the winner's source walls cross. A map of another building
   // is placed where its own open space stays clear of the destination's walls, but its walls
-  // still cross the destination's rooms; a right placement of a cluttered sensor map has a low
-  // wall agreement and a near rival as often, and only this tells the two apart.
+  // still cross the destination's rooms; the right placement of a cluttered sensor map has as
+  // low a wall agreement and as near a rival as such a wrong one, and rarely this.
+  const double reverse_conflict_root = std::sqrt(std::max(0.0, f.reverse_conflict));
   const double x[] = {f.quality,      f.score,
                       f.runner_up,    f.wall_forward,
                       f.wall_reverse, f.inside,
                       f.support,      f.faces,
-                      near_tie,       std::sqrt(std::max(0.0, f.conflict)),
+                      near_tie,       conflict_root,
                       rival_excluded, clean,
-                      walls_landed,   std::sqrt(std::max(0.0, f.reverse_conflict))};
+                      walls_landed,   reverse_conflict_root};
   constexpr int kFeatures = sizeof(x) / sizeof(x[0]);
   if (options.weights_size() != kFeatures + 1) return 0;
   double z = options.weights(0);
