@@ -62,8 +62,8 @@ def tie(raw):
     return raw[2] >= 0.995 and ruled_out(raw) < 0.5
 
 
-def load(paths):
-    rows = []
+def records(paths):
+    """(path, line number, record) of every pair in eval --out files, its features checked."""
     for path in paths:
         with open(path) as f:
             for n, line in enumerate(f, 1):
@@ -73,12 +73,18 @@ def load(paths):
                 r = json.loads(line)
                 if "features" not in r:
                     raise SystemExit(f"{path}:{n}: no features (an eval --out file of an older mapalign?)")
-                x = r["features"]
-                if len(x) != len(RAW):
-                    raise SystemExit(f"{path}:{n}: {len(x)} features, not {len(RAW)} "
+                if len(r["features"]) != len(RAW):
+                    raise SystemExit(f"{path}:{n}: {len(r['features'])} features, not {len(RAW)} "
                                      "(an eval --out file of an older mapalign?)")
-                rows.append((model_inputs(x) if any(x) else [0.0] * len(NAMES),
-                             bool(r["success"]), any(x) and tie(x)))
+                yield path, n, r
+
+
+def load(paths):
+    rows = []
+    for _, _, r in records(paths):
+        x = r["features"]
+        rows.append((model_inputs(x) if any(x) else [0.0] * len(NAMES),
+                     bool(r["success"]), any(x) and tie(x)))
     return rows
 
 
@@ -231,33 +237,29 @@ def read_confidence_block(path):
     return values["weights"], list(zip(knots[0::2], knots[1::2]))
 
 
+def confidence(w, knots, raw):
+    """As Confidence(): the calibrated model output, at most 0.5 for a tie; 0 without an
+    estimate or without region overlap."""
+    p = predict(w, model_inputs(raw)) if any(raw) else 0.0
+    if not p > 0:
+        return 0.0
+    return min(calibrate(knots, p), 0.5) if tie(raw) else calibrate(knots, p)
+
+
 def verify(config, paths):
-    """As Confidence(): the calibrated model output, at most 0.5 for a tie."""
+    """Whether every pair's confidence, recomputed from its features with `config`'s weights
+    and calibration, is the one mapalign printed (the differences are printed)."""
     w, knots = read_confidence_block(config)
     if len(w) != len(NAMES) + 1:
         raise SystemExit(f"{config}: {len(w)} weights, the model has {len(NAMES) + 1}")
     checked, wrong = 0, 0
-    for path in paths:
-        with open(path) as f:
-            for n, line in enumerate(f, 1):
-                if not line.strip():
-                    continue
-                r = json.loads(line)
-                raw = r["features"]
-                if len(raw) != len(RAW):
-                    raise SystemExit(f"{path}:{n}: {len(raw)} features, not {len(RAW)} "
-                                     "(an eval --out file of an older mapalign?)")
-                if not any(raw):
-                    mine = 0.0
-                else:
-                    p = predict(w, model_inputs(raw))
-                    mine = calibrate(knots, p) if p > 0 else 0.0
-                    mine = min(mine, 0.5) if tie(raw) else mine
-                checked += 1
-                if abs(mine - r["confidence"]) > 1e-9:
-                    wrong += 1
-                    print(f"{path}:{n}: {r['src']} -> {r['dst']}: mapalign {r['confidence']:.12g}, "
-                          f"here {mine:.12g}")
+    for path, n, r in records(paths):
+        mine = confidence(w, knots, r["features"])
+        checked += 1
+        if abs(mine - r["confidence"]) > 1e-9:
+            wrong += 1
+            print(f"{path}:{n}: {r['src']} -> {r['dst']}: mapalign {r['confidence']:.12g}, "
+                  f"here {mine:.12g}")
     print(f"{checked} pairs, {wrong} differ")
     return wrong == 0 and checked > 0
 

@@ -6,7 +6,9 @@ usage: make_two_buildings.py SET OUT
 SET is a directory with a gt.json (as make_pairs, make_grown or ../shared/halmstad write them);
 OUT gets a gt.json of the same pairs, each source now paired with the destination of another
 environment ("env"), and a `maps` link to SET's maps. Destinations are dealt round-robin over the
-other environments and over each one's distinct destinations, so that every building is seen.
+other environments and over each one's distinct destinations, so that every building is seen;
+a source dealt the same destination twice (a set of grown maps pairs one source with several
+maps of its own building) is one pair.
 Every answer on such a pair is wrong, which is what the confidence must say: `mapalign eval
 --gt OUT/gt.json` counts the `ok` ones (the "right" count is 0 unless a transform happens to
 meet the original pair's keypoints), and bench/fit_confidence.py fits on them as failures.
@@ -35,8 +37,7 @@ def main():
         others = [e for e in envs if e != p["env"]]
         env = others[i % len(others)]
         dst = destinations[env][(i // len(others)) % len(destinations[env])]
-        q = dict(p, dst=dst, kind="two buildings")
-        crossed[p["src"] + "->" + dst] = q
+        crossed[p["src"] + "->" + dst] = dict(p, dst=dst, kind="two buildings")
     os.makedirs(out, exist_ok=True)
     maps = os.path.join(out, "maps")
     if not os.path.exists(maps):
@@ -45,7 +46,8 @@ def main():
     gt_out["generator"] = gt.get("generator", source) + " (two buildings)"
     with open(os.path.join(out, "gt.json"), "w") as f:
         json.dump(gt_out, f)
-    print(f"{out}/gt.json: {len(crossed)} pairs of {len(envs)} buildings")
+    print(f"{out}/gt.json: {len(crossed)} pairs of {len(envs)} buildings "
+          f"({len(pairs) - len(crossed)} repeated ones kept once)")
 
 
 if __name__ == "__main__":

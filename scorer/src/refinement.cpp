@@ -220,6 +220,12 @@ double ReverseWallAgreement(const std::vector<Point>& dst_points, const PointGri
   return tested == 0 ? 0.0 : static_cast<double>(agreeing) / static_cast<double>(tested);
 }
 
+// A radius in destination pixels as the source's: points are in pixels of their own map, and
+// the radius follows the scale of `t` back.
+double InSourcePixels(double radius, const Transform& t) {
+  return radius / std::max(ToSimilarity(t).scale, 1e-9);
+}
+
 // Cells of the size of the radii that are asked most (agreement, the last ICP stage), but no
 // smaller than a quarter of the widest gate: its queries then look at no more than 9 x 9 cells.
 double GridCell(const proto::RefinementOptions& o) {
@@ -279,10 +285,8 @@ RefinementContext::WallFit RefinementContext::MeasureWalls(const Transform& t) c
   uint64_t inside = 0;
   fit.forward = WallAgreement(c.src.wall_points, c.dst_grid, c.dst, t, radius, &inside);
   fit.inside = static_cast<double>(inside) / static_cast<double>(c.src.wall_points.size());
-  // Wall points are in pixels of their own map: the radius follows the scale back.
-  const double scale = ToSimilarity(t).scale;
   fit.reverse = ReverseWallAgreement(c.dst.wall_points, c.src_grid, c.src_rooms, t,
-                                     radius / std::max(scale, 1e-9));
+                                     InSourcePixels(radius, t));
   return fit;
 }
 
@@ -389,10 +393,8 @@ double RefinementContext::DestinationOpenSpaceOnWalls(const Transform& t) const 
   const Impl& c = *impl_;
   const double radius = c.options.free_conflict_px();
   if (!(radius > 0)) return 0;
-  // Free points are in pixels of their own map: the radius follows the scale back.
-  const double scale = ToSimilarity(t).scale;
   return ReverseWallAgreement(c.dst.free_points, c.src_grid, c.src_rooms, t,
-                              radius / std::max(scale, 1e-9));
+                              InSourcePixels(radius, t));
 }
 
 }  // namespace mapalign
