@@ -28,9 +28,9 @@ import re
 import sys
 
 RAW = ["quality", "score", "runner_up", "wall_forward", "wall_reverse", "inside", "support",
-       "faces", "conflict", "rival_conflict", "reverse_conflict"]
+       "faces", "conflict", "rival_conflict", "reverse_conflict", "dst_structure"]
 NAMES = RAW[:8] + ["near_tie", "conflict_root", "rival_excluded", "clean", "walls_landed",
-                   "reverse_conflict_root"]
+                   "reverse_conflict_root", "dst_structure"]
 
 
 def model_inputs(raw):
@@ -38,15 +38,16 @@ def model_inputs(raw):
     winner's quality the best different answer comes (success falls steeply there), the root of
     the winner's open space on walls, how much of a near-tie the rival's larger conflict rules
     out, how close to none of the open space lies on walls, and the source's walls that land on
-    destination walls of all of them (wall_forward counts those inside the destination only), and
-    the root of the destination's open space on the winner's source walls."""
+    destination walls of all of them (wall_forward counts those inside the destination only),
+    the root of the destination's open space on the winner's source walls, and how much of the
+    destination's walls lie on its lines."""
     x = raw[:8]
     conflict = raw[8]
     near_tie = max(0.0, x[2] - 0.7) / 0.3
     excluded = near_tie * ruled_out(raw)
     clean = max(0.0, 1 - conflict / 0.005)
     return x + [near_tie, math.sqrt(max(0.0, conflict)), excluded, clean, x[3] * x[5],
-                math.sqrt(max(0.0, raw[10]))]
+                math.sqrt(max(0.0, raw[10])), raw[11]]
 
 
 def ruled_out(raw):

@@ -163,7 +163,7 @@ int RunEval(const EvalFlags& f) {
            << "," << JsonNumber(c.wall_forward) << "," << JsonNumber(c.wall_reverse) << ","
            << JsonNumber(c.inside) << "," << JsonNumber(c.support) << "," << JsonNumber(c.faces)
            << "," << JsonNumber(c.conflict) << "," << JsonNumber(c.rival_conflict) << ","
-           << JsonNumber(c.reverse_conflict) << "]"
+           << JsonNumber(c.reverse_conflict) << "," << JsonNumber(c.dst_structure) << "]"
            << ",\"seconds\":" << JsonNumber(seconds) << "}\n";
       out->flush();
     }

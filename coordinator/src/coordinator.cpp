@@ -320,6 +320,7 @@ ConfidenceFeatures Assess(const Arrangement& src, const Arrangement& dst, const 
   f.wall_reverse = fit.reverse;
   f.inside = fit.inside;
   f.reverse_conflict = walls.DestinationOpenSpaceOnWalls(transform);
+  f.dst_structure = walls.DestinationStructure();
   f.score = winner != nullptr ? winner->score : r.result.score;
   f.quality = winner != nullptr ? winner->quality : walls.Quality(r.result.score, fit);
   // Transforms within four times the tolerance of "the same candidate" are one answer here:
@@ -637,13 +638,17 @@ double Confidence(const ConfidenceFeatures& f, const proto::ConfidenceOptions& o
   // still cross the destination's rooms; the right placement of a cluttered sensor map has as
   // low a wall agreement and as near a rival as such a wrong one, and rarely this.
   const double reverse_conflict_root = std::sqrt(std::max(0.0, f.reverse_conflict));
+  // What agreement to expect: a plan's walls are all on its lines, and the right placement on
+  // it agrees closely; a sensor map's clutter and ragged walls leave its right placements with
+  // agreements a wrong placement on a plan reaches (two-building pairs decide the threshold).
   const double x[] = {f.quality,      f.score,
                       f.runner_up,    f.wall_forward,
                       f.wall_reverse, f.inside,
                       f.support,      f.faces,
                       near_tie,       conflict_root,
                       rival_excluded, clean,
-                      walls_landed,   reverse_conflict_root};
+                      walls_landed,   reverse_conflict_root,
+                      f.dst_structure};
   constexpr int kFeatures = sizeof(x) / sizeof(x[0]);
   if (options.weights_size() != kFeatures + 1) return 0;
   double z = options.weights(0);

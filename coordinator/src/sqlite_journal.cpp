@@ -82,9 +82,9 @@ class Reader {
 };
 
 // 1: up to the identity; 2: + has_estimate, confidence and its features; 3: + the conflicts;
-// 4: + the reverse conflict (appended: a field added to results is appended under a new
-// version, and older rows still read).
-constexpr uint8_t kBodyVersion = 4;
+// 4: + the reverse conflict; 5: + the destination's structure (appended: a field added to results
+// is appended under a new version, and older rows still read).
+constexpr uint8_t kBodyVersion = 5;
 
 std::vector<double*> Features(ConfidenceFeatures& f) {
   return {&f.quality, &f.wall_forward, &f.wall_reverse, &f.inside,
@@ -124,6 +124,7 @@ std::string Encode(const wire::Result& r) {
   w.F64(features.conflict);
   w.F64(features.rival_conflict);
   w.F64(features.reverse_conflict);
+  w.F64(features.dst_structure);
   return w.out();
 }
 
@@ -168,6 +169,7 @@ bool Decode(const std::string& job_id, const void* data, size_t size, wire::Resu
     a.features.rival_conflict = rd.F64();
   }
   if (version >= 4) a.features.reverse_conflict = rd.F64();
+  if (version >= 5) a.features.dst_structure = rd.F64();
   if (!rd.ok()) return false;
   *out = std::move(r);
   return true;

@@ -13,17 +13,17 @@
 namespace mapalign {
 
 // Bias, then quality, score, runner_up, wall_forward, wall_reverse, inside, support, faces,
-// near_tie, conflict_root, rival_excluded, clean, walls_landed, reverse_conflict_root
-// (bench/fit_confidence.py).
-constexpr double kConfidenceWeights[] = {-7.117, 2.344,  4.222,  -2.72,  0.6538, 2.632, 4.74, 1.905,
-                                         4.03,   -2.059, -8.447, 0.8408, 0.8048, 2.352, -10.1};
+// near_tie, conflict_root, rival_excluded, clean, walls_landed, reverse_conflict_root,
+// dst_structure (bench/fit_confidence.py).
+constexpr double kConfidenceWeights[] = {-6.029, 2.322, 4.01,   -2.633, 0.9881, 3.34,
+                                         4.598,  2.143, 4.025,  -2.007, -8.883, 0.8184,
+                                         0.942,  2.522, -9.473, -2.571};
 
-// (model output, probability) knots; the threshold 0.9093 is the knot of output 0.78.
+// (model output, probability) knots; the threshold 0.92 is the knot of output 0.78.
 constexpr double kConfidenceCalibration[] = {
-    0,     0,      0.051, 0.0007, 0.122, 0.0303, 0.151, 0.0667, 0.176, 0.1111,
-    0.252, 0.125,  0.371, 0.2778, 0.463, 0.3333, 0.505, 0.5,    0.582, 0.6471,
-    0.666, 0.6667, 0.724, 0.8095, 0.769, 0.9,    0.78,  0.9093, 0.84,  0.96,
-    0.921, 0.9848, 0.958, 0.9957, 0.99,  0.9996, 1,     1};
+    0,     0,      0.056, 0.0007, 0.173, 0.0282, 0.242, 0.2,    0.299, 0.2727,
+    0.412, 0.2778, 0.568, 0.55,   0.662, 0.8,    0.714, 0.8889, 0.78,  0.92,
+    0.815, 0.9365, 0.911, 0.9884, 0.957, 0.9947, 0.988, 0.9996, 1,     1};
 
 proto::AlignOptions DefaultOptions() {
   proto::AlignOptions o;
@@ -118,7 +118,7 @@ proto::AlignOptions DefaultOptions() {
 
   // Fitted by bench/fit_confidence.py (README: Confidence).
   auto* co = o.mutable_confidence();
-  co->set_threshold(0.9093);
+  co->set_threshold(0.92);
   co->set_same_answer_fraction(0.12);
   for (double w : kConfidenceWeights) co->add_weights(w);
   for (double k : kConfidenceCalibration) co->add_calibration(k);

@@ -85,11 +85,11 @@ TEST(ConfigurationFiles, ConfidenceWeightsInAConfigReplaceTheDefaults) {
   // Text merging appends to repeated fields: the file's weights must replace, not extend.
   const std::string path = WriteTemp("mapalign_weights.textproto",
                                      "confidence { threshold: 0.8 weights: [1, 2, 3, 4, 5, 6, 7, "
-                                     "8, 9, 10, 11, 12, 13, 14, 15] }\n");
+                                     "8, 9, 10, 11, 12, 13, 14, 15, 16] }\n");
   const proto::AlignOptions o = LoadOptions(path);
-  ASSERT_EQ(o.confidence().weights_size(), 15);
+  ASSERT_EQ(o.confidence().weights_size(), 16);
   EXPECT_EQ(o.confidence().weights(0), 1);
-  EXPECT_EQ(o.confidence().weights(14), 15);
+  EXPECT_EQ(o.confidence().weights(15), 16);
   EXPECT_EQ(o.confidence().threshold(), 0.8);
   const std::string curve =
       WriteTemp("mapalign_curve.textproto", "confidence { calibration: [0.5, 0.9, 0.4, 1] }\n");

@@ -175,7 +175,8 @@ TEST(Refinement, BentMapsLandNearerTheTruthWithTheCompromiseOfTheirParts) {
 
 TEST(Confidence, IsTheLogisticOfTheWeightedFeatures) {
   proto::ConfidenceOptions options;
-  for (double w : {0.5, 1.0, 0.0, -2.0, 0.0, 0.0, 0.0, 0.0, 3.0, -4.0, 5.0, 6.0, 7.0, 8.0, 9.0}) {
+  for (double w :
+       {0.5, 1.0, 0.0, -2.0, 0.0, 0.0, 0.0, 0.0, 3.0, -4.0, 5.0, 6.0, 7.0, 8.0, 9.0, -1.5}) {
     options.add_weights(w);
   }
   ConfidenceFeatures f;
@@ -188,8 +189,9 @@ TEST(Confidence, IsTheLogisticOfTheWeightedFeatures) {
   f.wall_forward = 0.5;         // weight 0, and walls_landed = 0.5 x inside
   f.inside = 0.4;               // weight 0
   f.reverse_conflict = 0.0025;  // reverse_conflict_root 0.05
+  f.dst_structure = 0.7;
   const double z = 0.5 + 0.3 - 2 * 0.85 + 3 * 0.1 - 4 * 0.5 + 5 * 0.04 + 6 * (0.5 * 0.6) +
-                   7 * (1 - 0.32) + 8 * 0.2 + 9 * 0.05;
+                   7 * (1 - 0.32) + 8 * 0.2 + 9 * 0.05 - 1.5 * 0.7;
   EXPECT_NEAR(Confidence(f, options), 1 / (1 + std::exp(-z)), 1e-12);
   // No rival, or one with no conflict, rules nothing out.
   f.rival_conflict = 0;
@@ -204,7 +206,7 @@ TEST(Confidence, IsTheLogisticOfTheWeightedFeatures) {
 TEST(Confidence, ATieNotRuledOutByOpenSpaceIsAtMostEvenOdds) {
   proto::ConfidenceOptions options;
   options.add_weights(10);  // the model alone: sigmoid(10)
-  for (int k = 0; k < 14; ++k) options.add_weights(0);
+  for (int k = 0; k < 15; ++k) options.add_weights(0);
   ConfidenceFeatures f;
   f.score = 0.4;
   f.runner_up = 0.999;
@@ -219,7 +221,7 @@ TEST(Confidence, ATieNotRuledOutByOpenSpaceIsAtMostEvenOdds) {
 
 TEST(Confidence, TheCalibrationCurveMapsTheModelOutput) {
   proto::ConfidenceOptions options;
-  for (int k = 0; k < 15; ++k) options.add_weights(0);
+  for (int k = 0; k < 16; ++k) options.add_weights(0);
   ConfidenceFeatures f;  // the model gives sigmoid(0) = 0.5
   f.score = 0.2;
   for (double k : {0.2, 0.0, 0.6, 0.8, 0.9, 1.0}) options.add_calibration(k);

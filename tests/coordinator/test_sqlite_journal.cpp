@@ -47,6 +47,7 @@ TEST(SqliteJournal, JobsAndResultsSurviveReopening) {
   result.result.features.conflict = 1.0 / 9;
   result.result.features.rival_conflict = 1.0 / 11;
   result.result.features.reverse_conflict = 1.0 / 13;
+  result.result.features.dst_structure = 1.0 / 17;
   result.scorers_used = 2;
   {
     std::unique_ptr<Journal> j = OpenSqliteJournal(path);
@@ -95,6 +96,7 @@ TEST(SqliteJournal, JobsAndResultsSurviveReopening) {
   EXPECT_EQ(r.result.features.conflict, 1.0 / 9);
   EXPECT_EQ(r.result.features.rival_conflict, 1.0 / 11);
   EXPECT_EQ(r.result.features.reverse_conflict, 1.0 / 13);
+  EXPECT_EQ(r.result.features.dst_structure, 1.0 / 17);
   EXPECT_EQ(r.scorers_used, 2u);
   // A second result for the same job never replaces the first.
   wire::Result other = result;

@@ -223,5 +223,32 @@ TEST(Refinement, TheCompromiseOfABentMapLiesBetweenItsParts) {
   EXPECT_EQ(off.Compromise(left_fit).m, left_fit.m);
 }
 
+// A plan's wall points lie on its kept walls; points off them (furniture, specks) lower the
+// fraction. A wall far beyond the map, or of absurd length, counts for nothing.
+TEST(Refinement, DestinationStructureIsTheWallPointsOnItsKeptWalls) {
+  Arrangement dst = MakeArrangement(100, 100, {RectFace(0, 0, 96, 96)});
+  dst.walls = {{{0, 0}, {96, 0}}, {{96, 0}, {96, 96}}, {{96, 96}, {0, 96}}, {{0, 96}, {0, 0}}};
+  dst.wall_points.clear();
+  for (const Segment& w : dst.walls) AddWall(w.a, w.b, 4, &dst.wall_points);
+  const size_t on_walls = dst.wall_points.size();
+  const proto::RefinementOptions o = DefaultOptions().refinement();
+  ASSERT_EQ(o.final_gate_px(), 5);
+  const Arrangement src = dst;
+  EXPECT_EQ(RefinementContext(src, dst, o).DestinationStructure(), 1.0);
+
+  // Furniture 20 px inside the room, and a point 4 px off a wall (within the radius).
+  AddWall({20, 40}, {60, 40}, 4, &dst.wall_points);
+  const size_t furniture = dst.wall_points.size() - on_walls;
+  dst.wall_points.push_back({48, 4});
+  const double expected = double(on_walls + 1) / double(on_walls + 1 + furniture);
+  EXPECT_NEAR(RefinementContext(src, dst, o).DestinationStructure(), expected, 1e-12);
+
+  dst.walls.push_back({{1e12, 1e12}, {1e12 + 50, 1e12}});
+  dst.walls.push_back({{-1e9, 40}, {1e9, 40}});  // through the furniture, too long to be a wall
+  EXPECT_NEAR(RefinementContext(src, dst, o).DestinationStructure(), expected, 1e-12);
+  dst.walls.clear();
+  EXPECT_EQ(RefinementContext(src, dst, o).DestinationStructure(), 0.0);
+}
+
 }  // namespace
 }  // namespace mapalign

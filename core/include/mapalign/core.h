@@ -138,6 +138,7 @@ struct ConfidenceFeatures {
   double conflict = 0;        // the winner's source open space on destination walls (fraction)
   double rival_conflict = 0;  // the same for the best distinct competitor (0: none)
   double reverse_conflict = 0;  // the destination's open space on the winner's source walls
+  double dst_structure = 0;     // destination wall points on its kept walls (1: a plan's lines)
 };
 
 struct AlignmentResult {

@@ -95,6 +95,11 @@ class RefinementContext {
   // destination's rooms crossed by its own.
   double DestinationOpenSpaceOnWalls(const Transform& t) const;
 
+  // The destination's wall points within final_gate_px of one of its kept walls, of all of
+  // them: near 1 for a plan, whose every wall is a line; a sensor map's clutter, specks and
+  // ragged walls lie off its lines, and its right placements agree less with any source.
+  double DestinationStructure() const;
+
  private:
   struct Impl;
   Impl* impl_;
