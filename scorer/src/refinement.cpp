@@ -236,8 +236,8 @@ double FractionOnWalls(const Arrangement& a, double radius) {
   for (const Point& p : a.wall_points) {
     x0 = std::min(x0, p.x), y0 = std::min(y0, p.y), x1 = std::max(x1, p.x), y1 = std::max(y1, p.y);
   }
-  // No more than a million cells, whatever the points' spread.
-  const double cell = std::max(2 * radius, std::sqrt((x1 - x0 + 1) * (y1 - y0 + 1) / 1e6));
+  // No more than 2^18 cells (a 5000 px map's at a 5 px radius), whatever the points' spread.
+  const double cell = std::max(2 * radius, std::sqrt((x1 - x0 + 1) * (y1 - y0 + 1) / (1 << 18)));
   const int nx = static_cast<int>((x1 - x0) / cell) + 1,
             ny = static_cast<int>((y1 - y0) / cell) + 1;
   std::vector<std::vector<uint32_t>> cells(size_t(nx) * ny);
