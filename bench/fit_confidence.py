@@ -244,7 +244,8 @@ def confidence(w, knots, raw):
     p = predict(w, model_inputs(raw)) if any(raw) else 0.0
     if not p > 0:
         return 0.0
-    return min(calibrate(knots, p), 0.5) if tie(raw) else calibrate(knots, p)
+    c = calibrate(knots, p)
+    return min(c, 0.5) if tie(raw) else c
 
 
 def verify(config, paths):

@@ -226,57 +226,82 @@ double InSourcePixels(double radius, const Transform& t) {
   return radius / std::max(ToSimilarity(t).scale, 1e-9);
 }
 
-// The fraction of `a`'s wall points within `radius` of one of its kept walls. The walls are
-// bucketed in square cells twice the radius wide: a wall sampled every half cell is in the cells
-// around each sample, which hold every point within the radius of it (at most 3/4 of a cell
-// from a sample), so that a point tests only the walls of its own cell.
+// The square of the distance from `p` to the segment `s`.
+double Distance2ToSegment(Point p, const Segment& s) {
+  const double dx = s.b.x - s.a.x, dy = s.b.y - s.a.y, len2 = dx * dx + dy * dy;
+  const double u =
+      len2 > 0 ? std::clamp(((p.x - s.a.x) * dx + (p.y - s.a.y) * dy) / len2, 0.0, 1.0) : 0.0;
+  const double ex = s.a.x + u * dx - p.x, ey = s.a.y + u * dy - p.y;
+  return ex * ex + ey * ey;
+}
+
+// Which of an arrangement's walls pass within a radius of a point, for points in a box. The
+// walls are bucketed in square cells twice the radius wide: a wall sampled every half cell is in
+// the cells around each sample, which hold every point within the radius of it (at most 3/4 of
+// a cell from a sample), so that a point tests only the walls of its own cell.
+class WallCells {
+ public:
+  // No more than 2^18 cells (a 5000 px map's at a 5 px radius), whatever the box.
+  WallCells(const std::vector<Segment>& walls, double radius, double x0, double y0, double x1,
+            double y1)
+      : walls_(walls),
+        radius2_(radius * radius),
+        cell_(std::max(2 * radius, std::sqrt((x1 - x0 + 1) * (y1 - y0 + 1) / (1 << 18)))),
+        x0_(x0),
+        y0_(y0),
+        nx_(static_cast<int>((x1 - x0) / cell_) + 1),
+        ny_(static_cast<int>((y1 - y0) / cell_) + 1),
+        cells_(size_t(nx_) * ny_) {
+    for (uint32_t k = 0; k < walls.size(); ++k) Add(k);
+  }
+
+  bool Near(Point p) const {
+    const int cx = std::clamp(static_cast<int>((p.x - x0_) / cell_), 0, nx_ - 1);
+    const int cy = std::clamp(static_cast<int>((p.y - y0_) / cell_), 0, ny_ - 1);
+    for (uint32_t k : cells_[size_t(cy) * nx_ + cx]) {
+      if (Distance2ToSegment(p, walls_[k]) <= radius2_) return true;
+    }
+    return false;
+  }
+
+ private:
+  void Add(uint32_t k) {
+    const Segment& w = walls_[k];
+    const double length = std::hypot(w.b.x - w.a.x, w.b.y - w.a.y);
+    if (!(length < 1e7)) return;  // not a wall of any map we read (and no int overflow)
+    const int steps = static_cast<int>(length / (0.5 * cell_)) + 1;
+    for (int i = 0; i <= steps; ++i) {
+      const double u = static_cast<double>(i) / steps;
+      // Clamped short of int overflow; a sample beyond the box fills no cell.
+      const double fx = std::floor((w.a.x + u * (w.b.x - w.a.x) - x0_) / cell_);
+      const double fy = std::floor((w.a.y + u * (w.b.y - w.a.y) - y0_) / cell_);
+      const int cx = static_cast<int>(std::clamp(fx, -2.0, nx_ + 1.0));
+      const int cy = static_cast<int>(std::clamp(fy, -2.0, ny_ + 1.0));
+      for (int y = std::max(0, cy - 1); y <= std::min(ny_ - 1, cy + 1); ++y) {
+        for (int x = std::max(0, cx - 1); x <= std::min(nx_ - 1, cx + 1); ++x) {
+          std::vector<uint32_t>& in = cells_[size_t(y) * nx_ + x];
+          if (in.empty() || in.back() != k) in.push_back(k);
+        }
+      }
+    }
+  }
+
+  const std::vector<Segment>& walls_;
+  const double radius2_, cell_, x0_, y0_;
+  const int nx_, ny_;
+  std::vector<std::vector<uint32_t>> cells_;
+};
+
+// The fraction of `a`'s wall points within `radius` of one of its kept walls.
 double FractionOnWalls(const Arrangement& a, double radius) {
   if (a.wall_points.empty() || a.walls.empty() || !(radius > 0)) return 0;
   double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
   for (const Point& p : a.wall_points) {
     x0 = std::min(x0, p.x), y0 = std::min(y0, p.y), x1 = std::max(x1, p.x), y1 = std::max(y1, p.y);
   }
-  // No more than 2^18 cells (a 5000 px map's at a 5 px radius), whatever the points' spread.
-  const double cell = std::max(2 * radius, std::sqrt((x1 - x0 + 1) * (y1 - y0 + 1) / (1 << 18)));
-  const int nx = static_cast<int>((x1 - x0) / cell) + 1,
-            ny = static_cast<int>((y1 - y0) / cell) + 1;
-  std::vector<std::vector<uint32_t>> cells(size_t(nx) * ny);
-  for (uint32_t k = 0; k < a.walls.size(); ++k) {
-    const Segment& w = a.walls[k];
-    const double length = std::hypot(w.b.x - w.a.x, w.b.y - w.a.y);
-    if (!(length < 1e7)) continue;  // not a wall of any map we read (and no int overflow)
-    const int steps = static_cast<int>(length / (0.5 * cell)) + 1;
-    for (int i = 0; i <= steps; ++i) {
-      const double u = static_cast<double>(i) / steps;
-      const double px = w.a.x + u * (w.b.x - w.a.x), py = w.a.y + u * (w.b.y - w.a.y);
-      // Clamped short of int overflow; a sample beyond the points' box fills no cell.
-      const int cx = static_cast<int>(std::clamp(std::floor((px - x0) / cell), -2.0, nx + 1.0));
-      const int cy = static_cast<int>(std::clamp(std::floor((py - y0) / cell), -2.0, ny + 1.0));
-      for (int y = std::max(0, cy - 1); y <= std::min(ny - 1, cy + 1); ++y) {
-        for (int x = std::max(0, cx - 1); x <= std::min(nx - 1, cx + 1); ++x) {
-          std::vector<uint32_t>& in = cells[size_t(y) * nx + x];
-          if (in.empty() || in.back() != k) in.push_back(k);
-        }
-      }
-    }
-  }
-  const double r2 = radius * radius;
+  const WallCells near(a.walls, radius, x0, y0, x1, y1);
   uint64_t on = 0;
-  for (const Point& p : a.wall_points) {
-    const int cx = std::clamp(static_cast<int>((p.x - x0) / cell), 0, nx - 1);
-    const int cy = std::clamp(static_cast<int>((p.y - y0) / cell), 0, ny - 1);
-    for (uint32_t k : cells[size_t(cy) * nx + cx]) {
-      const Segment& w = a.walls[k];
-      const double dx = w.b.x - w.a.x, dy = w.b.y - w.a.y, len2 = dx * dx + dy * dy;
-      const double u =
-          len2 > 0 ? std::clamp(((p.x - w.a.x) * dx + (p.y - w.a.y) * dy) / len2, 0.0, 1.0) : 0.0;
-      const double ex = w.a.x + u * dx - p.x, ey = w.a.y + u * dy - p.y;
-      if (ex * ex + ey * ey <= r2) {
-        ++on;
-        break;
-      }
-    }
-  }
+  for (const Point& p : a.wall_points) on += near.Near(p) ? 1 : 0;
   return static_cast<double>(on) / static_cast<double>(a.wall_points.size());
 }
 
