@@ -7,4 +7,4 @@ target_link_libraries(mapalign_fleet PUBLIC mapalign_core mapalign_formats
 
 # The DDS node: discovery, robot maps in, jobs to the pipeline, placements/tf_static/merged out.
 add_executable(mapalign-fleet src/fleet_main.cpp)
-target_link_libraries(mapalign-fleet PRIVATE mapalign_fleet mapalign_wire)
+target_link_libraries(mapalign-fleet PRIVATE mapalign_fleet mapalign_wire mapalign_interpreter)

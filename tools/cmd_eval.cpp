@@ -80,20 +80,28 @@ int RunEval(const EvalFlags& f) {
     Arrangement arrangement;
     std::optional<MapFrame> frame;  // for the scale window (OptionsForFrames)
   };
-  std::map<std::string, Interpreted> cache;
+  // By map and upsampling: a map is read as it is, and again upsampled for the pairs that
+  // need it (PairUpsampling).
+  using Reading = std::pair<std::string, uint32_t>;
+  std::map<Reading, Interpreted> cache;
   std::map<std::string, std::string> unreadable;  // map name -> why
-  std::map<std::string, double> interpret_seconds;
+  std::map<Reading, double> interpret_seconds;
   size_t scaled_by_resolutions = 0;  // pairs whose scale window the maps' resolutions set
-  auto interpreted_map = [&](const std::string& name) -> const Interpreted* {
-    auto it = cache.find(name);
+  size_t upsampled = 0;              // pairs read upsampled
+  const uint32_t fixed_upsampling = options.interpreter().upsampling();
+  const uint32_t as_read = std::max<uint32_t>(1, fixed_upsampling);
+  auto interpreted_map = [&](const std::string& name, uint32_t k) -> const Interpreted* {
+    auto it = cache.find({name, k});
     if (it != cache.end()) return &it->second;
     if (unreadable.count(name)) return nullptr;
     try {
       const LoadedMap map = LoadMapFile(gt.MapPath(name), options);
+      proto::InterpreterOptions reading = options.interpreter();
+      reading.set_upsampling(k);
       const auto start = Clock::now();
-      Arrangement a = Interpret(map.image, options.interpreter());
-      interpret_seconds[name] = SecondsSince(start);
-      return &cache.emplace(name, Interpreted{std::move(a), map.frame}).first->second;
+      Arrangement a = Interpret(map.image, reading);
+      interpret_seconds[{name, k}] = SecondsSince(start);
+      return &cache.emplace(Reading{name, k}, Interpreted{std::move(a), map.frame}).first->second;
     } catch (const Error& e) {
       if (e.kind() != Error::Kind::kInput) throw;
       unreadable[name] = e.what();
@@ -115,21 +123,35 @@ int RunEval(const EvalFlags& f) {
                    p.dst.c_str());
       std::fflush(stderr);
     }
-    const Interpreted* src = interpreted_map(p.src);
-    const Interpreted* dst = interpreted_map(p.dst);
+    const Interpreted* src = interpreted_map(p.src, as_read);
+    const Interpreted* dst = interpreted_map(p.dst, as_read);
+    uint32_t upsampling = as_read;
+    if (src != nullptr && dst != nullptr) {
+      upsampling =
+          PairUpsampling(src->arrangement.detail, dst->arrangement.detail, options.interpreter());
+      if (upsampling != as_read) {
+        ++upsampled;
+        src = interpreted_map(p.src, upsampling);
+        dst = interpreted_map(p.dst, upsampling);
+      }
+    }
     const auto start = Clock::now();
     AlignmentResult r;
     if (src != nullptr && dst != nullptr) {
-      const proto::AlignOptions job = OptionsForFrames(options, src->frame, dst->frame);
+      proto::AlignOptions job = OptionsForFrames(options, src->frame, dst->frame);
       scaled_by_resolutions += job.hypothesizer().min_scale() != options.hypothesizer().min_scale();
+      job.mutable_interpreter()->set_upsampling(upsampling);
       r = AlignArrangements(src->arrangement, dst->arrangement, job);
     }
     const double align = SecondsSince(start);
-    auto interpreted = [&](const std::string& name) {
-      const auto it = interpret_seconds.find(name);
+    auto interpreted = [&](const std::string& name, uint32_t at) {
+      const auto it = interpret_seconds.find({name, at});
       return it == interpret_seconds.end() ? 0.0 : it->second;
     };
-    const double seconds = align + interpreted(p.src) + interpreted(p.dst);
+    // What `align` spends: both maps read as they are, and again when the pair is upsampled.
+    double seconds = align + interpreted(p.src, as_read) + interpreted(p.dst, as_read);
+    if (upsampling != as_read)
+      seconds += interpreted(p.src, upsampling) + interpreted(p.dst, upsampling);
     if (seconds > slowest_seconds) {
       slowest_seconds = seconds;
       slowest = p.src + "->" + p.dst;
@@ -175,7 +197,9 @@ int RunEval(const EvalFlags& f) {
   }
 
   std::vector<double> interpretations;
-  for (const auto& [name, seconds] : interpret_seconds) interpretations.push_back(seconds);
+  for (const auto& [reading, seconds] : interpret_seconds) {
+    if (reading.second == as_read) interpretations.push_back(seconds);
+  }
   char times[512];
   std::snprintf(times, sizeof(times),
                 "seconds per pair (interpret both maps + align): median %.3f, max %.3f (%s); "
@@ -183,6 +207,10 @@ int RunEval(const EvalFlags& f) {
                 Median(pair_seconds), slowest_seconds, slowest.c_str(), Median(align_seconds),
                 Median(interpretations), interpretations.size());
   std::string extra = times;
+  if (upsampled > 0) {
+    extra += "read upsampled (interpreter.upsampling): " + std::to_string(upsampled) + " of " +
+             std::to_string(pairs.size()) + " pairs\n";
+  }
   if (scaled_by_resolutions > 0) {
     extra += "scale window from the maps' resolutions (hypothesizer.scale_about_resolutions): " +
              std::to_string(scaled_by_resolutions) + " of " + std::to_string(pairs.size()) +

@@ -17,6 +17,7 @@
 
 #include "discovery.h"
 #include "mapalign/formats.h"
+#include "mapalign/interpreter.h"
 #include "mapalign/wire/convert.h"
 #include "mapalign/wire/node.h"
 #include "mapalign/wire/security.h"
@@ -136,6 +137,16 @@ int RunSubmit(const SubmitFlags& f) {
   // The job's options travel with it; this client's credentials directory is nobody's business.
   proto::AlignOptions job_options = options;
   job_options.clear_security();
+  // The pair's upsampling travels in its options, chosen here from each map's detail as read.
+  std::map<std::string, MapDetail> details;
+  auto detail_of = [&](const std::string& path) {
+    auto it = details.find(path);
+    if (it == details.end()) {
+      it =
+          details.emplace(path, DetailOf(images.at(path).first.image, options.interpreter())).first;
+    }
+    return it->second;
+  };
   const std::string client = "mapalign submit " + ClientId();
   const std::string job_base = ClientId();
   std::map<std::string, size_t> index_of_job;
@@ -148,8 +159,12 @@ int RunSubmit(const SubmitFlags& f) {
     r.src_version = images.at(pairs[i].first).second;
     r.dst_map_id = pairs[i].second;
     r.dst_version = images.at(pairs[i].second).second;
-    r.config = OptionsToText(OptionsForFrames(job_options, images.at(pairs[i].first).first.frame,
-                                              images.at(pairs[i].second).first.frame));
+    const LoadedMap& src = images.at(pairs[i].first).first;
+    const LoadedMap& dst = images.at(pairs[i].second).first;
+    proto::AlignOptions job = OptionsForFrames(job_options, src.frame, dst.frame);
+    job.mutable_interpreter()->set_upsampling(PairUpsampling(
+        detail_of(pairs[i].first), detail_of(pairs[i].second), options.interpreter()));
+    r.config = OptionsToText(job);
     r.timeout_ms = static_cast<uint32_t>(f.timeout_s * 1000);
     r.client = client;
     RequestOut req(r);

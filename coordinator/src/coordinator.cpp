@@ -438,6 +438,7 @@ AlignmentResult ApplyRefined(const Arrangement& src, const Arrangement& dst, Ran
     result.score = best->score;
   }
   ApplyConfidence(src, dst, r, best, ranked, walls, options, &result);
+  result.transform = InMapPixels(result.transform, options.interpreter().upsampling());
   return result;
 }
 
@@ -723,13 +724,28 @@ AlignmentResult AlignArrangements(const Arrangement& src, const Arrangement& dst
 AlignmentResult Align(const MapImage& src, const MapImage& dst,
                       const proto::AlignOptions& options) {
   const auto total_start = Clock::now();
+  proto::AlignOptions read = options;
+  const bool choose = options.interpreter().upsampling() == 0;
+  if (choose) read.mutable_interpreter()->set_upsampling(1);
   auto start = Clock::now();
-  const Arrangement a = Interpret(src, options.interpreter());
-  const double src_ms = MsSince(start);
+  Arrangement a = Interpret(src, read.interpreter());
+  double src_ms = MsSince(start);
   start = Clock::now();
-  const Arrangement b = Interpret(dst, options.interpreter());
-  const double dst_ms = MsSince(start);
-  AlignmentResult result = AlignArrangements(a, b, options);
+  Arrangement b = Interpret(dst, read.interpreter());
+  double dst_ms = MsSince(start);
+  if (choose) {
+    const uint32_t k = PairUpsampling(a.detail, b.detail, options.interpreter());
+    read.mutable_interpreter()->set_upsampling(k);
+    if (k > 1) {
+      start = Clock::now();
+      a = Interpret(src, read.interpreter());
+      src_ms += MsSince(start);
+      start = Clock::now();
+      b = Interpret(dst, read.interpreter());
+      dst_ms += MsSince(start);
+    }
+  }
+  AlignmentResult result = AlignArrangements(a, b, read);
   result.times.interpret_src_ms = src_ms;
   result.times.interpret_dst_ms = dst_ms;
   result.times.total_ms = MsSince(total_start);

@@ -59,6 +59,9 @@ proto::AlignOptions DefaultOptions() {
   in->set_drawing_outside(true);
   in->set_known_window(true);
   in->set_fill_depth_px(12);
+  in->set_upsampling(0);
+  in->set_upsample_open_space_px(30);
+  in->set_upsample_max_pixels(4194304);
 
   auto* hy = o.mutable_hypothesizer();
   hy->set_max_axis_scale_mismatch(0.3);
@@ -238,6 +241,12 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
           "interpreter.open_side_fraction", "must be in (0, 1]");
   Require(in.fill_depth_px() >= 0 && in.fill_depth_px() <= 10000, where,
           "interpreter.fill_depth_px", "must be in [0, 10000]");
+  Require(in.upsampling() <= kMaxUpsampling, where, "interpreter.upsampling",
+          "must be in [0, " + std::to_string(kMaxUpsampling) + "]");
+  Require(in.upsample_open_space_px() >= 0 && in.upsample_open_space_px() <= 1000, where,
+          "interpreter.upsample_open_space_px", "must be in [0, 1000]");
+  Require(in.upsample_max_pixels() >= 1 && in.upsample_max_pixels() <= 1e9, where,
+          "interpreter.upsample_max_pixels", "must be in [1, 1e9]");
 
   const auto& hy = o.hypothesizer();
   Require(hy.max_axis_scale_mismatch() > 0 && hy.max_axis_scale_mismatch() <= 10, where,

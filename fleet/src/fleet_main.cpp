@@ -18,6 +18,7 @@
 
 #include "mapalign/fleet.h"
 #include "mapalign/formats.h"
+#include "mapalign/interpreter.h"
 #include "mapalign/wire/convert.h"
 #include "mapalign/wire/node.h"
 #include "mapalign/wire/status.h"
@@ -68,6 +69,8 @@ struct HeldMap {
   uint64_t version = 0;
   uint64_t published_version = 0;  // the version last sent on mapalign/maps
   MapImage aligned;                // the version last started, for the change measure
+  MapDetail detail;                // of `version` when detail_version is it (DetailOfCurrent)
+  uint64_t detail_version = 0;
   // The versions sent to the pipeline, by version: a placement answers one of them, and a
   // SLAM grid that grew may have moved its origin since, so the placement's own raster and
   // frame are what its transform applies to. Bounded: the newest few and the placed one.
@@ -418,6 +421,19 @@ class FleetNode {
     return held == nullptr ? std::nullopt : held->FrameOf(version);
   }
 
+  // The detail of a map's current version (the one a job starts with), measured once per
+  // version: the pair's upsampling is chosen here and travels in the job's options.
+  MapDetail DetailOfCurrent(const std::string& name) {
+    HeldMap* held =
+        name == fleet::kReference ? (reference_ ? &*reference_ : nullptr) : &robots_.at(name);
+    if (held == nullptr) return {};
+    if (held->detail_version != held->version) {
+      held->detail = DetailOf(held->image, options_.interpreter());
+      held->detail_version = held->version;
+    }
+    return held->detail;
+  }
+
   // Sends a map version once: the pipeline keeps it (TRANSIENT_LOCAL) and caches its
   // arrangement, so a reference or robot version it holds is never sent again.
   void EnsurePublished(const std::string& name, uint64_t version) {
@@ -457,8 +473,12 @@ class FleetNode {
     r.src_version = job.src_version;
     r.dst_map_id = MapIdOf(job.dst);
     r.dst_version = job.dst_version;
-    r.config = JobConfig(OptionsForFrames(options_, FrameOfVersion(job.src, job.src_version),
-                                          FrameOfVersion(job.dst, job.dst_version)));
+    proto::AlignOptions job_options =
+        OptionsForFrames(options_, FrameOfVersion(job.src, job.src_version),
+                         FrameOfVersion(job.dst, job.dst_version));
+    job_options.mutable_interpreter()->set_upsampling(
+        PairUpsampling(DetailOfCurrent(job.src), DetailOfCurrent(job.dst), options_.interpreter()));
+    r.config = JobConfig(job_options);
     r.timeout_ms = static_cast<uint32_t>(1000 * job_timeout_s_);
     r.client = "mapalign-fleet " + job_prefix_;  // unique per fleet process
     RequestOut out(r);

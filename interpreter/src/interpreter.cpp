@@ -796,9 +796,49 @@ void MarkOutside(const proto::InterpreterOptions& o, cv::Mat* gray) {
   gray->setTo(cv::Scalar(UnknownGray(o)), ~among_walls);
 }
 
-}  // namespace
+// Median distance of the open space from anything not open (walls, unknown), on a map whose
+// clutter is already open: how many pixels its rooms and corridors span. 0 with no open space.
+double OpenSpaceMedian(const cv::Mat& gray, uint32_t occupied_below) {
+  const cv::Mat open = gray >= static_cast<double>(occupied_below);
+  cv::Mat distance;
+  cv::distanceTransform(open, distance, cv::DIST_L2, 3);
+  std::vector<float> values;
+  for (int y = 0; y < distance.rows; ++y) {
+    const uint8_t* inside = open.ptr<uint8_t>(y);
+    const float* d = distance.ptr<float>(y);
+    for (int x = 0; x < distance.cols; ++x) {
+      if (inside[x]) values.push_back(d[x]);
+    }
+  }
+  if (values.empty()) return 0;
+  auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+  std::nth_element(values.begin(), middle, values.end());
+  return *middle;
+}
 
-Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
+// Every pixel made k x k; a drawing's segments move with it (pixel i's centre is k i + (k-1)/2).
+MapImage Upsampled(const MapImage& map, uint32_t k, const proto::InterpreterOptions& o) {
+  const double pixels = static_cast<double>(map.width) * map.height * k * k;
+  if (pixels > static_cast<double>(o.max_pixels())) {
+    throw Error(Error::Kind::kInput,
+                "map " + std::to_string(map.width) + "x" + std::to_string(map.height) +
+                    " upsampled " + std::to_string(k) + " times exceeds interpreter.max_pixels (" +
+                    std::to_string(o.max_pixels()) + ")");
+  }
+  MapImage out;
+  out.width = map.width * static_cast<int>(k);
+  out.height = map.height * static_cast<int>(k);
+  out.pixels.resize(static_cast<size_t>(out.width) * out.height);
+  cv::Mat to(out.height, out.width, CV_8UC1, out.pixels.data());
+  cv::resize(AsMat(map), to, to.size(), 0, 0, cv::INTER_NEAREST);
+  const double c = (k - 1) / 2.0;
+  for (const Segment& s : map.drawn_walls) {
+    out.drawn_walls.push_back({{k * s.a.x + c, k * s.a.y + c}, {k * s.b.x + c, k * s.b.y + c}});
+  }
+  return out;
+}
+
+Arrangement InterpretAsRead(const MapImage& map, const proto::InterpreterOptions& o) {
   Arrangement arrangement;
   arrangement.image_width = map.width;
   arrangement.image_height = map.height;
@@ -841,6 +881,10 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
     own();
     RemoveClutter(o.clutter_max_extent() * std::max(map.width, map.height), o.occupied_below(),
                   &gray);
+  }
+  arrangement.detail.read_pixels = static_cast<double>(window.area());
+  if (o.upsample_open_space_px() > 0) {
+    arrangement.detail.open_space_median_px = OpenSpaceMedian(gray, o.occupied_below());
   }
   std::vector<WallPixel> wall_pixels = WallPixels(gray, o.wall_below(), at);
   arrangement.wall_points =
@@ -935,6 +979,40 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
                          face.neighbors.end());
   }
   return arrangement;
+}
+
+}  // namespace
+
+Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
+  const uint32_t k = std::max<uint32_t>(1, o.upsampling());
+  return k == 1 ? InterpretAsRead(map, o) : InterpretAsRead(Upsampled(map, k, o), o);
+}
+
+MapDetail DetailOf(const MapImage& map, const proto::InterpreterOptions& o) {
+  proto::InterpreterOptions as_read = o;
+  as_read.set_upsampling(1);
+  return Interpret(map, as_read).detail;
+}
+
+uint32_t PairUpsampling(const MapDetail& src, const MapDetail& dst,
+                        const proto::InterpreterOptions& o) {
+  if (o.upsampling() > 0) return o.upsampling();
+  const double m = std::min(src.open_space_median_px, dst.open_space_median_px);
+  if (!(o.upsample_open_space_px() > 0) || !(m > 0)) return 1;
+  uint32_t k = static_cast<uint32_t>(
+      std::clamp(std::floor(o.upsample_open_space_px() / m), 1.0, double{kMaxUpsampling}));
+  const double read = std::max(src.read_pixels, dst.read_pixels);
+  while (k > 1 && static_cast<double>(k) * k * read > o.upsample_max_pixels()) --k;
+  return k;
+}
+
+Transform InMapPixels(const Transform& t, uint32_t k) {
+  if (k <= 1) return t;
+  // Read pixel k x + (k - 1) / 2 is map pixel x: map = A^-1 t A, A the map -> read scaling.
+  const double c = (k - 1) / 2.0;
+  const Transform to_read{{double(k), 0, c, 0, double(k), c}};
+  const Transform to_map{{1.0 / k, 0, -c / k, 0, 1.0 / k, -c / k}};
+  return Compose(to_map, Compose(t, to_read));
 }
 
 }  // namespace mapalign

@@ -12,6 +12,7 @@
 
 #include "floor_plan.h"
 #include "mapalign/coordinator.h"
+#include "mapalign/interpreter.h"
 #include "mapalign/options.h"
 
 namespace mapalign {
@@ -99,6 +100,55 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"RotateShrinkCropNoise",
                            Make({0.7, -60, 0, 420}, 700, 700, 0.004, {200, 0, 640, 480})}),
     [](const ::testing::TestParamInfo<Case>& info) { return info.param.name; });
+
+// Read upsampled, the answer is still in the maps' own pixels, and as good.
+TEST(AlignUpsampledTest, TheAnswerIsInTheMapsOwnPixels) {
+  const FloorPlan plan = testing::OfficePlan();
+  const MapImage dst = testing::Draw(plan);
+  const Distortion d = Make({0.8, 17, 150, -20}, 700, 560, 0.002, {0, 0, 470, 480});
+  const MapImage src = testing::Distort(dst, d);
+  proto::AlignOptions options = DefaultOptions();
+  options.mutable_scorer()->set_threads(2);
+  options.mutable_interpreter()->set_upsampling(1);
+  const AlignmentResult as_read = Align(src, dst, options);
+  options.mutable_interpreter()->set_upsampling(2);
+  const AlignmentResult upsampled = Align(src, dst, options);
+  ASSERT_TRUE(as_read.aligned) << as_read.reason;
+  ASSERT_TRUE(upsampled.aligned) << upsampled.reason;
+  EXPECT_LE(CornerRms(plan, d, as_read.transform), 1.0);
+  EXPECT_LE(CornerRms(plan, d, upsampled.transform), 1.0);
+}
+
+// A plan drawn so small that its rooms are a few pixels across: the pair is read upsampled
+// (by itself: upsampling 0), and aligned as the same plan drawn at full size is.
+TEST(AlignUpsampledTest, MapsOfSmallRoomsAreReadUpsampled) {
+  const FloorPlan plan = testing::OfficePlan();
+  const MapImage full = testing::Draw(plan);
+  const double shrink = 0.3;
+  Distortion to_small;
+  to_small.similarity = {shrink, 0, 0, 0};
+  to_small.width = static_cast<int>(full.width * shrink) + 1;
+  to_small.height = static_cast<int>(full.height * shrink) + 1;
+  const MapImage dst = testing::Distort(full, to_small);
+  const Distortion d = Make({1.1, 30, 60, -10}, 240, 220, 0, {});
+  const MapImage src = testing::Distort(dst, d);
+  proto::AlignOptions options = DefaultOptions();
+  options.mutable_scorer()->set_threads(2);
+  const proto::InterpreterOptions& o = options.interpreter();
+  const uint32_t k = PairUpsampling(DetailOf(src, o), DetailOf(dst, o), o);
+  EXPECT_GE(k, 2u);
+  const AlignmentResult r = Align(src, dst, options);
+  ASSERT_TRUE(r.aligned) << r.reason;
+  Transform truth;
+  ASSERT_TRUE(Invert(FromSimilarity(d.similarity), &truth));
+  const Similarity got = ToSimilarity(r.transform), want = ToSimilarity(truth);
+  EXPECT_LE(RotationError(got.rotation_deg, want.rotation_deg), 1.0);
+  EXPECT_NEAR(got.scale, want.scale, 0.02 * want.scale);
+  // The truth and the answer put the source's middle at most 1.5 px apart.
+  const Point middle{src.width / 2.0, src.height / 2.0};
+  const Point a = r.transform.Apply(middle), b = truth.Apply(middle);
+  EXPECT_LE(std::hypot(a.x - b.x, a.y - b.y), 1.5);
+}
 
 }  // namespace
 }  // namespace mapalign

@@ -42,6 +42,43 @@ TEST(InterpreterTest, TwoRoomPlanGivesTwoRoomFacesAfterPruning) {
   EXPECT_EQ(a.faces[1].neighbors, std::vector<int>{0});
 }
 
+TEST(InterpreterTest, UpsampledTheMapIsReadKTimesLarger) {
+  const MapImage map = testing::Draw(testing::TwoRoomPlan());
+  const Arrangement as_read = Interpret(map, Options());
+  proto::InterpreterOptions twice = Options();
+  twice.set_upsampling(2);
+  const Arrangement upsampled = Interpret(map, twice);
+  EXPECT_EQ(upsampled.image_width, 2 * map.width);
+  EXPECT_EQ(upsampled.image_height, 2 * map.height);
+  ASSERT_EQ(upsampled.faces.size(), as_read.faces.size());
+  for (size_t i = 0; i < as_read.faces.size(); ++i) {
+    EXPECT_NEAR(upsampled.faces[i].area, 4 * as_read.faces[i].area,
+                0.1 * 4 * as_read.faces[i].area);
+  }
+  ASSERT_GT(as_read.detail.open_space_median_px, 0);
+  EXPECT_NEAR(upsampled.detail.open_space_median_px, 2 * as_read.detail.open_space_median_px,
+              0.2 * as_read.detail.open_space_median_px);
+  EXPECT_NEAR(upsampled.detail.read_pixels, 4 * as_read.detail.read_pixels, 1);
+}
+
+TEST(InterpreterTest, APairIsUpsampledByItsSmallerOpenSpace) {
+  const proto::InterpreterOptions o = Options();  // upsample_open_space_px 30
+  EXPECT_EQ(PairUpsampling({40, 1e5}, {16, 1e5}, o), 1u);
+  EXPECT_EQ(PairUpsampling({40, 1e5}, {14, 1e5}, o), 2u);
+  EXPECT_EQ(PairUpsampling({9, 1e5}, {40, 1e5}, o), 3u);
+  EXPECT_EQ(PairUpsampling({5, 1e5}, {5, 1e5}, o), kMaxUpsampling);
+  // Within upsample_max_pixels (2^22): a 1000 x 1000 window at most twice.
+  EXPECT_EQ(PairUpsampling({5, 1e6}, {5, 1e5}, o), 2u);
+  EXPECT_EQ(PairUpsampling({5, 4e6}, {5, 1e5}, o), 1u);
+  EXPECT_EQ(PairUpsampling({0, 1e5}, {5, 1e5}, o), 1u);  // no open space: nothing to go by
+  proto::InterpreterOptions fixed = o;
+  fixed.set_upsampling(3);
+  EXPECT_EQ(PairUpsampling({40, 1e5}, {40, 1e5}, fixed), 3u);
+  proto::InterpreterOptions never = o;
+  never.set_upsample_open_space_px(0);
+  EXPECT_EQ(PairUpsampling({5, 1e5}, {5, 1e5}, never), 1u);
+}
+
 TEST(InterpreterTest, AnIslandIsAHoleOfTheFaceAroundIt) {
   const Arrangement a = Interpret(testing::Draw(testing::RingHallPlan()), Options());
   const Face* corridor = nullptr;

@@ -15,6 +15,7 @@
 
 #include "cluster.h"
 #include "mapalign/formats.h"
+#include "mapalign/interpreter.h"
 #include "mapalign/wire/convert.h"
 #include "mapalign/wire/dds.h"
 
@@ -75,10 +76,16 @@ TEST(Faults, PoisonSamplesOnEveryTopicLeaveEveryNodeAnswering) {
     ASSERT_EQ(got.exit_code, 0) << got.err << c.Log("coordinator");
     ASSERT_EQ(WithoutTimes(got.out), want);
   }
-  const proto::AlignOptions defaults = DefaultOptions();
+  proto::AlignOptions defaults = DefaultOptions();
+  const MapImage src_image = LoadMapFile(pair.first, defaults).image;
+  const MapImage dst_image = LoadMapFile(pair.second, defaults).image;
+  // The interpreter options the pair's job carries: with the upsampling submit chose.
+  defaults.mutable_interpreter()->set_upsampling(
+      PairUpsampling(DetailOf(src_image, defaults.interpreter()),
+                     DetailOf(dst_image, defaults.interpreter()), defaults.interpreter()));
   const uint64_t interpreter = wire::InterpreterConfigVersion(defaults.interpreter());
-  const uint64_t src_version = wire::ContentVersion(LoadMapFile(pair.first, defaults).image);
-  const uint64_t dst_version = wire::ContentVersion(LoadMapFile(pair.second, defaults).image);
+  const uint64_t src_version = wire::ContentVersion(src_image);
+  const uint64_t dst_version = wire::ContentVersion(dst_image);
 
   // Each bad sample on its own key: a writer keeps the last sample per key (KEEP_LAST 1), so
   // two written at once on one key may reach the readers as one.

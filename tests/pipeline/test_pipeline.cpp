@@ -15,6 +15,8 @@
 
 #include "cluster.h"
 #include "floor_plan.h"
+#include "mapalign/formats.h"
+#include "mapalign/interpreter.h"
 #include "mapalign/wire/convert.h"
 #include "mapalign/wire/dds.h"
 
@@ -118,7 +120,15 @@ TEST(Pipeline, AWithdrawnMapVersionAskedForAgainIsInterpretedAgain) {
   EXPECT_EQ(WithoutTimes(again.out), want[0]);
   const std::string log = c.Log("interpreter");
   EXPECT_EQ(Count(log, "arrangement '" + robot + "'"), static_cast<int>(pairs.size()) + 1) << log;
-  EXPECT_EQ(Count(log, "arrangement '" + dst + "'"), 1) << log;
+  // Once per upsampling its pairs were read at (each robot version chooses its pair's).
+  std::set<uint32_t> upsamplings;
+  const proto::InterpreterOptions o = DefaultOptions().interpreter();
+  const MapDetail dst_detail = DetailOf(LoadMapFile(dst, DefaultOptions()).image, o);
+  for (const auto& [src_path, dst_path] : pairs) {
+    upsamplings.insert(
+        PairUpsampling(DetailOf(LoadMapFile(src_path, DefaultOptions()).image, o), dst_detail, o));
+  }
+  EXPECT_EQ(Count(log, "arrangement '" + dst + "'"), static_cast<int>(upsamplings.size())) << log;
 }
 
 // ROS map YAML and SVG inputs through the pipeline: the same JSON as align, metric included,

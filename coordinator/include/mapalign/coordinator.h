@@ -64,11 +64,13 @@ AlignmentResult SelectRefined(const Arrangement& src, const Arrangement& dst,
 // (reason low_confidence), keeping the transform as an estimate.
 double Confidence(const ConfidenceFeatures& features, const proto::ConfidenceOptions& options);
 
-// Hypothesize -> plan -> score (threads) -> select, on already interpreted maps.
+// Hypothesize -> plan -> score (threads) -> select, on already interpreted maps (with the
+// same interpreter options: the transform comes back from interpreter.upsampling's pixels).
 AlignmentResult AlignArrangements(const Arrangement& src, const Arrangement& dst,
                                   const proto::AlignOptions& options);
 
-// The embedded default: interpret both maps, then AlignArrangements. Times every stage.
+// The embedded default: interpret both maps (at the pair's upsampling, PairUpsampling), then
+// AlignArrangements. Times every stage.
 AlignmentResult Align(const MapImage& src, const MapImage& dst, const proto::AlignOptions& options);
 
 }  // namespace mapalign

@@ -10,6 +10,20 @@ namespace mapalign {
 // library: mapalign/formats.h). A drawing's `drawn_walls` give the lines directly. Only open faces
 // (occupancy below max_face_occupancy) are kept, and area weights are fractions of their total
 // area. A map with no detectable walls yields an arrangement with no faces (never an exception).
+// With interpreter.upsampling k > 1 the map is read upsampled k times, and the arrangement is
+// in those pixels (InMapPixels brings a transform between two such back).
 Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& options);
+
+// The upsampling a pair of maps is read at: interpreter.upsampling when set, else chosen from
+// the two maps' details as read (upsampling 1).
+uint32_t PairUpsampling(const MapDetail& src, const MapDetail& dst,
+                        const proto::InterpreterOptions& options);
+
+// A map's detail as read (Interpret's, at upsampling 1), for a client that sends the maps to
+// the pipeline without interpreting them.
+MapDetail DetailOf(const MapImage& map, const proto::InterpreterOptions& options);
+
+// A transform between two maps read upsampled k times, in the maps' own pixels.
+Transform InMapPixels(const Transform& read, uint32_t k);
 
 }  // namespace mapalign
