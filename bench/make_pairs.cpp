@@ -5,7 +5,7 @@
 // rooms,identical,two_angles,ring_hall,curved_wing]
 //                   [--layout NAME=FILE]... [--ambiguous] [--white | --black] [--noise F]
 //                   [--blur SIGMA] [--symbols] [--hollow] [--bend DEG] [--scales LO,HI]
-//                   [--ros-maps]
+//                   [--ros-maps] [--shrink N]
 //   N pairs per style (default 20) from procedural plans, and N per --layout from that image
 //   (e.g. a dev building's layout: furnished, cropped and warped copies of it). The env of a
 //   pair is its style or layout name; its kind is "furnished->layout". Same seed, same set.
@@ -23,7 +23,10 @@
 //   room labels (in both maps: the source is made from the plan). --scales sets the range the
 //   source is scaled in (default 0.7,1.4). --ros-maps writes every map as a ROS map (YAML +
 //   PGM) instead of a PNG: the plan at 0.05 m a pixel, the source at the resolution that makes
-//   the truth's scale, off by up to 3 % (a SLAM map's own scale error).
+//   the truth's scale, off by up to 3 % (a SLAM map's own scale error). --shrink N draws both
+//   maps at 1/N of their resolution (each N x N block a wall if any of it is, else free if
+//   mostly free, else unknown): buildings whose rooms span few pixels (a coarse grid, a small
+//   scan).
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -51,9 +54,46 @@ using namespace mapalign::testing;
       "make_pairs: %s\nusage: make_pairs OUT_DIR [--count N] [--seed S] "
       "[--styles rooms,identical,two_angles,ring_hall,curved_wing] [--layout NAME=FILE]... "
       "[--ambiguous] [--white | --black] [--noise F] [--blur SIGMA] [--symbols] [--hollow]\n"
-      "                  [--bend DEG] [--scales LO,HI] [--ros-maps]\n",
+      "                  [--bend DEG] [--scales LO,HI] [--ros-maps] [--shrink N]\n",
       why.c_str());
   std::exit(2);
+}
+
+// Each n x n block: a wall if any pixel of it is one, else free if mostly free, else unknown.
+MapImage Shrunk(const MapImage& map, int n) {
+  MapImage out;
+  out.width = map.width / n;
+  out.height = map.height / n;
+  out.pixels.resize(static_cast<size_t>(out.width) * out.height);
+  for (int y = 0; y < out.height; ++y) {
+    for (int x = 0; x < out.width; ++x) {
+      int darkest = 255, free = 0;
+      for (int dy = 0; dy < n; ++dy) {
+        for (int dx = 0; dx < n; ++dx) {
+          const int v = map.at(x * n + dx, y * n + dy);
+          darkest = std::min(darkest, v);
+          free += v > 200;
+        }
+      }
+      out.pixels[static_cast<size_t>(y) * out.width + x] =
+          darkest < 100 ? 0 : (2 * free >= n * n ? 255 : 127);
+    }
+  }
+  return out;
+}
+
+// The pair drawn at 1/n: block b's centre is pixel n b + (n - 1) / 2 of the map as drawn.
+void Shrink(int n, GeneratedPair* pair) {
+  const double c = (n - 1) / 2.0;
+  const Transform to_drawn{{double(n), 0, c, 0, double(n), c}};
+  const Transform to_shrunk{{1.0 / n, 0, -c / n, 0, 1.0 / n, -c / n}};
+  pair->src = Shrunk(pair->src, n);
+  pair->dst = Shrunk(pair->dst, n);
+  pair->truth = Compose(to_shrunk, Compose(pair->truth, to_drawn));
+  for (auto* points : {&pair->src_keypoints, &pair->dst_keypoints}) {
+    for (Point& p : *points) p = to_shrunk.Apply(p);
+  }
+  pair->rms_residual /= n;
 }
 
 std::string Matrix(const Transform& t) {
@@ -86,6 +126,7 @@ int main(int argc, char** argv) {
   double min_scale = PairRecipe().min_scale, max_scale = PairRecipe().max_scale;
   double noise = PairRecipe().noise_fraction;
   double blur = 0, bend = 0;
+  int shrink = 1;
   for (int i = 2; i < argc; ++i) {
     const std::string flag = argv[i];
     if (flag == "--ambiguous" || flag == "--symbols" || flag == "--hollow" ||
@@ -122,6 +163,9 @@ int main(int argc, char** argv) {
           !(min_scale > 0 && min_scale <= max_scale && max_scale <= 10)) {
         Usage("--scales takes LO,HI with 0 < LO <= HI <= 10");
       }
+    } else if (flag == "--shrink") {
+      shrink = std::atoi(value.c_str());
+      if (shrink < 1 || shrink > 8) Usage("--shrink takes N in [1, 8]");
     } else if (flag == "--styles") {
       styles = value;
     } else if (flag == "--layout") {
@@ -149,6 +193,7 @@ int main(int argc, char** argv) {
     }
   }
 
+  const double plan_resolution = kPlanResolution * shrink;  // m a pixel of the plan
   std::filesystem::create_directories(out / "maps");
   std::string maps, pairs;
   for (const Source& source : sources) {
@@ -177,6 +222,7 @@ int main(int argc, char** argv) {
         pair = MakePair(plan, recipe);
         if (ambiguous || pair.other_agreement < recipe.max_other_agreement) break;
       }
+      if (shrink > 1) Shrink(shrink, &pair);
       char id[64];
       std::snprintf(id, sizeof(id), "%s_%03d", source.env.c_str(), k);
       const std::string src = std::string(id) + "_src", dst = std::string(id) + "_dst";
@@ -184,7 +230,7 @@ int main(int argc, char** argv) {
       // (drawn apart from the pair, so the maps are those of the PNG set).
       std::mt19937 error_rng(pair_seed ^ 0x5bd1e995u);
       const double src_resolution =
-          kPlanResolution * ToSimilarity(pair.truth).scale *
+          plan_resolution * ToSimilarity(pair.truth).scale *
           (1 + std::uniform_real_distribution<double>(-0.03, 0.03)(error_rng));
       const std::string ext = ros_maps ? ".yaml" : ".png";
       auto write = [&](const MapImage& map, const std::string& name, double resolution) {
@@ -197,10 +243,10 @@ int main(int argc, char** argv) {
       write(pair.src, src, src_resolution);
       std::string dst_name = dst;
       if (source.plan.pixels.empty()) {
-        write(pair.dst, dst, kPlanResolution);
+        write(pair.dst, dst, plan_resolution);
       } else {
         dst_name = source.env + "_layout";
-        if (k == 0) write(pair.dst, dst_name, kPlanResolution);
+        if (k == 0) write(pair.dst, dst_name, plan_resolution);
       }
       if (!maps.empty()) maps += ",\n";
       maps += "  \"" + src + "\": \"maps/" + src + ext + "\"";
@@ -231,8 +277,8 @@ int main(int argc, char** argv) {
      << " noise " << noise << (blur > 0 ? " blur " + std::to_string(blur) : std::string())
      << (symbols ? " symbols" : "") << (hollow ? " hollow" : "")
      << (bend > 0 ? " bend " + std::to_string(bend) : std::string())
-     << (ros_maps ? " ros_maps" : "") << " scales " << min_scale << "," << max_scale
-     << "\",\n\"maps\": {\n"
+     << (ros_maps ? " ros_maps" : "") << (shrink > 1 ? " shrink " + std::to_string(shrink) : "")
+     << " scales " << min_scale << "," << max_scale << "\",\n\"maps\": {\n"
      << maps << "\n},\n\"pairs\": {\n"
      << pairs << "\n}\n}\n";
   std::printf("make_pairs: wrote %zu pairs to %s\n", sources.size() * count,

@@ -138,9 +138,9 @@ int RunEval(const EvalFlags& f) {
     const auto start = Clock::now();
     AlignmentResult r;
     if (src != nullptr && dst != nullptr) {
-      proto::AlignOptions job = OptionsForFrames(options, src->frame, dst->frame);
+      const proto::AlignOptions job =
+          UpsampledOptions(OptionsForFrames(options, src->frame, dst->frame), upsampling);
       scaled_by_resolutions += job.hypothesizer().min_scale() != options.hypothesizer().min_scale();
-      job.mutable_interpreter()->set_upsampling(upsampling);
       r = AlignArrangements(src->arrangement, dst->arrangement, job);
     }
     const double align = SecondsSince(start);

@@ -233,6 +233,7 @@ std::string ArrangementJson(const Arrangement& a, const std::string& map_path) {
       });
   out += ",\"wall_points\":" + std::to_string(a.wall_points.size());
   out += ",\"free_points\":" + std::to_string(a.free_points.size());
+  out += ",\"open_space_median_px\":" + JsonNumber(a.detail.open_space_median_px);
   return out + "}";
 }
 

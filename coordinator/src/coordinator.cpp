@@ -724,28 +724,26 @@ AlignmentResult AlignArrangements(const Arrangement& src, const Arrangement& dst
 AlignmentResult Align(const MapImage& src, const MapImage& dst,
                       const proto::AlignOptions& options) {
   const auto total_start = Clock::now();
-  proto::AlignOptions read = options;
-  const bool choose = options.interpreter().upsampling() == 0;
-  if (choose) read.mutable_interpreter()->set_upsampling(1);
+  // Both maps read as they are (or at the upsampling set), then again if the pair needs more.
+  proto::InterpreterOptions as_read = options.interpreter();
+  as_read.set_upsampling(std::max<uint32_t>(1, as_read.upsampling()));
   auto start = Clock::now();
-  Arrangement a = Interpret(src, read.interpreter());
+  Arrangement a = Interpret(src, as_read);
   double src_ms = MsSince(start);
   start = Clock::now();
-  Arrangement b = Interpret(dst, read.interpreter());
+  Arrangement b = Interpret(dst, as_read);
   double dst_ms = MsSince(start);
-  if (choose) {
-    const uint32_t k = PairUpsampling(a.detail, b.detail, options.interpreter());
-    read.mutable_interpreter()->set_upsampling(k);
-    if (k > 1) {
-      start = Clock::now();
-      a = Interpret(src, read.interpreter());
-      src_ms += MsSince(start);
-      start = Clock::now();
-      b = Interpret(dst, read.interpreter());
-      dst_ms += MsSince(start);
-    }
+  const proto::AlignOptions job =
+      UpsampledOptions(options, PairUpsampling(a.detail, b.detail, options.interpreter()));
+  if (job.interpreter().upsampling() != as_read.upsampling()) {
+    start = Clock::now();
+    a = Interpret(src, job.interpreter());
+    src_ms += MsSince(start);
+    start = Clock::now();
+    b = Interpret(dst, job.interpreter());
+    dst_ms += MsSince(start);
   }
-  AlignmentResult result = AlignArrangements(a, b, read);
+  AlignmentResult result = AlignArrangements(a, b, job);
   result.times.interpret_src_ms = src_ms;
   result.times.interpret_dst_ms = dst_ms;
   result.times.total_ms = MsSince(total_start);

@@ -473,12 +473,11 @@ class FleetNode {
     r.src_version = job.src_version;
     r.dst_map_id = MapIdOf(job.dst);
     r.dst_version = job.dst_version;
-    proto::AlignOptions job_options =
-        OptionsForFrames(options_, FrameOfVersion(job.src, job.src_version),
-                         FrameOfVersion(job.dst, job.dst_version));
-    job_options.mutable_interpreter()->set_upsampling(
-        PairUpsampling(DetailOfCurrent(job.src), DetailOfCurrent(job.dst), options_.interpreter()));
-    r.config = JobConfig(job_options);
+    r.config = JobConfig(
+        UpsampledOptions(OptionsForFrames(options_, FrameOfVersion(job.src, job.src_version),
+                                          FrameOfVersion(job.dst, job.dst_version)),
+                         PairUpsampling(DetailOfCurrent(job.src), DetailOfCurrent(job.dst),
+                                        options_.interpreter())));
     r.timeout_ms = static_cast<uint32_t>(1000 * job_timeout_s_);
     r.client = "mapalign-fleet " + job_prefix_;  // unique per fleet process
     RequestOut out(r);

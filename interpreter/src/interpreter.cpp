@@ -838,7 +838,11 @@ MapImage Upsampled(const MapImage& map, uint32_t k, const proto::InterpreterOpti
   return out;
 }
 
-Arrangement InterpretAsRead(const MapImage& map, const proto::InterpreterOptions& o) {
+// How far a reading goes: the map's detail alone (DetailOf: no lines, no arrangement), or all.
+enum class Reading { kDetail, kWhole };
+
+Arrangement InterpretAsRead(const MapImage& map, const proto::InterpreterOptions& o,
+                            Reading reading = Reading::kWhole) {
   Arrangement arrangement;
   arrangement.image_width = map.width;
   arrangement.image_height = map.height;
@@ -875,8 +879,10 @@ Arrangement InterpretAsRead(const MapImage& map, const proto::InterpreterOptions
     own();
     MarkOutside(o, &gray);
   }
-  arrangement.free_points = SampleFreePoints(gray, o.occupied_below(), o.free_point_spacing(),
-                                             o.free_point_margin(), at, size);
+  if (reading == Reading::kWhole) {
+    arrangement.free_points = SampleFreePoints(gray, o.occupied_below(), o.free_point_spacing(),
+                                               o.free_point_margin(), at, size);
+  }
   if (o.clutter_max_extent() > 0) {
     own();
     RemoveClutter(o.clutter_max_extent() * std::max(map.width, map.height), o.occupied_below(),
@@ -886,6 +892,7 @@ Arrangement InterpretAsRead(const MapImage& map, const proto::InterpreterOptions
   if (o.upsample_open_space_px() > 0) {
     arrangement.detail.open_space_median_px = OpenSpaceMedian(gray, o.occupied_below());
   }
+  if (reading == Reading::kDetail) return arrangement;
   std::vector<WallPixel> wall_pixels = WallPixels(gray, o.wall_below(), at);
   arrangement.wall_points =
       SampleWallPoints(wall_pixels, map.width, map.height, o.wall_point_spacing());
@@ -989,9 +996,7 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
 }
 
 MapDetail DetailOf(const MapImage& map, const proto::InterpreterOptions& o) {
-  proto::InterpreterOptions as_read = o;
-  as_read.set_upsampling(1);
-  return Interpret(map, as_read).detail;
+  return InterpretAsRead(map, o, Reading::kDetail).detail;
 }
 
 uint32_t PairUpsampling(const MapDetail& src, const MapDetail& dst,
@@ -1004,6 +1009,15 @@ uint32_t PairUpsampling(const MapDetail& src, const MapDetail& dst,
   const double read = std::max(src.read_pixels, dst.read_pixels);
   while (k > 1 && static_cast<double>(k) * k * read > o.upsample_max_pixels()) --k;
   return k;
+}
+
+proto::AlignOptions UpsampledOptions(const proto::AlignOptions& options, uint32_t k) {
+  proto::AlignOptions out = options;
+  out.mutable_interpreter()->set_upsampling(k);
+  if (k > 1) {
+    out.mutable_refinement()->set_agreement_px(options.refinement().agreement_px() * k);
+  }
+  return out;
 }
 
 Transform InMapPixels(const Transform& t, uint32_t k) {

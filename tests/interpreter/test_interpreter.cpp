@@ -56,6 +56,8 @@ TEST(InterpreterTest, UpsampledTheMapIsReadKTimesLarger) {
                 0.1 * 4 * as_read.faces[i].area);
   }
   ASSERT_GT(as_read.detail.open_space_median_px, 0);
+  EXPECT_EQ(DetailOf(map, Options()).open_space_median_px, as_read.detail.open_space_median_px);
+  EXPECT_EQ(DetailOf(map, twice).read_pixels, as_read.detail.read_pixels);  // always as read
   EXPECT_NEAR(upsampled.detail.open_space_median_px, 2 * as_read.detail.open_space_median_px,
               0.2 * as_read.detail.open_space_median_px);
   EXPECT_NEAR(upsampled.detail.read_pixels, 4 * as_read.detail.read_pixels, 1);
@@ -77,6 +79,17 @@ TEST(InterpreterTest, APairIsUpsampledByItsSmallerOpenSpace) {
   proto::InterpreterOptions never = o;
   never.set_upsample_open_space_px(0);
   EXPECT_EQ(PairUpsampling({5, 1e5}, {5, 1e5}, never), 1u);
+}
+
+TEST(InterpreterTest, UpsampledTheWallsAgreeWithinAsWideARadiusOfTheMapsOwnPixels) {
+  const proto::AlignOptions defaults = DefaultOptions();
+  const proto::AlignOptions as_read = UpsampledOptions(defaults, 1);
+  EXPECT_EQ(as_read.interpreter().upsampling(), 1u);
+  EXPECT_EQ(as_read.refinement().agreement_px(), defaults.refinement().agreement_px());
+  const proto::AlignOptions thrice = UpsampledOptions(defaults, 3);
+  EXPECT_EQ(thrice.interpreter().upsampling(), 3u);
+  EXPECT_EQ(thrice.refinement().agreement_px(), 3 * defaults.refinement().agreement_px());
+  EXPECT_EQ(thrice.refinement().final_gate_px(), defaults.refinement().final_gate_px());
 }
 
 TEST(InterpreterTest, AnIslandIsAHoleOfTheFaceAroundIt) {

@@ -19,8 +19,13 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& opti
 uint32_t PairUpsampling(const MapDetail& src, const MapDetail& dst,
                         const proto::InterpreterOptions& options);
 
-// A map's detail as read (Interpret's, at upsampling 1), for a client that sends the maps to
-// the pipeline without interpreting them.
+// The options a pair read upsampled k times is aligned with: interpreter.upsampling k, and the
+// wall agreement radius (refinement.agreement_px) k times as wide, so that walls that agree in
+// the maps' own pixels still do (a bent map's walls fit no similarity closely).
+proto::AlignOptions UpsampledOptions(const proto::AlignOptions& options, uint32_t k);
+
+// A map's detail as read (Interpret's at upsampling 1, without the rest of the reading), for a
+// client that sends the maps to the pipeline without interpreting them.
 MapDetail DetailOf(const MapImage& map, const proto::InterpreterOptions& options);
 
 // A transform between two maps read upsampled k times, in the maps' own pixels.
