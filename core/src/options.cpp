@@ -60,7 +60,7 @@ proto::AlignOptions DefaultOptions() {
   in->set_known_window(true);
   in->set_fill_depth_px(12);
   in->set_upsampling(0);
-  in->set_upsample_open_space_px(30);
+  in->set_upsample_open_space_px(20);
   in->set_upsample_max_pixels(4194304);
 
   auto* hy = o.mutable_hypothesizer();

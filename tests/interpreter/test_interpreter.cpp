@@ -64,15 +64,15 @@ TEST(InterpreterTest, UpsampledTheMapIsReadKTimesLarger) {
 }
 
 TEST(InterpreterTest, APairIsUpsampledByItsSmallerOpenSpace) {
-  const proto::InterpreterOptions o = Options();  // upsample_open_space_px 30
-  EXPECT_EQ(PairUpsampling({40, 1e5}, {16, 1e5}, o), 1u);
-  EXPECT_EQ(PairUpsampling({40, 1e5}, {14, 1e5}, o), 2u);
-  EXPECT_EQ(PairUpsampling({9, 1e5}, {40, 1e5}, o), 3u);
-  EXPECT_EQ(PairUpsampling({5, 1e5}, {5, 1e5}, o), kMaxUpsampling);
+  const proto::InterpreterOptions o = Options();  // upsample_open_space_px 20
+  EXPECT_EQ(PairUpsampling({40, 1e5}, {11, 1e5}, o), 1u);
+  EXPECT_EQ(PairUpsampling({40, 1e5}, {9, 1e5}, o), 2u);
+  EXPECT_EQ(PairUpsampling({6, 1e5}, {40, 1e5}, o), 3u);
+  EXPECT_EQ(PairUpsampling({3, 1e5}, {3, 1e5}, o), kMaxUpsampling);
   // Within upsample_max_pixels (2^22): a 1000 x 1000 window at most twice.
-  EXPECT_EQ(PairUpsampling({5, 1e6}, {5, 1e5}, o), 2u);
-  EXPECT_EQ(PairUpsampling({5, 4e6}, {5, 1e5}, o), 1u);
-  EXPECT_EQ(PairUpsampling({0, 1e5}, {5, 1e5}, o), 1u);  // no open space: nothing to go by
+  EXPECT_EQ(PairUpsampling({3, 1e6}, {3, 1e5}, o), 2u);
+  EXPECT_EQ(PairUpsampling({3, 4e6}, {3, 1e5}, o), 1u);
+  EXPECT_EQ(PairUpsampling({0, 1e5}, {3, 1e5}, o), 1u);  // no open space: nothing to go by
   proto::InterpreterOptions fixed = o;
   fixed.set_upsampling(3);
   EXPECT_EQ(PairUpsampling({40, 1e5}, {40, 1e5}, fixed), 3u);
