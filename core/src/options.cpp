@@ -102,6 +102,7 @@ proto::AlignOptions DefaultOptions() {
   re->set_profile_candidates(4);
   re->set_score_exponent(0.25);
   re->set_agreement_px(11);
+  re->set_structure_px(5);
   re->set_bend_parts(2);
   re->set_bend_keep(0.99);
 
@@ -286,6 +287,8 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
           "must be in [0.01, 10000]");
   Require(re.final_gate_px() >= 0.01 && re.final_gate_px() <= 10000, where,
           "refinement.final_gate_px", "must be in [0.01, 10000]");
+  Require(re.structure_px() >= 0.01 && re.structure_px() <= 10000, where, "refinement.structure_px",
+          "must be in [0.01, 10000]");
   Require(re.agreement_px() >= 0.01 && re.agreement_px() <= 10000, where, "refinement.agreement_px",
           "must be in [0.01, 10000]");
   Require(re.iterations() <= 1000, where, "refinement.iterations", "must be <= 1000");

@@ -1016,6 +1016,7 @@ proto::AlignOptions UpsampledOptions(const proto::AlignOptions& options, uint32_
   out.mutable_interpreter()->set_upsampling(k);
   if (k > 1) {
     out.mutable_refinement()->set_agreement_px(options.refinement().agreement_px() * k);
+    out.mutable_refinement()->set_structure_px(options.refinement().structure_px() * k);
   }
   return out;
 }

@@ -469,7 +469,7 @@ double RefinementContext::OpenSpaceOnWalls(const Transform& t) const {
 }
 
 double RefinementContext::DestinationStructure() const {
-  return FractionOnWalls(impl_->dst, impl_->options.final_gate_px());
+  return FractionOnWalls(impl_->dst, impl_->options.structure_px());
 }
 
 double RefinementContext::DestinationOpenSpaceOnWalls(const Transform& t) const {

@@ -89,6 +89,7 @@ TEST(InterpreterTest, UpsampledTheWallsAgreeWithinAsWideARadiusOfTheMapsOwnPixel
   const proto::AlignOptions thrice = UpsampledOptions(defaults, 3);
   EXPECT_EQ(thrice.interpreter().upsampling(), 3u);
   EXPECT_EQ(thrice.refinement().agreement_px(), 3 * defaults.refinement().agreement_px());
+  EXPECT_EQ(thrice.refinement().structure_px(), 3 * defaults.refinement().structure_px());
   EXPECT_EQ(thrice.refinement().final_gate_px(), defaults.refinement().final_gate_px());
 }
 

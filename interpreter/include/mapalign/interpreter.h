@@ -20,8 +20,9 @@ uint32_t PairUpsampling(const MapDetail& src, const MapDetail& dst,
                         const proto::InterpreterOptions& options);
 
 // The options a pair read upsampled k times is aligned with: interpreter.upsampling k, and the
-// wall agreement radius (refinement.agreement_px) k times as wide, so that walls that agree in
-// the maps' own pixels still do (a bent map's walls fit no similarity closely).
+// wall agreement radius and the structure's (refinement.agreement_px, structure_px) k times as
+// wide, so that walls that agree in the maps' own pixels still do (a bent map's walls fit no
+// similarity closely) and the confidence reads the walls as it was fitted to.
 proto::AlignOptions UpsampledOptions(const proto::AlignOptions& options, uint32_t k);
 
 // A map's detail as read (Interpret's at upsampling 1, without the rest of the reading), for a
