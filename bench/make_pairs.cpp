@@ -84,9 +84,9 @@ MapImage Shrunk(const MapImage& map, int n) {
 
 // The pair drawn at 1/n: block b's centre is pixel n b + (n - 1) / 2 of the map as drawn.
 void Shrink(int n, GeneratedPair* pair) {
-  const double c = (n - 1) / 2.0;
-  const Transform to_drawn{{double(n), 0, c, 0, double(n), c}};
-  const Transform to_shrunk{{1.0 / n, 0, -c / n, 0, 1.0 / n, -c / n}};
+  const Transform to_drawn = BlockScaling(n);
+  Transform to_shrunk;
+  Invert(to_drawn, &to_shrunk);
   pair->src = Shrunk(pair->src, n);
   pair->dst = Shrunk(pair->dst, n);
   pair->truth = Compose(to_shrunk, Compose(pair->truth, to_drawn));

@@ -88,8 +88,7 @@ int RunEval(const EvalFlags& f) {
   std::map<Reading, double> interpret_seconds;
   size_t scaled_by_resolutions = 0;  // pairs whose scale window the maps' resolutions set
   size_t upsampled = 0;              // pairs read upsampled
-  const uint32_t fixed_upsampling = options.interpreter().upsampling();
-  const uint32_t as_read = std::max<uint32_t>(1, fixed_upsampling);
+  const uint32_t as_read = std::max<uint32_t>(1, options.interpreter().upsampling());
   auto interpreted_map = [&](const std::string& name, uint32_t k) -> const Interpreted* {
     auto it = cache.find({name, k});
     if (it != cache.end()) return &it->second;

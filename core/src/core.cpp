@@ -17,6 +17,11 @@ Transform Compose(const Transform& o, const Transform& i) {
                     a[3] * b[1] + a[4] * b[4], a[3] * b[2] + a[4] * b[5] + a[5]}};
 }
 
+Transform BlockScaling(double k) {
+  const double c = (k - 1) / 2;
+  return {{k, 0, c, 0, k, c}};
+}
+
 bool Invert(const Transform& t, Transform* inverse) {
   const auto& m = t.m;
   const double det = m[0] * m[4] - m[1] * m[3];

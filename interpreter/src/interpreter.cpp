@@ -831,9 +831,9 @@ MapImage Upsampled(const MapImage& map, uint32_t k, const proto::InterpreterOpti
   out.pixels.resize(static_cast<size_t>(out.width) * out.height);
   cv::Mat to(out.height, out.width, CV_8UC1, out.pixels.data());
   cv::resize(AsMat(map), to, to.size(), 0, 0, cv::INTER_NEAREST);
-  const double c = (k - 1) / 2.0;
+  const Transform to_read = BlockScaling(k);
   for (const Segment& s : map.drawn_walls) {
-    out.drawn_walls.push_back({{k * s.a.x + c, k * s.a.y + c}, {k * s.b.x + c, k * s.b.y + c}});
+    out.drawn_walls.push_back({to_read.Apply(s.a), to_read.Apply(s.b)});
   }
   return out;
 }
@@ -1023,10 +1023,10 @@ proto::AlignOptions UpsampledOptions(const proto::AlignOptions& options, uint32_
 
 Transform InMapPixels(const Transform& t, uint32_t k) {
   if (k <= 1) return t;
-  // Read pixel k x + (k - 1) / 2 is map pixel x: map = A^-1 t A, A the map -> read scaling.
-  const double c = (k - 1) / 2.0;
-  const Transform to_read{{double(k), 0, c, 0, double(k), c}};
-  const Transform to_map{{1.0 / k, 0, -c / k, 0, 1.0 / k, -c / k}};
+  // Map pixel x is read as pixel A x: in map pixels, t is A^-1 t A.
+  const Transform to_read = BlockScaling(k);
+  Transform to_map;
+  Invert(to_read, &to_map);
   return Compose(to_map, Compose(t, to_read));
 }
 

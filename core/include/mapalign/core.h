@@ -91,6 +91,10 @@ struct Transform {
 };
 
 Transform Compose(const Transform& outer, const Transform& inner);  // outer after inner
+
+// Pixel x of a map to the centre of its block in the map made k x k times larger (each pixel a
+// k x k block): k x + (k - 1) / 2. Its inverse maps a pixel of the larger map back.
+Transform BlockScaling(double k);
 bool Invert(const Transform& t, Transform* inverse);
 
 // The similarity closest to an affine transform, in the terms users read.
