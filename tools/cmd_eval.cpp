@@ -80,27 +80,29 @@ int RunEval(const EvalFlags& f) {
     Arrangement arrangement;
     std::optional<MapFrame> frame;  // for the scale window (OptionsForFrames)
   };
-  // By map and upsampling: a map is read as it is, and again upsampled for the pairs that
-  // need it (PairUpsampling).
-  using Reading = std::pair<std::string, uint32_t>;
+  // By map and reading scale: a map is read as it is, and again upsampled or pooled for the
+  // pairs that need it (PairReading).
+  using Reading = std::pair<std::string, std::pair<uint32_t, uint32_t>>;
   std::map<Reading, Interpreted> cache;
   std::map<std::string, std::string> unreadable;  // map name -> why
   std::map<Reading, double> interpret_seconds;
-  size_t scaled_by_resolutions = 0;  // pairs whose scale window the maps' resolutions set
-  size_t upsampled = 0;              // pairs read upsampled
-  const uint32_t as_read = std::max<uint32_t>(1, options.interpreter().upsampling());
-  auto interpreted_map = [&](const std::string& name, uint32_t k) -> const Interpreted* {
-    auto it = cache.find({name, k});
+  size_t scaled_by_resolutions = 0;       // pairs whose scale window the maps' resolutions set
+  size_t upsampled = 0, downsampled = 0;  // pairs read upsampled, pooled
+  const ReadingScale as_read = ReadingScaleOf(options.interpreter());
+  auto key = [](const std::string& name, ReadingScale scale) {
+    return Reading{name, {scale.up, scale.down}};
+  };
+  auto interpreted_map = [&](const std::string& name, ReadingScale scale) -> const Interpreted* {
+    auto it = cache.find(key(name, scale));
     if (it != cache.end()) return &it->second;
     if (unreadable.count(name)) return nullptr;
     try {
       const LoadedMap map = LoadMapFile(gt.MapPath(name), options);
-      proto::InterpreterOptions reading = options.interpreter();
-      reading.set_upsampling(k);
+      const proto::InterpreterOptions reading = ReadingOptions(options, scale).interpreter();
       const auto start = Clock::now();
       Arrangement a = Interpret(map.image, reading);
-      interpret_seconds[{name, k}] = SecondsSince(start);
-      return &cache.emplace(Reading{name, k}, Interpreted{std::move(a), map.frame}).first->second;
+      interpret_seconds[key(name, scale)] = SecondsSince(start);
+      return &cache.emplace(key(name, scale), Interpreted{std::move(a), map.frame}).first->second;
     } catch (const Error& e) {
       if (e.kind() != Error::Kind::kInput) throw;
       unreadable[name] = e.what();
@@ -124,33 +126,33 @@ int RunEval(const EvalFlags& f) {
     }
     const Interpreted* src = interpreted_map(p.src, as_read);
     const Interpreted* dst = interpreted_map(p.dst, as_read);
-    uint32_t upsampling = as_read;
+    ReadingScale scale = as_read;
     if (src != nullptr && dst != nullptr) {
-      upsampling =
-          PairUpsampling(src->arrangement.detail, dst->arrangement.detail, options.interpreter());
-      if (upsampling != as_read) {
-        ++upsampled;
-        src = interpreted_map(p.src, upsampling);
-        dst = interpreted_map(p.dst, upsampling);
+      scale = PairReading(src->arrangement.detail, dst->arrangement.detail, options.interpreter());
+      if (scale != as_read) {
+        upsampled += scale.up > 1;
+        downsampled += scale.down > 1;
+        src = interpreted_map(p.src, scale);
+        dst = interpreted_map(p.dst, scale);
       }
     }
     const auto start = Clock::now();
     AlignmentResult r;
     if (src != nullptr && dst != nullptr) {
       const proto::AlignOptions job =
-          UpsampledOptions(OptionsForFrames(options, src->frame, dst->frame), upsampling);
+          ReadingOptions(OptionsForFrames(options, src->frame, dst->frame), scale);
       scaled_by_resolutions += job.hypothesizer().min_scale() != options.hypothesizer().min_scale();
       r = AlignArrangements(src->arrangement, dst->arrangement, job);
     }
     const double align = SecondsSince(start);
-    auto interpreted = [&](const std::string& name, uint32_t at) {
-      const auto it = interpret_seconds.find({name, at});
+    auto interpreted = [&](const std::string& name, ReadingScale at) {
+      const auto it = interpret_seconds.find(key(name, at));
       return it == interpret_seconds.end() ? 0.0 : it->second;
     };
-    // What `align` spends: both maps read as they are, and again when the pair is upsampled.
+    // What `align` spends: both maps read as they are, and again when the pair is read
+    // upsampled or pooled.
     double seconds = align + interpreted(p.src, as_read) + interpreted(p.dst, as_read);
-    if (upsampling != as_read)
-      seconds += interpreted(p.src, upsampling) + interpreted(p.dst, upsampling);
+    if (scale != as_read) seconds += interpreted(p.src, scale) + interpreted(p.dst, scale);
     if (seconds > slowest_seconds) {
       slowest_seconds = seconds;
       slowest = p.src + "->" + p.dst;
@@ -197,7 +199,7 @@ int RunEval(const EvalFlags& f) {
 
   std::vector<double> interpretations;
   for (const auto& [reading, seconds] : interpret_seconds) {
-    if (reading.second == as_read) interpretations.push_back(seconds);
+    if (reading.second == std::pair{as_read.up, as_read.down}) interpretations.push_back(seconds);
   }
   char times[512];
   std::snprintf(times, sizeof(times),
@@ -208,6 +210,10 @@ int RunEval(const EvalFlags& f) {
   std::string extra = times;
   if (upsampled > 0) {
     extra += "read upsampled (interpreter.upsampling): " + std::to_string(upsampled) + " of " +
+             std::to_string(pairs.size()) + " pairs\n";
+  }
+  if (downsampled > 0) {
+    extra += "read pooled (interpreter.downsampling): " + std::to_string(downsampled) + " of " +
              std::to_string(pairs.size()) + " pairs\n";
   }
   if (scaled_by_resolutions > 0) {

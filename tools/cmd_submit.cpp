@@ -137,7 +137,7 @@ int RunSubmit(const SubmitFlags& f) {
   // The job's options travel with it; this client's credentials directory is nobody's business.
   proto::AlignOptions job_options = options;
   job_options.clear_security();
-  // The pair's upsampling travels in its options, chosen here from each map's detail as read.
+  // The pair's reading scale travels in its options, chosen here from each map's detail as read.
   std::map<std::string, MapDetail> details;
   auto detail_of = [&](const std::string& path) {
     auto it = details.find(path);
@@ -161,10 +161,9 @@ int RunSubmit(const SubmitFlags& f) {
     r.dst_version = images.at(pairs[i].second).second;
     const LoadedMap& src = images.at(pairs[i].first).first;
     const LoadedMap& dst = images.at(pairs[i].second).first;
-    const proto::AlignOptions job =
-        UpsampledOptions(OptionsForFrames(job_options, src.frame, dst.frame),
-                         PairUpsampling(detail_of(pairs[i].first), detail_of(pairs[i].second),
-                                        options.interpreter()));
+    const proto::AlignOptions job = ReadingOptions(
+        OptionsForFrames(job_options, src.frame, dst.frame),
+        PairReading(detail_of(pairs[i].first), detail_of(pairs[i].second), options.interpreter()));
     r.config = OptionsToText(job);
     r.timeout_ms = static_cast<uint32_t>(f.timeout_s * 1000);
     r.client = client;

@@ -438,7 +438,7 @@ AlignmentResult ApplyRefined(const Arrangement& src, const Arrangement& dst, Ran
     result.score = best->score;
   }
   ApplyConfidence(src, dst, r, best, ranked, walls, options, &result);
-  result.transform = InMapPixels(result.transform, options.interpreter().upsampling());
+  result.transform = InMapPixels(result.transform, ReadingScaleOf(options.interpreter()));
   return result;
 }
 
@@ -724,18 +724,19 @@ AlignmentResult AlignArrangements(const Arrangement& src, const Arrangement& dst
 AlignmentResult Align(const MapImage& src, const MapImage& dst,
                       const proto::AlignOptions& options) {
   const auto total_start = Clock::now();
-  // Both maps read as they are (or at the upsampling set), then again if the pair needs more.
-  proto::InterpreterOptions as_read = options.interpreter();
-  as_read.set_upsampling(std::max<uint32_t>(1, as_read.upsampling()));
+  // Both maps read as they are (or at the reading scale set), then again if the pair needs
+  // another.
+  const ReadingScale as_set = ReadingScaleOf(options.interpreter());
+  const proto::InterpreterOptions as_read = ReadingOptions(options, as_set).interpreter();
   auto start = Clock::now();
   Arrangement a = Interpret(src, as_read);
   double src_ms = MsSince(start);
   start = Clock::now();
   Arrangement b = Interpret(dst, as_read);
   double dst_ms = MsSince(start);
-  const proto::AlignOptions job =
-      UpsampledOptions(options, PairUpsampling(a.detail, b.detail, options.interpreter()));
-  if (job.interpreter().upsampling() != as_read.upsampling()) {
+  const ReadingScale scale = PairReading(a.detail, b.detail, options.interpreter());
+  const proto::AlignOptions job = ReadingOptions(options, scale);
+  if (scale != as_set) {
     start = Clock::now();
     a = Interpret(src, job.interpreter());
     src_ms += MsSince(start);

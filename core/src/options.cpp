@@ -62,6 +62,8 @@ proto::AlignOptions DefaultOptions() {
   in->set_upsampling(0);
   in->set_upsample_open_space_px(20);
   in->set_upsample_max_pixels(4194304);
+  in->set_downsampling(0);
+  in->set_downsample_open_space_px(20);
 
   auto* hy = o.mutable_hypothesizer();
   hy->set_max_axis_scale_mismatch(0.3);
@@ -248,6 +250,12 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
           "interpreter.upsample_open_space_px", "must be in [0, 1000]");
   Require(in.upsample_max_pixels() >= 1 && in.upsample_max_pixels() <= 1e9, where,
           "interpreter.upsample_max_pixels", "must be in [1, 1e9]");
+  Require(in.downsampling() <= kMaxDownsampling, where, "interpreter.downsampling",
+          "must be in [0, " + std::to_string(kMaxDownsampling) + "]");
+  Require(in.upsampling() <= 1 || in.downsampling() <= 1, where, "interpreter.downsampling",
+          "must be 0 or 1 when interpreter.upsampling is above 1");
+  Require(in.downsample_open_space_px() >= 0 && in.downsample_open_space_px() <= 1000, where,
+          "interpreter.downsample_open_space_px", "must be in [0, 1000]");
 
   const auto& hy = o.hypothesizer();
   Require(hy.max_axis_scale_mismatch() > 0 && hy.max_axis_scale_mismatch() <= 10, where,

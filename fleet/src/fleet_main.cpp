@@ -422,7 +422,7 @@ class FleetNode {
   }
 
   // The detail of a map's current version (the one a job starts with), measured once per
-  // version: the pair's upsampling is chosen here and travels in the job's options.
+  // version: the pair's reading scale is chosen here and travels in the job's options.
   MapDetail DetailOfCurrent(const std::string& name) {
     HeldMap* held =
         name == fleet::kReference ? (reference_ ? &*reference_ : nullptr) : &robots_.at(name);
@@ -473,11 +473,10 @@ class FleetNode {
     r.src_version = job.src_version;
     r.dst_map_id = MapIdOf(job.dst);
     r.dst_version = job.dst_version;
-    r.config = JobConfig(
-        UpsampledOptions(OptionsForFrames(options_, FrameOfVersion(job.src, job.src_version),
-                                          FrameOfVersion(job.dst, job.dst_version)),
-                         PairUpsampling(DetailOfCurrent(job.src), DetailOfCurrent(job.dst),
-                                        options_.interpreter())));
+    r.config = JobConfig(ReadingOptions(
+        OptionsForFrames(options_, FrameOfVersion(job.src, job.src_version),
+                         FrameOfVersion(job.dst, job.dst_version)),
+        PairReading(DetailOfCurrent(job.src), DetailOfCurrent(job.dst), options_.interpreter())));
     r.timeout_ms = static_cast<uint32_t>(1000 * job_timeout_s_);
     r.client = "mapalign-fleet " + job_prefix_;  // unique per fleet process
     RequestOut out(r);

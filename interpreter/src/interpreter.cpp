@@ -838,6 +838,41 @@ MapImage Upsampled(const MapImage& map, uint32_t k, const proto::InterpreterOpti
   return out;
 }
 
+// Every d x d block made one pixel (the last row and column of blocks may be narrower): a wall
+// if any of it is one (its darkest), else free if half of it is, else unknown; a drawing's
+// segments move with it (pixel x of the map is x / d - (d - 1) / (2 d) of the pooled one).
+MapImage Pooled(const MapImage& map, uint32_t d, const proto::InterpreterOptions& o) {
+  MapImage out;
+  const int n = static_cast<int>(d);
+  out.width = (map.width + n - 1) / n;
+  out.height = (map.height + n - 1) / n;
+  out.pixels.resize(static_cast<size_t>(out.width) * out.height);
+  const uint8_t unknown = static_cast<uint8_t>(UnknownGray(o));
+  for (int by = 0; by < out.height; ++by) {
+    for (int bx = 0; bx < out.width; ++bx) {
+      int darkest = 255, free = 0, count = 0;
+      for (int y = by * n; y < std::min(map.height, (by + 1) * n); ++y) {
+        for (int x = bx * n; x < std::min(map.width, (bx + 1) * n); ++x) {
+          const int v = map.at(x, y);
+          darkest = std::min(darkest, v);
+          free += v >= static_cast<int>(o.occupied_below());
+          ++count;
+        }
+      }
+      out.pixels[static_cast<size_t>(by) * out.width + bx] =
+          darkest < static_cast<int>(o.wall_below()) ? static_cast<uint8_t>(darkest)
+          : 2 * free >= count                        ? uint8_t{255}
+                                                     : unknown;
+    }
+  }
+  Transform to_read;
+  Invert(BlockScaling(d), &to_read);
+  for (const Segment& s : map.drawn_walls) {
+    out.drawn_walls.push_back({to_read.Apply(s.a), to_read.Apply(s.b)});
+  }
+  return out;
+}
+
 // How far a reading goes: the map's detail alone (DetailOf: no lines, no arrangement), or all.
 enum class Reading { kDetail, kWhole };
 
@@ -889,7 +924,7 @@ Arrangement InterpretAsRead(const MapImage& map, const proto::InterpreterOptions
                   &gray);
   }
   arrangement.detail.read_pixels = static_cast<double>(window.area());
-  if (o.upsample_open_space_px() > 0) {
+  if (o.upsample_open_space_px() > 0 || o.downsample_open_space_px() > 0) {
     arrangement.detail.open_space_median_px = OpenSpaceMedian(gray, o.occupied_below());
   }
   if (reading == Reading::kDetail) return arrangement;
@@ -990,42 +1025,58 @@ Arrangement InterpretAsRead(const MapImage& map, const proto::InterpreterOptions
 
 }  // namespace
 
+ReadingScale ReadingScaleOf(const proto::InterpreterOptions& o) {
+  return {std::max<uint32_t>(1, o.upsampling()), std::max<uint32_t>(1, o.downsampling())};
+}
+
 Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
-  const uint32_t k = std::max<uint32_t>(1, o.upsampling());
-  return k == 1 ? InterpretAsRead(map, o) : InterpretAsRead(Upsampled(map, k, o), o);
+  const ReadingScale scale = ReadingScaleOf(o);
+  if (scale.up > 1) return InterpretAsRead(Upsampled(map, scale.up, o), o);
+  if (scale.down > 1) return InterpretAsRead(Pooled(map, scale.down, o), o);
+  return InterpretAsRead(map, o);
 }
 
 MapDetail DetailOf(const MapImage& map, const proto::InterpreterOptions& o) {
   return InterpretAsRead(map, o, Reading::kDetail).detail;
 }
 
-uint32_t PairUpsampling(const MapDetail& src, const MapDetail& dst,
-                        const proto::InterpreterOptions& o) {
-  if (o.upsampling() > 0) return o.upsampling();
+ReadingScale PairReading(const MapDetail& src, const MapDetail& dst,
+                         const proto::InterpreterOptions& o) {
   const double m = std::min(src.open_space_median_px, dst.open_space_median_px);
-  if (!(o.upsample_open_space_px() > 0) || !(m > 0)) return 1;
-  uint32_t k = static_cast<uint32_t>(
-      std::clamp(std::floor(o.upsample_open_space_px() / m), 1.0, double{kMaxUpsampling}));
-  const double read = std::max(src.read_pixels, dst.read_pixels);
-  while (k > 1 && static_cast<double>(k) * k * read > o.upsample_max_pixels()) --k;
-  return k;
+  ReadingScale scale = ReadingScaleOf(o);
+  if (!scale.AsIs()) return scale;  // set in the options
+  if (o.upsampling() == 0 && o.upsample_open_space_px() > 0 && m > 0) {
+    scale.up = static_cast<uint32_t>(
+        std::clamp(std::floor(o.upsample_open_space_px() / m), 1.0, double{kMaxUpsampling}));
+    const double read = std::max(src.read_pixels, dst.read_pixels);
+    while (scale.up > 1 &&
+           static_cast<double>(scale.up) * scale.up * read > o.upsample_max_pixels()) {
+      --scale.up;
+    }
+  }
+  if (o.downsampling() == 0 && o.downsample_open_space_px() > 0 && scale.up == 1) {
+    scale.down = static_cast<uint32_t>(
+        std::clamp(std::floor(m / o.downsample_open_space_px()), 1.0, double{kMaxDownsampling}));
+  }
+  return scale;
 }
 
-proto::AlignOptions UpsampledOptions(const proto::AlignOptions& options, uint32_t k) {
+proto::AlignOptions ReadingOptions(const proto::AlignOptions& options, ReadingScale scale) {
   proto::AlignOptions out = options;
-  out.mutable_interpreter()->set_upsampling(k);
-  if (k > 1) {
-    out.mutable_refinement()->set_agreement_px(options.refinement().agreement_px() * k);
-    out.mutable_refinement()->set_structure_px(options.refinement().structure_px() * k);
+  out.mutable_interpreter()->set_upsampling(scale.up);
+  out.mutable_interpreter()->set_downsampling(scale.down);
+  if (scale.up > 1) {
+    out.mutable_refinement()->set_agreement_px(options.refinement().agreement_px() * scale.up);
+    out.mutable_refinement()->set_structure_px(options.refinement().structure_px() * scale.up);
   }
   return out;
 }
 
-Transform InMapPixels(const Transform& t, uint32_t k) {
-  if (k <= 1) return t;
+Transform InMapPixels(const Transform& t, ReadingScale scale) {
+  if (scale.AsIs()) return t;
   // Map pixel x is read as pixel A x: in map pixels, t is A^-1 t A.
-  const Transform to_read = BlockScaling(k);
-  Transform to_map;
+  Transform to_read = BlockScaling(scale.up), to_map;
+  if (scale.down > 1) Invert(BlockScaling(scale.down), &to_read);
   Invert(to_read, &to_map);
   return Compose(to_map, Compose(t, to_read));
 }

@@ -101,8 +101,8 @@ INSTANTIATE_TEST_SUITE_P(
                            Make({0.7, -60, 0, 420}, 700, 700, 0.004, {200, 0, 640, 480})}),
     [](const ::testing::TestParamInfo<Case>& info) { return info.param.name; });
 
-// Read upsampled, the answer is still in the maps' own pixels, and as good.
-TEST(AlignUpsampledTest, TheAnswerIsInTheMapsOwnPixels) {
+// Read upsampled or pooled, the answer is still in the maps' own pixels, and as good.
+TEST(AlignReadingScaleTest, TheAnswerIsInTheMapsOwnPixels) {
   const FloorPlan plan = testing::OfficePlan();
   const MapImage dst = testing::Draw(plan);
   const Distortion d = Make({0.8, 17, 150, -20}, 700, 560, 0.002, {0, 0, 470, 480});
@@ -113,30 +113,37 @@ TEST(AlignUpsampledTest, TheAnswerIsInTheMapsOwnPixels) {
   const AlignmentResult as_read = Align(src, dst, options);
   options.mutable_interpreter()->set_upsampling(2);
   const AlignmentResult upsampled = Align(src, dst, options);
+  options.mutable_interpreter()->set_upsampling(1);
+  options.mutable_interpreter()->set_downsampling(2);
+  const AlignmentResult pooled = Align(src, dst, options);
   ASSERT_TRUE(as_read.aligned) << as_read.reason;
   ASSERT_TRUE(upsampled.aligned) << upsampled.reason;
+  ASSERT_TRUE(pooled.aligned) << pooled.reason;
   EXPECT_LE(CornerRms(plan, d, as_read.transform), 1.0);
   EXPECT_LE(CornerRms(plan, d, upsampled.transform), 1.0);
+  EXPECT_LE(CornerRms(plan, d, pooled.transform), 2.0);  // to within a pooled pixel
 }
 
-// A plan drawn so small that its rooms are a few pixels across: the pair is read upsampled
-// (by itself: upsampling 0), and aligned as the same plan drawn at full size is.
-TEST(AlignUpsampledTest, MapsOfSmallRoomsAreReadUpsampled) {
+// A plan drawn `size` times as large as the others, and a part of it turned, scaled and shifted:
+// the pair is read upsampled or pooled (by itself: upsampling and downsampling 0) as `expect`
+// says, and aligned as the same plan drawn at its usual size is.
+void ExpectAlignedAtSize(double size, ReadingScale expect) {
   const FloorPlan plan = testing::OfficePlan();
   const MapImage full = testing::Draw(plan);
-  const double shrink = 0.3;
-  Distortion to_small;
-  to_small.similarity = {shrink, 0, 0, 0};
-  to_small.width = static_cast<int>(full.width * shrink) + 1;
-  to_small.height = static_cast<int>(full.height * shrink) + 1;
-  const MapImage dst = testing::Distort(full, to_small);
-  const Distortion d = Make({1.1, 30, 60, -10}, 240, 220, 0, {});
+  Distortion to_size;
+  to_size.similarity = {size, 0, 0, 0};
+  to_size.width = static_cast<int>(full.width * size) + 1;
+  to_size.height = static_cast<int>(full.height * size) + 1;
+  const MapImage dst = testing::Distort(full, to_size);
+  const Distortion d = Make({1.1, 30, 200 * size, -33 * size}, static_cast<int>(800 * size),
+                            static_cast<int>(730 * size), 0, {});
   const MapImage src = testing::Distort(dst, d);
   proto::AlignOptions options = DefaultOptions();
   options.mutable_scorer()->set_threads(2);
   const proto::InterpreterOptions& o = options.interpreter();
-  const uint32_t k = PairUpsampling(DetailOf(src, o), DetailOf(dst, o), o);
-  EXPECT_GE(k, 2u);
+  const ReadingScale scale = PairReading(DetailOf(src, o), DetailOf(dst, o), o);
+  EXPECT_EQ(scale.up, expect.up);
+  EXPECT_EQ(scale.down, expect.down);
   const AlignmentResult r = Align(src, dst, options);
   ASSERT_TRUE(r.aligned) << r.reason;
   Transform truth;
@@ -144,11 +151,17 @@ TEST(AlignUpsampledTest, MapsOfSmallRoomsAreReadUpsampled) {
   const Similarity got = ToSimilarity(r.transform), want = ToSimilarity(truth);
   EXPECT_LE(RotationError(got.rotation_deg, want.rotation_deg), 1.0);
   EXPECT_NEAR(got.scale, want.scale, 0.02 * want.scale);
-  // The truth and the answer put the source's middle at most 1.5 px apart.
+  // The truth and the answer put the source's middle at most 1.5 of its pixels read apart.
   const Point middle{src.width / 2.0, src.height / 2.0};
   const Point a = r.transform.Apply(middle), b = truth.Apply(middle);
-  EXPECT_LE(std::hypot(a.x - b.x, a.y - b.y), 1.5);
+  EXPECT_LE(std::hypot(a.x - b.x, a.y - b.y), 1.5 * expect.down);
 }
+
+// Rooms a few pixels across (a coarse grid, a small scan).
+TEST(AlignReadingScaleTest, MapsOfSmallRoomsAreReadUpsampled) { ExpectAlignedAtSize(0.3, {2, 1}); }
+
+// Rooms hundreds of pixels across (a fine grid, a plan exported large).
+TEST(AlignReadingScaleTest, MapsOfLargeRoomsAreReadPooled) { ExpectAlignedAtSize(2.5, {1, 2}); }
 
 }  // namespace
 }  // namespace mapalign

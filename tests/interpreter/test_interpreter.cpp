@@ -63,34 +63,130 @@ TEST(InterpreterTest, UpsampledTheMapIsReadKTimesLarger) {
   EXPECT_NEAR(upsampled.detail.read_pixels, 4 * as_read.detail.read_pixels, 1);
 }
 
+// Pooling undoes a nearest-neighbour enlargement exactly: the same arrangement as the map drawn
+// small.
+TEST(InterpreterTest, PooledAMapDrawnTwiceAsLargeIsReadAsTheMapDrawnSmall) {
+  const MapImage small = testing::Draw(testing::TwoRoomPlan());
+  MapImage large;
+  large.width = 2 * small.width;
+  large.height = 2 * small.height;
+  for (int y = 0; y < large.height; ++y) {
+    for (int x = 0; x < large.width; ++x) large.pixels.push_back(small.at(x / 2, y / 2));
+  }
+  proto::InterpreterOptions half = Options();
+  half.set_downsampling(2);
+  const Arrangement as_read = Interpret(small, Options());
+  const Arrangement pooled = Interpret(large, half);
+  EXPECT_EQ(pooled.image_width, small.width);
+  EXPECT_EQ(pooled.image_height, small.height);
+  ASSERT_EQ(pooled.faces.size(), as_read.faces.size());
+  auto same = [](const std::vector<Point>& a, const std::vector<Point>& b) {
+    return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](Point p, Point q) {
+             return p.x == q.x && p.y == q.y;
+           });
+  };
+  for (size_t i = 0; i < as_read.faces.size(); ++i) {
+    EXPECT_TRUE(same(pooled.faces[i].polygon, as_read.faces[i].polygon)) << "face " << i;
+  }
+  EXPECT_TRUE(same(pooled.wall_points, as_read.wall_points));
+  EXPECT_EQ(pooled.detail.open_space_median_px, as_read.detail.open_space_median_px);
+  EXPECT_NEAR(DetailOf(large, half).open_space_median_px, 2 * as_read.detail.open_space_median_px,
+              0.1 * as_read.detail.open_space_median_px);  // always as it is
+}
+
+// Reading at scale 1 / d: each block is a wall if any pixel of it is, else free if half of it
+// is, else unknown; a drawing's segments move to the pooled pixels.
+TEST(InterpreterTest, APooledBlockIsAWallIfAnyOfItIs) {
+  MapImage map;
+  map.width = 4;
+  map.height = 2;
+  map.pixels = {255, 0,   255, 255,  //
+                255, 255, 127, 255};
+  map.drawn_walls = {{{0.5, 0.5}, {2.5, 0.5}}};
+  proto::InterpreterOptions o = Options();
+  o.set_downsampling(2);
+  o.set_known_window(false);
+  o.set_drawing_outside(false);
+  const Arrangement pooled = Interpret(map, o);
+  EXPECT_EQ(pooled.image_width, 2);
+  EXPECT_EQ(pooled.image_height, 1);
+  // Left block: a wall pixel; right block: three of four free.
+  ASSERT_EQ(pooled.wall_points.size(), 1u);
+  EXPECT_EQ(pooled.wall_points[0].x, 0);
+}
+
 TEST(InterpreterTest, APairIsUpsampledByItsSmallerOpenSpace) {
   const proto::InterpreterOptions o = Options();  // upsample_open_space_px 20
-  EXPECT_EQ(PairUpsampling({40, 1e5}, {11, 1e5}, o), 1u);
-  EXPECT_EQ(PairUpsampling({40, 1e5}, {9, 1e5}, o), 2u);
-  EXPECT_EQ(PairUpsampling({6, 1e5}, {40, 1e5}, o), 3u);
-  EXPECT_EQ(PairUpsampling({3, 1e5}, {3, 1e5}, o), kMaxUpsampling);
+  auto up = [&](MapDetail a, MapDetail b, const proto::InterpreterOptions& with = Options()) {
+    const ReadingScale scale = PairReading(a, b, with);
+    EXPECT_EQ(scale.down, 1u);
+    return scale.up;
+  };
+  EXPECT_EQ(up({40, 1e5}, {11, 1e5}), 1u);
+  EXPECT_EQ(up({40, 1e5}, {9, 1e5}), 2u);
+  EXPECT_EQ(up({6, 1e5}, {40, 1e5}), 3u);
+  EXPECT_EQ(up({3, 1e5}, {3, 1e5}), kMaxUpsampling);
   // Within upsample_max_pixels (2^22): a 1000 x 1000 window at most twice.
-  EXPECT_EQ(PairUpsampling({3, 1e6}, {3, 1e5}, o), 2u);
-  EXPECT_EQ(PairUpsampling({3, 4e6}, {3, 1e5}, o), 1u);
-  EXPECT_EQ(PairUpsampling({0, 1e5}, {3, 1e5}, o), 1u);  // no open space: nothing to go by
+  EXPECT_EQ(up({3, 1e6}, {3, 1e5}), 2u);
+  EXPECT_EQ(up({3, 4e6}, {3, 1e5}), 1u);
+  EXPECT_EQ(up({0, 1e5}, {3, 1e5}), 1u);  // no open space: nothing to go by
   proto::InterpreterOptions fixed = o;
   fixed.set_upsampling(3);
-  EXPECT_EQ(PairUpsampling({40, 1e5}, {40, 1e5}, fixed), 3u);
+  EXPECT_EQ(up({40, 1e5}, {40, 1e5}, fixed), 3u);
+  EXPECT_EQ(up({80, 1e5}, {90, 1e5}, fixed), 3u);  // set: never pooled as well
   proto::InterpreterOptions never = o;
   never.set_upsample_open_space_px(0);
-  EXPECT_EQ(PairUpsampling({5, 1e5}, {5, 1e5}, never), 1u);
+  EXPECT_EQ(up({5, 1e5}, {5, 1e5}, never), 1u);
+}
+
+TEST(InterpreterTest, APairIsPooledByItsSmallerOpenSpace) {
+  const proto::InterpreterOptions o = Options();  // downsample_open_space_px 20
+  auto down = [&](MapDetail a, MapDetail b, const proto::InterpreterOptions& with) {
+    const ReadingScale scale = PairReading(a, b, with);
+    EXPECT_EQ(scale.up, 1u);
+    return scale.down;
+  };
+  EXPECT_EQ(down({39, 1e6}, {90, 1e6}, o), 1u);
+  EXPECT_EQ(down({41, 1e6}, {90, 1e6}, o), 2u);
+  EXPECT_EQ(down({90, 1e6}, {65, 1e6}, o), 3u);
+  EXPECT_EQ(down({900, 1e6}, {900, 1e6}, o), kMaxDownsampling);
+  proto::InterpreterOptions fixed = o;
+  fixed.set_downsampling(2);
+  EXPECT_EQ(down({10, 1e6}, {10, 1e6}, fixed), 2u);
+  fixed.set_downsampling(1);
+  EXPECT_EQ(down({90, 1e6}, {90, 1e6}, fixed), 1u);
+  proto::InterpreterOptions never = o;
+  never.set_downsample_open_space_px(0);
+  EXPECT_EQ(down({90, 1e6}, {90, 1e6}, never), 1u);
 }
 
 TEST(InterpreterTest, UpsampledTheWallsAgreeWithinAsWideARadiusOfTheMapsOwnPixels) {
   const proto::AlignOptions defaults = DefaultOptions();
-  const proto::AlignOptions as_read = UpsampledOptions(defaults, 1);
+  const proto::AlignOptions as_read = ReadingOptions(defaults, {});
   EXPECT_EQ(as_read.interpreter().upsampling(), 1u);
+  EXPECT_EQ(as_read.interpreter().downsampling(), 1u);
   EXPECT_EQ(as_read.refinement().agreement_px(), defaults.refinement().agreement_px());
-  const proto::AlignOptions thrice = UpsampledOptions(defaults, 3);
+  const proto::AlignOptions thrice = ReadingOptions(defaults, {3, 1});
   EXPECT_EQ(thrice.interpreter().upsampling(), 3u);
   EXPECT_EQ(thrice.refinement().agreement_px(), 3 * defaults.refinement().agreement_px());
   EXPECT_EQ(thrice.refinement().structure_px(), 3 * defaults.refinement().structure_px());
   EXPECT_EQ(thrice.refinement().final_gate_px(), defaults.refinement().final_gate_px());
+  // Pooled pixels are as coarse as those the radii were chosen for.
+  const proto::AlignOptions pooled = ReadingOptions(defaults, {1, 2});
+  EXPECT_EQ(pooled.interpreter().downsampling(), 2u);
+  EXPECT_EQ(pooled.refinement().agreement_px(), defaults.refinement().agreement_px());
+}
+
+TEST(InterpreterTest, ATransformReadPooledComesBackInTheMapsPixels) {
+  // A shift of one pooled pixel is d map pixels; pooled pixel b is map pixel d b + (d - 1) / 2.
+  Transform shift;
+  shift.m = {1, 0, 1, 0, 1, 0};
+  const Transform in_map = InMapPixels(shift, {1, 4});
+  const Point p = in_map.Apply({1.5, 1.5});
+  EXPECT_NEAR(p.x, 5.5, 1e-12);
+  EXPECT_NEAR(p.y, 1.5, 1e-12);
+  const Point q = InMapPixels(shift, {2, 1}).Apply({0, 0});
+  EXPECT_NEAR(q.x, 0.5, 1e-12);  // upsampled twice: one read pixel is half a map pixel
 }
 
 TEST(InterpreterTest, AnIslandIsAHoleOfTheFaceAroundIt) {

@@ -79,10 +79,10 @@ TEST(Faults, PoisonSamplesOnEveryTopicLeaveEveryNodeAnswering) {
   proto::AlignOptions defaults = DefaultOptions();
   const MapImage src_image = LoadMapFile(pair.first, defaults).image;
   const MapImage dst_image = LoadMapFile(pair.second, defaults).image;
-  // The interpreter options the pair's job carries: with the upsampling submit chose.
-  defaults.mutable_interpreter()->set_upsampling(
-      PairUpsampling(DetailOf(src_image, defaults.interpreter()),
-                     DetailOf(dst_image, defaults.interpreter()), defaults.interpreter()));
+  // The interpreter options the pair's job carries: with the reading scale submit chose.
+  defaults = ReadingOptions(
+      defaults, PairReading(DetailOf(src_image, defaults.interpreter()),
+                            DetailOf(dst_image, defaults.interpreter()), defaults.interpreter()));
   const uint64_t interpreter = wire::InterpreterConfigVersion(defaults.interpreter());
   const uint64_t src_version = wire::ContentVersion(src_image);
   const uint64_t dst_version = wire::ContentVersion(dst_image);

@@ -120,15 +120,16 @@ TEST(Pipeline, AWithdrawnMapVersionAskedForAgainIsInterpretedAgain) {
   EXPECT_EQ(WithoutTimes(again.out), want[0]);
   const std::string log = c.Log("interpreter");
   EXPECT_EQ(Count(log, "arrangement '" + robot + "'"), static_cast<int>(pairs.size()) + 1) << log;
-  // Once per upsampling its pairs were read at (each robot version chooses its pair's).
-  std::set<uint32_t> upsamplings;
+  // Once per reading scale its pairs were read at (each robot version chooses its pair's).
+  std::set<std::pair<uint32_t, uint32_t>> scales;
   const proto::InterpreterOptions o = DefaultOptions().interpreter();
   const MapDetail dst_detail = DetailOf(LoadMapFile(dst, DefaultOptions()).image, o);
   for (const auto& [src_path, dst_path] : pairs) {
-    upsamplings.insert(
-        PairUpsampling(DetailOf(LoadMapFile(src_path, DefaultOptions()).image, o), dst_detail, o));
+    const ReadingScale scale =
+        PairReading(DetailOf(LoadMapFile(src_path, DefaultOptions()).image, o), dst_detail, o);
+    scales.insert({scale.up, scale.down});
   }
-  EXPECT_EQ(Count(log, "arrangement '" + dst + "'"), static_cast<int>(upsamplings.size())) << log;
+  EXPECT_EQ(Count(log, "arrangement '" + dst + "'"), static_cast<int>(scales.size())) << log;
 }
 
 // ROS map YAML and SVG inputs through the pipeline: the same JSON as align, metric included,

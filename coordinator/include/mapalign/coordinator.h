@@ -65,11 +65,11 @@ AlignmentResult SelectRefined(const Arrangement& src, const Arrangement& dst,
 double Confidence(const ConfidenceFeatures& features, const proto::ConfidenceOptions& options);
 
 // Hypothesize -> plan -> score (threads) -> select, on already interpreted maps (with the
-// same interpreter options: the transform comes back from interpreter.upsampling's pixels).
+// same interpreter options: the transform comes back from the pixels read, InMapPixels).
 AlignmentResult AlignArrangements(const Arrangement& src, const Arrangement& dst,
                                   const proto::AlignOptions& options);
 
-// The embedded default: interpret both maps (at the pair's upsampling, PairUpsampling), then
+// The embedded default: interpret both maps (at the pair's reading scale, PairReading), then
 // AlignArrangements. Times every stage.
 AlignmentResult Align(const MapImage& src, const MapImage& dst, const proto::AlignOptions& options);
 

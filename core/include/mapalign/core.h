@@ -58,15 +58,15 @@ struct Face {
   uint8_t open_sides = 0;
 };
 
-// A map interpreted as regions: the pruned 2D arrangement of its wall lines.
-// How finely a map shows its rooms, for a pair's upsampling (interpreter.upsampling), in the
-// pixels read: the median distance of its open space from walls and unknown space (clutter
+// How finely a map shows its rooms, for the scale a pair is read at (interpreter.upsampling,
+// downsampling), in the pixels read: the median distance of its open space from walls and unknown space (clutter
 // counted as open; 0 when none), and the pixels of the window read.
 struct MapDetail {
   double open_space_median_px = 0;
   double read_pixels = 0;
 };
 
+// A map interpreted as regions: the pruned 2D arrangement of its wall lines.
 struct Arrangement {
   int image_width = 0;
   int image_height = 0;
@@ -76,11 +76,12 @@ struct Arrangement {
   std::vector<Face> faces;               // bounded faces, in a deterministic order
   std::vector<Point> wall_points;        // sampled wall pixels, for refinement/verification
   std::vector<Point> free_points;        // sampled open space away from anything seen there
-  MapDetail detail;  // not on the wire: a pair's upsampling is chosen before its job is sent
+  MapDetail detail;  // not on the wire: a pair's reading scale is chosen before its job is sent
 };
 
-// The most a map is upsampled by (interpreter.upsampling).
+// The most a map is upsampled and downsampled by (interpreter.upsampling, downsampling).
 inline constexpr uint32_t kMaxUpsampling = 4;
+inline constexpr uint32_t kMaxDownsampling = 8;
 
 // A 2D affine transform, row-major 2x3: [a b tx; c d ty].
 struct Transform {

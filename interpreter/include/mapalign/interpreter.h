@@ -6,30 +6,44 @@
 
 namespace mapalign {
 
+// How a pair of maps is read: every pixel made `up` x `up` (rooms shown in few pixels), or every
+// `down` x `down` block pooled into one pixel (rooms shown in many); never both.
+struct ReadingScale {
+  uint32_t up = 1;
+  uint32_t down = 1;
+  bool operator==(const ReadingScale& o) const { return up == o.up && down == o.down; }
+  bool operator!=(const ReadingScale& o) const { return !(*this == o); }
+  bool AsIs() const { return up == 1 && down == 1; }
+};
+
+// The reading scale set in the options (interpreter.upsampling, downsampling; 0 reads as 1).
+ReadingScale ReadingScaleOf(const proto::InterpreterOptions& options);
+
 // The whole interpretation of method-notes.md section 1 (map files are read by the formats
 // library: mapalign/formats.h). A drawing's `drawn_walls` give the lines directly. Only open faces
 // (occupancy below max_face_occupancy) are kept, and area weights are fractions of their total
 // area. A map with no detectable walls yields an arrangement with no faces (never an exception).
-// With interpreter.upsampling k > 1 the map is read upsampled k times, and the arrangement is
-// in those pixels (InMapPixels brings a transform between two such back).
+// The map is read at ReadingScaleOf(options), and the arrangement is in the pixels read
+// (InMapPixels brings a transform between two such back).
 Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& options);
 
-// The upsampling a pair of maps is read at: interpreter.upsampling when set, else chosen from
-// the two maps' details as read (upsampling 1).
-uint32_t PairUpsampling(const MapDetail& src, const MapDetail& dst,
-                        const proto::InterpreterOptions& options);
+// The scale a pair of maps is read at: interpreter.upsampling / downsampling where set, else
+// chosen from the two maps' details as read (ReadingScale{}).
+ReadingScale PairReading(const MapDetail& src, const MapDetail& dst,
+                         const proto::InterpreterOptions& options);
 
-// The options a pair read upsampled k times is aligned with: interpreter.upsampling k, and the
-// wall agreement radius and the structure's (refinement.agreement_px, structure_px) k times as
-// wide, so that walls that agree in the maps' own pixels still do (a bent map's walls fit no
-// similarity closely) and the confidence reads the walls as it was fitted to.
-proto::AlignOptions UpsampledOptions(const proto::AlignOptions& options, uint32_t k);
+// The options a pair read at `scale` is aligned with: that reading scale, and when upsampled k
+// times the wall agreement radius and the structure's (refinement.agreement_px, structure_px)
+// k times as wide, so that walls that agree in the maps' own pixels still do (a bent map's
+// walls fit no similarity closely) and the confidence reads the walls as it was fitted to. A
+// pooled reading keeps them: its pixels are as coarse as those they were chosen for.
+proto::AlignOptions ReadingOptions(const proto::AlignOptions& options, ReadingScale scale);
 
-// A map's detail as read (Interpret's at upsampling 1, without the rest of the reading), for a
-// client that sends the maps to the pipeline without interpreting them.
+// A map's detail as read as it is (without the rest of the reading), for a client that sends
+// the maps to the pipeline without interpreting them.
 MapDetail DetailOf(const MapImage& map, const proto::InterpreterOptions& options);
 
-// A transform between two maps read upsampled k times, in the maps' own pixels.
-Transform InMapPixels(const Transform& read, uint32_t k);
+// A transform between two maps read at `scale`, in the maps' own pixels.
+Transform InMapPixels(const Transform& read, ReadingScale scale);
 
 }  // namespace mapalign
