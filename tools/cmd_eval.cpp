@@ -87,6 +87,7 @@ int RunEval(const EvalFlags& f) {
   std::map<std::string, std::string> unreadable;  // map name -> why
   std::map<Reading, double> interpret_seconds;
   size_t scaled_by_resolutions = 0;       // pairs whose scale window the maps' resolutions set
+  size_t scaled_by_open_space = 0;        // pairs whose window their open spaces widened
   size_t upsampled = 0, downsampled = 0;  // pairs read upsampled, pooled
   const ReadingScale as_read = ReadingScaleOf(options.interpreter());
   auto key = [](const std::string& name, ReadingScale scale) {
@@ -127,8 +128,15 @@ int RunEval(const EvalFlags& f) {
     const Interpreted* src = interpreted_map(p.src, as_read);
     const Interpreted* dst = interpreted_map(p.dst, as_read);
     ReadingScale scale = as_read;
+    proto::AlignOptions job;
     if (src != nullptr && dst != nullptr) {
-      scale = PairReading(src->arrangement.detail, dst->arrangement.detail, options.interpreter());
+      job = PairOptions(OptionsForFrames(options, src->frame, dst->frame), src->arrangement.detail,
+                        dst->arrangement.detail);
+      const bool moved = job.hypothesizer().min_scale() != options.hypothesizer().min_scale() ||
+                         job.hypothesizer().max_scale() != options.hypothesizer().max_scale();
+      scaled_by_resolutions += moved && job.hypothesizer().open_space_scale_ratio() == 0;
+      scaled_by_open_space += moved && job.hypothesizer().open_space_scale_ratio() > 0;
+      scale = ReadingScaleOf(job.interpreter());
       if (scale != as_read) {
         upsampled += scale.up > 1;
         downsampled += scale.down > 1;
@@ -138,12 +146,8 @@ int RunEval(const EvalFlags& f) {
     }
     const auto start = Clock::now();
     AlignmentResult r;
-    if (src != nullptr && dst != nullptr) {
-      const proto::AlignOptions job =
-          ReadingOptions(OptionsForFrames(options, src->frame, dst->frame), scale);
-      scaled_by_resolutions += job.hypothesizer().min_scale() != options.hypothesizer().min_scale();
+    if (src != nullptr && dst != nullptr)
       r = AlignArrangements(src->arrangement, dst->arrangement, job);
-    }
     const double align = SecondsSince(start);
     auto interpreted = [&](const std::string& name, ReadingScale at) {
       const auto it = interpret_seconds.find(key(name, at));
@@ -220,6 +224,12 @@ int RunEval(const EvalFlags& f) {
     extra += "scale window from the maps' resolutions (hypothesizer.scale_about_resolutions): " +
              std::to_string(scaled_by_resolutions) + " of " + std::to_string(pairs.size()) +
              " pairs\n";
+  }
+  if (scaled_by_open_space > 0) {
+    extra +=
+        "scale window widened about the maps' open spaces "
+        "(hypothesizer.open_space_scale_ratio): " +
+        std::to_string(scaled_by_open_space) + " of " + std::to_string(pairs.size()) + " pairs\n";
   }
   const double threshold = options.confidence().threshold();
   std::fputs(Report(verdicts, f.quiet, extra + CalibrationReport(calibration, threshold)).c_str(),

@@ -161,9 +161,9 @@ int RunSubmit(const SubmitFlags& f) {
     r.dst_version = images.at(pairs[i].second).second;
     const LoadedMap& src = images.at(pairs[i].first).first;
     const LoadedMap& dst = images.at(pairs[i].second).first;
-    const proto::AlignOptions job = ReadingOptions(
-        OptionsForFrames(job_options, src.frame, dst.frame),
-        PairReading(detail_of(pairs[i].first), detail_of(pairs[i].second), options.interpreter()));
+    const proto::AlignOptions job =
+        PairOptions(OptionsForFrames(job_options, src.frame, dst.frame), detail_of(pairs[i].first),
+                    detail_of(pairs[i].second));
     r.config = OptionsToText(job);
     r.timeout_ms = static_cast<uint32_t>(f.timeout_s * 1000);
     r.client = client;

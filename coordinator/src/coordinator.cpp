@@ -734,9 +734,8 @@ AlignmentResult Align(const MapImage& src, const MapImage& dst,
   start = Clock::now();
   Arrangement b = Interpret(dst, as_read);
   double dst_ms = MsSince(start);
-  const ReadingScale scale = PairReading(a.detail, b.detail, options.interpreter());
-  const proto::AlignOptions job = ReadingOptions(options, scale);
-  if (scale != as_set) {
+  const proto::AlignOptions job = PairOptions(options, a.detail, b.detail);
+  if (ReadingScaleOf(job.interpreter()) != as_set) {
     start = Clock::now();
     a = Interpret(src, job.interpreter());
     src_ms += MsSince(start);

@@ -69,6 +69,7 @@ proto::AlignOptions DefaultOptions() {
   hy->set_max_axis_scale_mismatch(0.3);
   hy->set_min_scale(0.5);
   hy->set_max_scale(2.0);
+  hy->set_open_space_scale_ratio(1.6);
   hy->set_model(proto::HypothesizerOptions::AFFINE);
   hy->set_cut_faces(true);
   hy->set_cut_slack(0.1);
@@ -263,6 +264,9 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
   Require(hy.min_scale() >= 0.001 && hy.min_scale() <= hy.max_scale(), where,
           "hypothesizer.min_scale", "must be >= 0.001 and <= max_scale");
   Require(hy.max_scale() <= 1000, where, "hypothesizer.max_scale", "must be <= 1000");
+  Require(hy.open_space_scale_ratio() == 0 ||
+              (hy.open_space_scale_ratio() >= 1 && hy.open_space_scale_ratio() <= 1000),
+          where, "hypothesizer.open_space_scale_ratio", "must be 0 or in [1, 1000]");
   Require(hy.measured_scale_tolerance() >= 0 && hy.measured_scale_tolerance() <= 10, where,
           "hypothesizer.measured_scale_tolerance", "must be in [0, 10]");
   Require(proto::HypothesizerOptions::Model_IsValid(hy.model()), where, "hypothesizer.model",

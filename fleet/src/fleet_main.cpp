@@ -473,10 +473,10 @@ class FleetNode {
     r.src_version = job.src_version;
     r.dst_map_id = MapIdOf(job.dst);
     r.dst_version = job.dst_version;
-    r.config = JobConfig(ReadingOptions(
-        OptionsForFrames(options_, FrameOfVersion(job.src, job.src_version),
-                         FrameOfVersion(job.dst, job.dst_version)),
-        PairReading(DetailOfCurrent(job.src), DetailOfCurrent(job.dst), options_.interpreter())));
+    r.config =
+        JobConfig(PairOptions(OptionsForFrames(options_, FrameOfVersion(job.src, job.src_version),
+                                               FrameOfVersion(job.dst, job.dst_version)),
+                              DetailOfCurrent(job.src), DetailOfCurrent(job.dst)));
     r.timeout_ms = static_cast<uint32_t>(1000 * job_timeout_s_);
     r.client = "mapalign-fleet " + job_prefix_;  // unique per fleet process
     RequestOut out(r);

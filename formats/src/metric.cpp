@@ -52,6 +52,7 @@ proto::AlignOptions OptionsForFrames(const proto::AlignOptions& options,
   proto::HypothesizerOptions& h = *moved.mutable_hypothesizer();
   h.set_min_scale(t > 0 ? ratio / (1 + t) : h.min_scale() * ratio);
   h.set_max_scale(t > 0 ? ratio * (1 + t) : h.max_scale() * ratio);
+  h.set_open_space_scale_ratio(0);  // the resolutions tell the scale: no guess from the rooms
   // Resolutions 1000x apart are wrong, not a window to search (and not a valid one): about 1,
   // the metric answer's scale will show the mismatch.
   if (!(h.min_scale() >= 0.001 && h.max_scale() <= 1000)) return options;

@@ -1072,6 +1072,27 @@ proto::AlignOptions ReadingOptions(const proto::AlignOptions& options, ReadingSc
   return out;
 }
 
+proto::AlignOptions WindowAboutOpenSpace(const proto::AlignOptions& options, const MapDetail& src,
+                                         const MapDetail& dst) {
+  const double t = options.hypothesizer().open_space_scale_ratio();
+  if (!(t > 0) || !(src.open_space_median_px > 0) || !(dst.open_space_median_px > 0)) {
+    return options;
+  }
+  const double r = dst.open_space_median_px / src.open_space_median_px;
+  if (r <= t && r >= 1 / t) return options;
+  proto::AlignOptions out = options;
+  proto::HypothesizerOptions& h = *out.mutable_hypothesizer();
+  h.set_min_scale(std::max(0.001, std::min(h.min_scale(), r / 2)));
+  h.set_max_scale(std::min(1000.0, std::max(h.max_scale(), 2 * r)));
+  return out;
+}
+
+proto::AlignOptions PairOptions(const proto::AlignOptions& options, const MapDetail& src,
+                                const MapDetail& dst) {
+  return ReadingOptions(WindowAboutOpenSpace(options, src, dst),
+                        PairReading(src, dst, options.interpreter()));
+}
+
 Transform InMapPixels(const Transform& t, ReadingScale scale) {
   if (scale.AsIs()) return t;
   // Map pixel x is read as pixel A x: in map pixels, t is A^-1 t A.

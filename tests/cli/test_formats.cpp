@@ -137,9 +137,15 @@ TEST(FormatsCli, MapsAtResolutionsFarApartAlignByTheirRatio) {
   }
   EXPECT_NEAR(record.metric().scale(), 1.0, 0.01);
 
-  // About 1, the pixel scale 2.5 is out of reach.
+  // Without the resolutions the rooms' sizes in pixels still tell the window
+  // (hypothesizer.open_space_scale_ratio); about 1 alone, the pixel scale 2.5 is out of reach.
+  std::ofstream(dir + "/by_rooms.textproto") << "hypothesizer { scale_about_resolutions: false }\n";
+  const CommandResult by_rooms =
+      RunMapalign({"align", yaml_a, yaml_b, "--config", dir + "/by_rooms.textproto", "--record",
+                   dir + "/2.json"});
+  EXPECT_EQ(by_rooms.exit_code, 0) << by_rooms.out;
   std::ofstream(dir + "/about_one.textproto")
-      << "hypothesizer { scale_about_resolutions: false }\n";
+      << "hypothesizer { scale_about_resolutions: false open_space_scale_ratio: 0 }\n";
   const CommandResult about_one =
       RunMapalign({"align", yaml_a, yaml_b, "--config", dir + "/about_one.textproto", "--record",
                    dir + "/1.json"});

@@ -139,15 +139,18 @@ TEST(HalmstadRegression, EvalAgreesWithEvaluatePy) {
       testing::RunCommand(python, {dir + "/evaluate.py", "--gt", dir + "/gt.json", results,
                                    "--pairs", "sensor-layout", "--quiet"});
   ASSERT_EQ(theirs.exit_code, 0) << theirs.err;
-  // Ours adds a line of timings and the confidence lines (the summary, its table header and
-  // the bins) before the last line; everything else is identical.
+  // Ours adds a line of timings, lines on how pairs were read and searched (reading scale,
+  // scale window) and the confidence lines (the summary, its table header and the bins) before
+  // the last line; everything else is identical.
   std::string without_times;
   size_t begin = 0;
   while (begin < ours.out.size()) {
     const size_t end = ours.out.find('\n', begin);
     const std::string line = ours.out.substr(begin, end - begin + 1);
-    const bool ours_only = line.rfind("seconds per pair", 0) == 0 ||
-                           line.rfind("confidence", 0) == 0 || line.rfind("  [", 0) == 0;
+    bool ours_only = false;
+    for (const char* start : {"seconds per pair", "read ", "scale window", "confidence", "  ["}) {
+      ours_only = ours_only || line.rfind(start, 0) == 0;
+    }
     if (!ours_only) without_times += line;
     begin = end == std::string::npos ? ours.out.size() : end + 1;
   }

@@ -124,10 +124,10 @@ TEST(AlignReadingScaleTest, TheAnswerIsInTheMapsOwnPixels) {
   EXPECT_LE(CornerRms(plan, d, pooled.transform), 2.0);  // to within a pooled pixel
 }
 
-// A plan drawn `size` times as large as the others, and a part of it turned, scaled and shifted:
-// the pair is read upsampled or pooled (by itself: upsampling and downsampling 0) as `expect`
-// says, and aligned as the same plan drawn at its usual size is.
-void ExpectAlignedAtSize(double size, ReadingScale expect) {
+// A plan drawn `size` times as large as the others, and a part of it turned, scaled by
+// `src_scale` and shifted: the pair is read upsampled or pooled (by itself: upsampling and
+// downsampling 0) as `expect` says, and aligned as the same plan drawn at its usual size is.
+void ExpectAlignedAtSize(double size, ReadingScale expect, double src_scale = 1.1) {
   const FloorPlan plan = testing::OfficePlan();
   const MapImage full = testing::Draw(plan);
   Distortion to_size;
@@ -135,8 +135,9 @@ void ExpectAlignedAtSize(double size, ReadingScale expect) {
   to_size.width = static_cast<int>(full.width * size) + 1;
   to_size.height = static_cast<int>(full.height * size) + 1;
   const MapImage dst = testing::Distort(full, to_size);
-  const Distortion d = Make({1.1, 30, 200 * size, -33 * size}, static_cast<int>(800 * size),
-                            static_cast<int>(730 * size), 0, {});
+  const double s = size * src_scale / 1.1;  // the layout of the source as at 1.1
+  const Distortion d = Make({src_scale, 30, 200 * s, -33 * s}, static_cast<int>(800 * s),
+                            static_cast<int>(730 * s), 0, {});
   const MapImage src = testing::Distort(dst, d);
   proto::AlignOptions options = DefaultOptions();
   options.mutable_scorer()->set_threads(2);
@@ -162,6 +163,13 @@ TEST(AlignReadingScaleTest, MapsOfSmallRoomsAreReadUpsampled) { ExpectAlignedAtS
 
 // Rooms hundreds of pixels across (a fine grid, a plan exported large).
 TEST(AlignReadingScaleTest, MapsOfLargeRoomsAreReadPooled) { ExpectAlignedAtSize(2.5, {1, 2}); }
+
+// A plan exported three times as large as the map it is aligned with (two images: no
+// resolutions to tell), outside the configured window [0.5, 2]: the window about the maps' open
+// spaces takes it in.
+TEST(AlignReadingScaleTest, APlanDrawnThreeTimesAsLargeIsAligned) {
+  ExpectAlignedAtSize(2.5, {1, 1}, 1 / 3.0);
+}
 
 }  // namespace
 }  // namespace mapalign

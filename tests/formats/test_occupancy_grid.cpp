@@ -148,6 +148,7 @@ TEST(MetricFrameTest, MeasuredResolutionsMoveTheScaleWindowToTheirRatio) {
   const proto::HypothesizerOptions moved = OptionsForFrames(options, coarse, fine).hypothesizer();
   EXPECT_DOUBLE_EQ(moved.min_scale(), 4 / 1.15);
   EXPECT_DOUBLE_EQ(moved.max_scale(), 4 * 1.15);
+  EXPECT_EQ(moved.open_space_scale_ratio(), 0);  // the resolutions tell: no guess from the rooms
   EXPECT_DOUBLE_EQ(OptionsForFrames(options, fine, coarse).hypothesizer().max_scale(), 1.15 / 4);
   proto::AlignOptions wide = options;
   wide.mutable_hypothesizer()->set_measured_scale_tolerance(0);

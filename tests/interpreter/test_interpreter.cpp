@@ -177,6 +177,29 @@ TEST(InterpreterTest, UpsampledTheWallsAgreeWithinAsWideARadiusOfTheMapsOwnPixel
   EXPECT_EQ(pooled.refinement().agreement_px(), defaults.refinement().agreement_px());
 }
 
+// Rooms shown more than open_space_scale_ratio (1.6) times as large in one map as in the other:
+// the window takes in [r / 2, 2 r] too; closer, or with the ratio off, it stays as configured.
+TEST(InterpreterTest, OpenSpacesFarApartInPixelsWidenTheScaleWindow) {
+  const proto::AlignOptions o = DefaultOptions();  // [0.5, 2]
+  auto window = [](const proto::AlignOptions& options, double src_m, double dst_m) {
+    const proto::HypothesizerOptions h =
+        WindowAboutOpenSpace(options, {src_m, 1e5}, {dst_m, 1e5}).hypothesizer();
+    return std::pair{h.min_scale(), h.max_scale()};
+  };
+  EXPECT_EQ(window(o, 20, 30), std::pair(0.5, 2.0));
+  EXPECT_EQ(window(o, 30, 20), std::pair(0.5, 2.0));
+  EXPECT_EQ(window(o, 10, 30), std::pair(0.5, 6.0));    // a plan exported 3x as large
+  EXPECT_EQ(window(o, 40, 10), std::pair(0.125, 2.0));  // a quarter
+  EXPECT_EQ(window(o, 0, 10), std::pair(0.5, 2.0));     // no open space: nothing to go by
+  proto::AlignOptions off = o;
+  off.mutable_hypothesizer()->set_open_space_scale_ratio(0);
+  EXPECT_EQ(window(off, 10, 30), std::pair(0.5, 2.0));
+  // PairOptions: the window and the reading scale together.
+  const proto::AlignOptions pair = PairOptions(o, {5, 1e5}, {15, 1e5});
+  EXPECT_EQ(pair.hypothesizer().max_scale(), 6.0);
+  EXPECT_EQ(pair.interpreter().upsampling(), 4u);
+}
+
 TEST(InterpreterTest, ATransformReadPooledComesBackInTheMapsPixels) {
   // A shift of one pooled pixel is d map pixels; pooled pixel b is map pixel d b + (d - 1) / 2.
   Transform shift;

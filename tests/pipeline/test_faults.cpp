@@ -80,9 +80,8 @@ TEST(Faults, PoisonSamplesOnEveryTopicLeaveEveryNodeAnswering) {
   const MapImage src_image = LoadMapFile(pair.first, defaults).image;
   const MapImage dst_image = LoadMapFile(pair.second, defaults).image;
   // The interpreter options the pair's job carries: with the reading scale submit chose.
-  defaults = ReadingOptions(
-      defaults, PairReading(DetailOf(src_image, defaults.interpreter()),
-                            DetailOf(dst_image, defaults.interpreter()), defaults.interpreter()));
+  defaults = PairOptions(defaults, DetailOf(src_image, defaults.interpreter()),
+                         DetailOf(dst_image, defaults.interpreter()));
   const uint64_t interpreter = wire::InterpreterConfigVersion(defaults.interpreter());
   const uint64_t src_version = wire::ContentVersion(src_image);
   const uint64_t dst_version = wire::ContentVersion(dst_image);

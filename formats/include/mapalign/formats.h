@@ -50,7 +50,8 @@ MetricTransform ToMetric(const Transform& pixel_transform, const MapFrame& src, 
 // hypothesizer.scale_about_resolutions and both resolutions measured, the scale window is
 // about source / destination resolution, the pixel scale at which the two show the building at
 // one size: within hypothesizer.measured_scale_tolerance of it (or, that 0, [min_scale,
-// max_scale] times it). Otherwise the options are returned as they are.
+// max_scale] times it), and no window is guessed from the maps' rooms
+// (hypothesizer.open_space_scale_ratio 0). Otherwise the options are returned as they are.
 proto::AlignOptions OptionsForFrames(const proto::AlignOptions& options,
                                      const std::optional<MapFrame>& src,
                                      const std::optional<MapFrame>& dst);

@@ -39,6 +39,18 @@ ReadingScale PairReading(const MapDetail& src, const MapDetail& dst,
 // pooled reading keeps them: its pixels are as coarse as those they were chosen for.
 proto::AlignOptions ReadingOptions(const proto::AlignOptions& options, ReadingScale scale);
 
+// The scale window of a pair whose median open spaces lie more than
+// hypothesizer.open_space_scale_ratio apart: [min_scale, max_scale] widened to take in
+// [r / 2, 2 r], r = destination's / source's. Otherwise the options as they are.
+proto::AlignOptions WindowAboutOpenSpace(const proto::AlignOptions& options, const MapDetail& src,
+                                         const MapDetail& dst);
+
+// The options a pair of maps with these details (as read as they are) is aligned with: read at
+// PairReading's scale (ReadingOptions), in the window about their open spaces
+// (WindowAboutOpenSpace).
+proto::AlignOptions PairOptions(const proto::AlignOptions& options, const MapDetail& src,
+                                const MapDetail& dst);
+
 // A map's detail as read as it is (without the rest of the reading), for a client that sends
 // the maps to the pipeline without interpreting them.
 MapDetail DetailOf(const MapImage& map, const proto::InterpreterOptions& options);
