@@ -1,14 +1,14 @@
 #!/usr/bin/env python3
 """Writes a ground-truth set (gt.json + maps) with its maps drawn at another resolution.
 
-usage: rescale_set.py SRC_DIR OUT_DIR FACTOR [both|src|dst]
+usage: rescale_set.py SRC_DIR OUT_DIR FACTOR [SUFFIX]
 
 FACTOR > 1 enlarges each map FACTOR times (nearest neighbour: a map made on a finer grid, a plan
 exported large); FACTOR < 1 pools each 1/FACTOR x 1/FACTOR block (a wall if any pixel of it is,
 else free if mostly free, else unknown: a coarser grid). The truth, keypoints and residuals move
-with the maps. `src` or `dst` rescales only the maps that are the source (destination) of some
-pair and are named *_src (*_dst), as make_pairs names them. Needs numpy and OpenCV's Python
-module (Debian: python3-numpy, python3-opencv).
+with the maps. With SUFFIX only the maps whose names end in it are rescaled: `_layout` the
+Halmstad layouts, `_src` / `_dst` make_pairs' sources / destinations. Needs numpy and OpenCV's
+Python module (Debian: python3-numpy, python3-opencv).
 """
 import json
 import os
@@ -32,13 +32,13 @@ def main():
     if len(sys.argv) < 4:
         sys.exit(__doc__)
     src, out, factor = sys.argv[1], sys.argv[2], float(sys.argv[3])
-    which = sys.argv[4] if len(sys.argv) > 4 else 'both'
-    if not factor > 0 or which not in ('both', 'src', 'dst'):
+    suffix = sys.argv[4] if len(sys.argv) > 4 else ''
+    if not factor > 0:
         sys.exit(__doc__)
     gt = json.load(open(os.path.join(src, 'gt.json')))
 
     def rescaled(name):
-        return which == 'both' or name.endswith('_' + which)
+        return name.endswith(suffix)
 
     for name, rel in gt['maps'].items():
         image = cv2.imread(os.path.join(src, rel), cv2.IMREAD_GRAYSCALE)

@@ -90,6 +90,50 @@ TEST(Pipeline, SubmitPrintsTheSameResultAsAlign) {
   EXPECT_EQ(WithoutTimes(batch.out.substr(newline + 1)), want_other);
 }
 
+// Maps of rooms many pixels across (read pooled) and a plan three times the size of the other
+// map in pixels (searched in the window about their open spaces): the client chooses both, the
+// job carries them, and the pipeline answers as align does.
+TEST(Pipeline, PooledPairsAndWidenedWindowsGiveTheSameResultAsAlign) {
+  Cluster c(68, "reading_scale");
+  const MapImage full = Draw(OfficePlan());
+  auto drawn = [&](double size) {
+    Distortion d;
+    d.similarity = {size, 0, 0, 0};
+    d.width = static_cast<int>(full.width * size) + 1;
+    d.height = static_cast<int>(full.height * size) + 1;
+    return Distort(full, d);
+  };
+  const MapImage plan = drawn(2.5);
+  auto part = [&](double scale) {
+    Distortion d;
+    const double s = 2.5 * scale / 1.1;
+    d.similarity = {scale, 30, 200 * s, -33 * s};
+    d.width = static_cast<int>(800 * s), d.height = static_cast<int>(730 * s);
+    d.seed = 3;
+    return Distort(plan, d);
+  };
+  const std::string plan_path = c.dir() + "/plan.png";
+  WritePng(plan, plan_path);
+  const proto::AlignOptions o = DefaultOptions();
+  c.StartPipeline(1);
+  for (const double scale : {1.1, 1 / 3.0}) {
+    const std::string src_path = c.dir() + "/part_" + std::to_string(scale) + ".png";
+    const MapImage src = part(scale);
+    WritePng(src, src_path);
+    const proto::AlignOptions job =
+        PairOptions(o, DetailOf(src, o.interpreter()), DetailOf(plan, o.interpreter()));
+    if (scale > 1) {
+      EXPECT_EQ(job.interpreter().downsampling(), 2u);
+    } else {
+      EXPECT_GT(job.hypothesizer().max_scale(), 3.0);
+    }
+    const std::string want = Align(c, {src_path, plan_path});
+    const Finished got = c.RunCli(Submit(c, {src_path, plan_path}));
+    ASSERT_EQ(got.exit_code, 0) << got.err << c.Log("coordinator");
+    EXPECT_EQ(WithoutTimes(got.out), want) << "source scale " << scale;
+  }
+}
+
 // A map file rewritten again and again (a robot's growing map): the interpreter withdraws the
 // versions beyond the newest kVersionsPerMap, every node drops them, and a request for one of
 // them again has it interpreted and sent again instead of waiting for a copy nobody holds.
