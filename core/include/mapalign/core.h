@@ -59,8 +59,8 @@ struct Face {
 };
 
 // How finely a map shows its rooms, for the scale a pair is read at (interpreter.upsampling,
-// downsampling), in the pixels read: the median distance of its open space from walls and unknown space (clutter
-// counted as open; 0 when none), and the pixels of the window read.
+// downsampling), in the pixels read: the median distance of its open space from walls and unknown
+// space (clutter counted as open; 0 when none), and the pixels of the window read.
 struct MapDetail {
   double open_space_median_px = 0;
   double read_pixels = 0;
