@@ -203,7 +203,7 @@ int RunEval(const EvalFlags& f) {
 
   std::vector<double> interpretations;
   for (const auto& [reading, seconds] : interpret_seconds) {
-    if (reading.second == std::pair{as_read.up, as_read.down}) interpretations.push_back(seconds);
+    if (reading == key(reading.first, as_read)) interpretations.push_back(seconds);
   }
   char times[512];
   std::snprintf(times, sizeof(times),

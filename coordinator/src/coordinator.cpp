@@ -726,16 +726,14 @@ AlignmentResult Align(const MapImage& src, const MapImage& dst,
   const auto total_start = Clock::now();
   // Both maps read as they are (or at the reading scale set), then again if the pair needs
   // another.
-  const ReadingScale as_set = ReadingScaleOf(options.interpreter());
-  const proto::InterpreterOptions as_read = ReadingOptions(options, as_set).interpreter();
   auto start = Clock::now();
-  Arrangement a = Interpret(src, as_read);
+  Arrangement a = Interpret(src, options.interpreter());
   double src_ms = MsSince(start);
   start = Clock::now();
-  Arrangement b = Interpret(dst, as_read);
+  Arrangement b = Interpret(dst, options.interpreter());
   double dst_ms = MsSince(start);
   const proto::AlignOptions job = PairOptions(options, a.detail, b.detail);
-  if (ReadingScaleOf(job.interpreter()) != as_set) {
+  if (ReadingScaleOf(job.interpreter()) != ReadingScaleOf(options.interpreter())) {
     start = Clock::now();
     a = Interpret(src, job.interpreter());
     src_ms += MsSince(start);
