@@ -72,46 +72,85 @@ int RunEval(const EvalFlags& f) {
   const bool per_pair = !live && (f.progress || !f.quiet);
   const bool progress = live;
 
-  // Each map is interpreted once; a pair's time is what `mapalign align` would spend on it
-  // (interpreting both maps, then hypothesize, score, select), without reading the files.
-  // A map that cannot be read fails its pairs (null matrix) without stopping the others; the
-  // exit code says so at the end.
-  struct Interpreted {
-    Arrangement arrangement;
+  // Each map is looked at once and interpreted once per reading its pairs need; a pair's time
+  // is what `mapalign align` would spend on it (both maps read as they are, or their details
+  // taken first: DetailFirst; each read again as the pair reads it if that is otherwise; then
+  // hypothesize, score, select), without reading the files. A map that cannot be read fails
+  // its pairs (null matrix) without stopping the others; the exit code says so at the end.
+  struct Looked {
+    MapDetail detail;
     std::optional<MapFrame> frame;  // for the scale window (OptionsForFrames)
+    double seconds = 0;             // the detail, or the reading as given
+    bool read = false;              // read as given (not DetailFirst)
   };
-  // By map and reading scale: a map is read as it is, and again upsampled or pooled for the
-  // pairs that need it (PairReading).
+  // By map and how it is read (PairReading).
   using Reading = std::pair<std::string, std::pair<uint32_t, uint32_t>>;
-  std::map<Reading, Interpreted> cache;
-  std::map<std::string, std::string> unreadable;  // map name -> why
+  std::map<Reading, Looked> looked;
+  std::map<Reading, Arrangement> cache;
   std::map<Reading, double> interpret_seconds;
+  std::map<std::string, std::string> unreadable;  // map name -> why
   size_t scaled_by_resolutions = 0;       // pairs whose scale window the maps' resolutions set
   size_t scaled_by_open_space = 0;        // pairs whose window their open spaces widened
   size_t upsampled = 0, downsampled = 0;  // pairs read upsampled, pooled
-  const ReadingScale as_read = ReadingScaleOf(options.interpreter());
-  auto key = [](const std::string& name, ReadingScale scale) {
+  size_t pooled_alone = 0;                // pairs of which one map is pooled more than the other
+  auto key = [](const std::string& name, const proto::InterpreterOptions& reading) {
+    const ReadingScale scale = ReadingScaleOf(reading);
     return Reading{name, {scale.up, scale.down}};
   };
-  auto interpreted_map = [&](const std::string& name, ReadingScale scale) -> const Interpreted* {
-    auto it = cache.find(key(name, scale));
-    if (it != cache.end()) return &it->second;
-    if (unreadable.count(name)) return nullptr;
+  auto load = [&](const std::string& name) -> std::optional<LoadedMap> {
+    if (unreadable.count(name)) return std::nullopt;
     try {
-      const LoadedMap map = LoadMapFile(gt.MapPath(name), options);
-      const proto::InterpreterOptions reading = ReadingOptions(options, scale).interpreter();
-      const auto start = Clock::now();
-      Arrangement a = Interpret(map.image, reading);
-      interpret_seconds[key(name, scale)] = SecondsSince(start);
-      return &cache.emplace(key(name, scale), Interpreted{std::move(a), map.frame}).first->second;
+      return LoadMapFile(gt.MapPath(name), options);
     } catch (const Error& e) {
       if (e.kind() != Error::Kind::kInput) throw;
       unreadable[name] = e.what();
       std::fprintf(stderr, "%smapalign: eval: %s (its pairs count as failures)\n",
                    progress ? "\r\033[K" : "", e.what());
-      return nullptr;
+      return std::nullopt;
     }
   };
+  auto interpret = [&](const std::string& name, const MapImage& image,
+                       const proto::InterpreterOptions& reading) -> const Arrangement* {
+    const auto start = Clock::now();
+    Arrangement a = Interpret(image, reading);
+    interpret_seconds[key(name, reading)] = SecondsSince(start);
+    return &cache.emplace(key(name, reading), std::move(a)).first->second;
+  };
+  auto looked_at = [&](const std::string& name,
+                       const proto::InterpreterOptions& as_given) -> const Looked* {
+    auto it = looked.find(key(name, as_given));
+    if (it != looked.end()) return &it->second;
+    const std::optional<LoadedMap> map = load(name);
+    if (!map) return nullptr;
+    Looked l{{}, map->frame, 0, !DetailFirst(map->image, as_given)};
+    if (l.read) {
+      l.detail = interpret(name, map->image, as_given)->detail;
+      l.seconds = interpret_seconds.at(key(name, as_given));
+    } else {
+      const auto start = Clock::now();
+      l.detail = DetailOf(map->image, as_given);
+      l.seconds = SecondsSince(start);
+    }
+    return &looked.emplace(key(name, as_given), std::move(l)).first->second;
+  };
+  auto interpreted_map = [&](const std::string& name,
+                             const proto::InterpreterOptions& reading) -> const Arrangement* {
+    auto it = cache.find(key(name, reading));
+    if (it != cache.end()) return &it->second;
+    const std::optional<LoadedMap> map = load(name);
+    return map ? interpret(name, map->image, reading) : nullptr;
+  };
+  // What `align` spends on reading one map of a pair.
+  auto reading_seconds = [&](const Looked& l, const std::string& name,
+                             const proto::InterpreterOptions& as_given,
+                             const proto::InterpreterOptions& reading) {
+    if (l.read && key(name, reading) == key(name, as_given)) return l.seconds;
+    return l.seconds + interpret_seconds.at(key(name, reading));
+  };
+  const proto::InterpreterOptions src_as_given =
+      MapReadingOptions(options.interpreter(), MapRole::kSource);
+  const proto::InterpreterOptions dst_as_given =
+      MapReadingOptions(options.interpreter(), MapRole::kDestination);
 
   std::vector<Verdict> verdicts;
   std::vector<CalibrationPoint> calibration;
@@ -125,38 +164,41 @@ int RunEval(const EvalFlags& f) {
                    p.dst.c_str());
       std::fflush(stderr);
     }
-    const Interpreted* src = interpreted_map(p.src, as_read);
-    const Interpreted* dst = interpreted_map(p.dst, as_read);
-    ReadingScale scale = as_read;
+    const Looked* src_looked = looked_at(p.src, src_as_given);
+    const Looked* dst_looked = looked_at(p.dst, dst_as_given);
+    const Arrangement* src = nullptr;
+    const Arrangement* dst = nullptr;
+    proto::InterpreterOptions src_reading, dst_reading;
     proto::AlignOptions job;
-    if (src != nullptr && dst != nullptr) {
-      job = PairOptions(OptionsForFrames(options, src->frame, dst->frame), src->arrangement.detail,
-                        dst->arrangement.detail);
-      const bool moved = job.hypothesizer().min_scale() != options.hypothesizer().min_scale() ||
-                         job.hypothesizer().max_scale() != options.hypothesizer().max_scale();
-      scaled_by_resolutions += moved && job.hypothesizer().open_space_scale_ratio() == 0;
-      scaled_by_open_space += moved && job.hypothesizer().open_space_scale_ratio() > 0;
-      scale = ReadingScaleOf(job.interpreter());
-      if (scale != as_read) {
-        upsampled += scale.up > 1;
-        downsampled += scale.down > 1;
-        src = interpreted_map(p.src, scale);
-        dst = interpreted_map(p.dst, scale);
-      }
+    if (src_looked != nullptr && dst_looked != nullptr) {
+      const MapDetail &src_detail = src_looked->detail, &dst_detail = dst_looked->detail;
+      const proto::AlignOptions framed =
+          OptionsForFrames(options, src_looked->frame, dst_looked->frame);
+      const proto::AlignOptions windowed = WindowAboutOpenSpace(framed, src_detail, dst_detail);
+      const bool moved =
+          windowed.hypothesizer().min_scale() != options.hypothesizer().min_scale() ||
+          windowed.hypothesizer().max_scale() != options.hypothesizer().max_scale();
+      scaled_by_resolutions += moved && framed.hypothesizer().open_space_scale_ratio() == 0;
+      scaled_by_open_space += moved && framed.hypothesizer().open_space_scale_ratio() > 0;
+      job = PairOptions(framed, src_detail, dst_detail);
+      const ReadingScale scale = ReadingScaleOf(job.interpreter());
+      upsampled += scale.up > 1;
+      downsampled += scale.down > 1;
+      pooled_alone += scale.src_pool != scale.dst_pool;
+      src_reading = MapReadingOptions(job.interpreter(), MapRole::kSource);
+      dst_reading = MapReadingOptions(job.interpreter(), MapRole::kDestination);
+      src = interpreted_map(p.src, src_reading);
+      dst = interpreted_map(p.dst, dst_reading);
     }
     const auto start = Clock::now();
     AlignmentResult r;
-    if (src != nullptr && dst != nullptr)
-      r = AlignArrangements(src->arrangement, dst->arrangement, job);
+    if (src != nullptr && dst != nullptr) r = AlignArrangements(*src, *dst, job);
     const double align = SecondsSince(start);
-    auto interpreted = [&](const std::string& name, ReadingScale at) {
-      const auto it = interpret_seconds.find(key(name, at));
-      return it == interpret_seconds.end() ? 0.0 : it->second;
-    };
-    // What `align` spends: both maps read as they are, and again when the pair is read
-    // upsampled or pooled.
-    double seconds = align + interpreted(p.src, as_read) + interpreted(p.dst, as_read);
-    if (scale != as_read) seconds += interpreted(p.src, scale) + interpreted(p.dst, scale);
+    double seconds = align;
+    if (src != nullptr && dst != nullptr) {
+      seconds += reading_seconds(*src_looked, p.src, src_as_given, src_reading) +
+                 reading_seconds(*dst_looked, p.dst, dst_as_given, dst_reading);
+    }
     if (seconds > slowest_seconds) {
       slowest_seconds = seconds;
       slowest = p.src + "->" + p.dst;
@@ -202,13 +244,11 @@ int RunEval(const EvalFlags& f) {
   }
 
   std::vector<double> interpretations;
-  for (const auto& [reading, seconds] : interpret_seconds) {
-    if (reading == key(reading.first, as_read)) interpretations.push_back(seconds);
-  }
+  for (const auto& [reading, seconds] : interpret_seconds) interpretations.push_back(seconds);
   char times[512];
   std::snprintf(times, sizeof(times),
                 "seconds per pair (interpret both maps + align): median %.3f, max %.3f (%s); "
-                "align only: median %.3f; interpretation per map: median %.3f (%zu maps)\n",
+                "align only: median %.3f; interpretation per map: median %.3f (%zu readings)\n",
                 Median(pair_seconds), slowest_seconds, slowest.c_str(), Median(align_seconds),
                 Median(interpretations), interpretations.size());
   std::string extra = times;
@@ -219,6 +259,11 @@ int RunEval(const EvalFlags& f) {
   if (downsampled > 0) {
     extra += "read pooled (interpreter.downsampling): " + std::to_string(downsampled) + " of " +
              std::to_string(pairs.size()) + " pairs\n";
+  }
+  if (pooled_alone > 0) {
+    extra +=
+        "read with one map pooled further (interpreter.source_pooling, destination_pooling): " +
+        std::to_string(pooled_alone) + " of " + std::to_string(pairs.size()) + " pairs\n";
   }
   if (scaled_by_resolutions > 0) {
     extra += "scale window from the maps' resolutions (hypothesizer.scale_about_resolutions): " +

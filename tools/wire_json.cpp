@@ -150,7 +150,8 @@ std::string BatchJson(const void* p, bool full) {
                     ",\"attempt\":" + U(b.attempt) +
                     ",\"src\":" + MapRef(b.src_map_id, b.src_version) +
                     ",\"dst\":" + MapRef(b.dst_map_id, b.dst_version) +
-                    ",\"interpreter_config\":\"" + Hex64(b.interpreter_config) + "\"";
+                    ",\"src_interpreter_config\":\"" + Hex64(b.src_interpreter_config) +
+                    "\",\"dst_interpreter_config\":\"" + Hex64(b.dst_interpreter_config) + "\"";
   if (b.round == 0) {
     out += ",\"generated\":" + U(b.generated) + ",\"hypothesize_ms\":" + N(b.hypothesize_ms) +
            ",\"error\":" + J(b.error);

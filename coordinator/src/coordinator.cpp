@@ -9,7 +9,9 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <optional>
 #include <thread>
+#include <utility>
 
 #include "mapalign/hypothesizer.h"
 #include "mapalign/interpreter.h"
@@ -721,29 +723,66 @@ AlignmentResult AlignArrangements(const Arrangement& src, const Arrangement& dst
   return result;
 }
 
+bool DetailFirst(const MapImage& map, const proto::InterpreterOptions& as_given) {
+  constexpr double kDetailFirstPixels = 1 << 22;
+  return static_cast<double>(map.width) * map.height > kDetailFirstPixels ||
+         !ReadingScaleOf(as_given).AsIs();
+}
+
+namespace {
+
+// One map of the pair: its detail, and its arrangement once read.
+struct MapReading {
+  MapDetail detail;
+  std::optional<Arrangement> arrangement;  // read as given (before the pair's reading is known)
+  double ms = 0;
+};
+
+MapReading FirstLook(const MapImage& map, const proto::InterpreterOptions& as_given) {
+  MapReading r;
+  const auto start = Clock::now();
+  if (DetailFirst(map, as_given)) {
+    r.detail = DetailOf(map, as_given);
+  } else {
+    r.arrangement = Interpret(map, as_given);
+    r.detail = r.arrangement->detail;
+  }
+  r.ms = MsSince(start);
+  return r;
+}
+
+// The map's arrangement as the pair reads it: the one read first if the pair reads it so.
+Arrangement ReadAs(const MapImage& map, const proto::InterpreterOptions& as_given,
+                   const proto::InterpreterOptions& reading, MapReading* r) {
+  if (r->arrangement && ReadingScaleOf(reading) == ReadingScaleOf(as_given)) {
+    return std::move(*r->arrangement);
+  }
+  const auto start = Clock::now();
+  Arrangement a = Interpret(map, reading);
+  r->ms += MsSince(start);
+  return a;
+}
+
+}  // namespace
+
 AlignmentResult Align(const MapImage& src, const MapImage& dst,
                       const proto::AlignOptions& options) {
   const auto total_start = Clock::now();
-  // Both maps read as they are (or at the reading scale set), then again if the pair needs
-  // another.
-  auto start = Clock::now();
-  Arrangement a = Interpret(src, options.interpreter());
-  double src_ms = MsSince(start);
-  start = Clock::now();
-  Arrangement b = Interpret(dst, options.interpreter());
-  double dst_ms = MsSince(start);
-  const proto::AlignOptions job = PairOptions(options, a.detail, b.detail);
-  if (ReadingScaleOf(job.interpreter()) != ReadingScaleOf(options.interpreter())) {
-    start = Clock::now();
-    a = Interpret(src, job.interpreter());
-    src_ms += MsSince(start);
-    start = Clock::now();
-    b = Interpret(dst, job.interpreter());
-    dst_ms += MsSince(start);
-  }
+  // The pair's reading is chosen from the maps' details (PairOptions), then each map is read
+  // as the pair reads it (MapReadingOptions).
+  const proto::InterpreterOptions src_as_given =
+      MapReadingOptions(options.interpreter(), MapRole::kSource);
+  const proto::InterpreterOptions dst_as_given =
+      MapReadingOptions(options.interpreter(), MapRole::kDestination);
+  MapReading src_read = FirstLook(src, src_as_given), dst_read = FirstLook(dst, dst_as_given);
+  const proto::AlignOptions job = PairOptions(options, src_read.detail, dst_read.detail);
+  const Arrangement a =
+      ReadAs(src, src_as_given, MapReadingOptions(job.interpreter(), MapRole::kSource), &src_read);
+  const Arrangement b = ReadAs(
+      dst, dst_as_given, MapReadingOptions(job.interpreter(), MapRole::kDestination), &dst_read);
   AlignmentResult result = AlignArrangements(a, b, job);
-  result.times.interpret_src_ms = src_ms;
-  result.times.interpret_dst_ms = dst_ms;
+  result.times.interpret_src_ms = src_read.ms;
+  result.times.interpret_dst_ms = dst_read.ms;
   result.times.total_ms = MsSince(total_start);
   return result;
 }

@@ -139,9 +139,8 @@ void JobTable::AddJob(const Request& r, double start_ms, double deadline_ms) {
   if (job.request.config.find_first_not_of(" \t\r\n") == std::string::npos) {
     job.request.config = wire::OptionsToText(job.options);
   }
-  const uint64_t config = wire::InterpreterConfigVersion(job.options.interpreter());
-  job.src_key = {r.src_map_id, r.src_version, config};
-  job.dst_key = {r.dst_map_id, r.dst_version, config};
+  job.src_key = wire::SourceKey(r, job.options);
+  job.dst_key = wire::DestinationKey(r, job.options);
   job.start_ms = start_ms;
   job.deadline_ms = deadline_ms;
   job.seq = next_seq_++;
@@ -198,7 +197,8 @@ void JobTable::Adopt(Job& job, Batch b) {
   if (job.round != 0 || job.plan) return;
   if (b.src_map_id != job.src_key.map_id || b.src_version != job.src_key.version ||
       b.dst_map_id != job.dst_key.map_id || b.dst_version != job.dst_key.version ||
-      b.interpreter_config != job.src_key.interpreter_config) {
+      b.src_interpreter_config != job.src_key.interpreter_config ||
+      b.dst_interpreter_config != job.dst_key.interpreter_config) {
     return Drop(wire::kHypothesesTopic, "batch of job '" + b.job_id + "' names other maps");
   }
   if (!job.generated_batches.empty() &&
@@ -540,7 +540,8 @@ void JobTable::Dispatch() {
       w.src_version = job.src_key.version;
       w.dst_map_id = job.dst_key.map_id;
       w.dst_version = job.dst_key.version;
-      w.interpreter_config = job.src_key.interpreter_config;
+      w.src_interpreter_config = job.src_key.interpreter_config;
+      w.dst_interpreter_config = job.dst_key.interpreter_config;
       w.hypotheses = b.hypotheses;
       if (job.round == kRefineRound) {
         w.start_scores = b.start_scores;

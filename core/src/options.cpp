@@ -3,10 +3,12 @@
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iterator>
 #include <sstream>
+#include <utility>
 
 #include "mapalign/core.h"
 
@@ -64,6 +66,8 @@ proto::AlignOptions DefaultOptions() {
   in->set_upsample_max_pixels(4194304);
   in->set_downsampling(0);
   in->set_downsample_open_space_px(20);
+  in->set_source_pooling(0);
+  in->set_destination_pooling(0);
 
   auto* hy = o.mutable_hypothesizer();
   hy->set_max_axis_scale_mismatch(0.3);
@@ -257,6 +261,17 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
           "must be 0 or 1 when interpreter.upsampling is above 1");
   Require(in.downsample_open_space_px() >= 0 && in.downsample_open_space_px() <= 1000, where,
           "interpreter.downsample_open_space_px", "must be in [0, 1000]");
+  for (const auto& [pool, name] : {std::pair{in.source_pooling(), "interpreter.source_pooling"},
+                                   {in.destination_pooling(), "interpreter.destination_pooling"}}) {
+    Require(pool <= kMaxDownsampling, where, name,
+            "must be in [0, " + std::to_string(kMaxDownsampling) + "]");
+    Require(pool <= 1 || in.upsampling() <= 1, where, name,
+            "must be 0 or 1 when interpreter.upsampling is above 1");
+    Require(
+        std::max<uint32_t>(1, pool) * std::max<uint32_t>(1, in.downsampling()) <= kMaxDownsampling,
+        where, name,
+        "times interpreter.downsampling must be at most " + std::to_string(kMaxDownsampling));
+  }
 
   const auto& hy = o.hypothesizer();
   Require(hy.max_axis_scale_mismatch() > 0 && hy.max_axis_scale_mismatch() <= 10, where,
@@ -370,6 +385,16 @@ void ValidateOptions(const proto::AlignOptions& o, const std::string& where) {
           "must be in [1, 1000]");
   Require(fo.svg_max_segments() >= 1 && fo.svg_max_segments() <= 100000000, where,
           "formats.svg_max_segments", "must be in [1, 100000000]");
+}
+
+proto::InterpreterOptions MapReadingOptions(const proto::InterpreterOptions& pair, MapRole role) {
+  proto::InterpreterOptions one = pair;
+  const uint32_t pool =
+      role == MapRole::kSource ? pair.source_pooling() : pair.destination_pooling();
+  if (pool > 1) one.set_downsampling(std::max<uint32_t>(1, pair.downsampling()) * pool);
+  one.clear_source_pooling();
+  one.clear_destination_pooling();
+  return one;
 }
 
 }  // namespace mapalign

@@ -94,9 +94,8 @@ int Run(const Args& args) {
       }
       const Request& q = job.request;
       if (done.count(q.job_id) || jobs.count(q.job_id)) return;
-      const uint64_t config = InterpreterConfigVersion(job.options.interpreter());
-      job.src = {q.src_map_id, q.src_version, config};
-      job.dst = {q.dst_map_id, q.dst_version, config};
+      job.src = SourceKey(q, job.options);
+      job.dst = DestinationKey(q, job.options);
       job.deadline_ms = NowMs() + q.timeout_ms;
       job.start_ms = NowMs();
       const std::string id = q.job_id;
@@ -142,7 +141,8 @@ int Run(const Args& args) {
       head.src_version = job.src.version;
       head.dst_map_id = job.dst.map_id;
       head.dst_version = job.dst.version;
-      head.interpreter_config = job.src.interpreter_config;
+      head.src_interpreter_config = job.src.interpreter_config;
+      head.dst_interpreter_config = job.dst.interpreter_config;
       std::vector<Batch> batches;
       if (!src->error.empty() || !dst->error.empty()) {
         // The coordinator reports the interpretation error itself; an empty set lets it finish.

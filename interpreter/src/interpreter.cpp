@@ -1026,13 +1026,16 @@ Arrangement InterpretAsRead(const MapImage& map, const proto::InterpreterOptions
 }  // namespace
 
 ReadingScale ReadingScaleOf(const proto::InterpreterOptions& o) {
-  return {std::max<uint32_t>(1, o.upsampling()), std::max<uint32_t>(1, o.downsampling())};
+  return {std::max<uint32_t>(1, o.upsampling()), std::max<uint32_t>(1, o.downsampling()),
+          std::max<uint32_t>(1, o.source_pooling()),
+          std::max<uint32_t>(1, o.destination_pooling())};
 }
 
 Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
-  const ReadingScale scale = ReadingScaleOf(o);
-  if (scale.up > 1) return InterpretAsRead(Upsampled(map, scale.up, o), o);
-  if (scale.down > 1) return InterpretAsRead(Pooled(map, scale.down, o), o);
+  const uint32_t up = std::max<uint32_t>(1, o.upsampling());
+  const uint32_t down = std::max<uint32_t>(1, o.downsampling());
+  if (up > 1) return InterpretAsRead(Upsampled(map, up, o), o);
+  if (down > 1) return InterpretAsRead(Pooled(map, down, o), o);
   return InterpretAsRead(map, o);
 }
 
@@ -1040,12 +1043,30 @@ MapDetail DetailOf(const MapImage& map, const proto::InterpreterOptions& o) {
   return InterpretAsRead(map, o, Reading::kDetail).detail;
 }
 
+namespace {
+
+// How many times more the map of median `finer` is pooled than the pair (read `down` times):
+// as many times as its rooms are larger in pixels than the other map's (median `coarser`),
+// keeping its own at least downsample_open_space_px.
+uint32_t OwnPooling(double finer, double coarser, uint32_t down,
+                    const proto::InterpreterOptions& o) {
+  if (!(coarser > 0) || !(finer >= 2 * coarser) || !(o.downsample_open_space_px() > 0)) return 1;
+  const double e = std::min({std::floor(finer / coarser),
+                             std::floor(finer / down / o.downsample_open_space_px()),
+                             std::floor(double{kMaxDownsampling} / down)});
+  return static_cast<uint32_t>(std::max(1.0, e));
+}
+
+}  // namespace
+
 ReadingScale PairReading(const MapDetail& src, const MapDetail& dst,
                          const proto::InterpreterOptions& o) {
   const double m = std::min(src.open_space_median_px, dst.open_space_median_px);
   ReadingScale scale = ReadingScaleOf(o);
-  if (!scale.AsIs()) return scale;  // set in the options
-  if (o.upsampling() == 0 && o.upsample_open_space_px() > 0 && m > 0) {
+  // What the options set above 1 stays as set, and rules out what cannot go with it.
+  const bool set = scale.up > 1 || scale.down > 1;
+  const bool pooled_alone = scale.src_pool > 1 || scale.dst_pool > 1;
+  if (!set && !pooled_alone && o.upsampling() == 0 && o.upsample_open_space_px() > 0 && m > 0) {
     scale.up = static_cast<uint32_t>(
         std::clamp(std::floor(o.upsample_open_space_px() / m), 1.0, double{kMaxUpsampling}));
     const double read = std::max(src.read_pixels, dst.read_pixels);
@@ -1054,20 +1075,35 @@ ReadingScale PairReading(const MapDetail& src, const MapDetail& dst,
       --scale.up;
     }
   }
-  if (o.downsampling() == 0 && o.downsample_open_space_px() > 0 && scale.up == 1) {
+  if (!set && o.downsampling() == 0 && o.downsample_open_space_px() > 0 && scale.up == 1) {
     scale.down = static_cast<uint32_t>(
         std::clamp(std::floor(m / o.downsample_open_space_px()), 1.0, double{kMaxDownsampling}));
+  }
+  if (scale.up == 1) {
+    const double s = src.open_space_median_px, d = dst.open_space_median_px;
+    if (o.source_pooling() == 0) scale.src_pool = OwnPooling(s, d, scale.down, o);
+    if (o.destination_pooling() == 0) scale.dst_pool = OwnPooling(d, s, scale.down, o);
   }
   return scale;
 }
 
 proto::AlignOptions ReadingOptions(const proto::AlignOptions& options, ReadingScale scale) {
   proto::AlignOptions out = options;
-  out.mutable_interpreter()->set_upsampling(scale.up);
-  out.mutable_interpreter()->set_downsampling(scale.down);
+  proto::InterpreterOptions& in = *out.mutable_interpreter();
+  in.set_upsampling(scale.up);
+  in.set_downsampling(scale.down);
+  in.set_source_pooling(scale.src_pool);
+  in.set_destination_pooling(scale.dst_pool);
   if (scale.up > 1) {
     out.mutable_refinement()->set_agreement_px(options.refinement().agreement_px() * scale.up);
     out.mutable_refinement()->set_structure_px(options.refinement().structure_px() * scale.up);
+  }
+  if (scale.src_pool != scale.dst_pool) {
+    // A similarity s of the maps' pixels is s * src_pool / dst_pool of the pixels read.
+    const double k = static_cast<double>(scale.src_pool) / scale.dst_pool;
+    proto::HypothesizerOptions& h = *out.mutable_hypothesizer();
+    h.set_min_scale(std::max(0.001, h.min_scale() * k));
+    h.set_max_scale(std::min(1000.0, h.max_scale() * k));
   }
   return out;
 }
@@ -1095,11 +1131,16 @@ proto::AlignOptions PairOptions(const proto::AlignOptions& options, const MapDet
 
 Transform InMapPixels(const Transform& t, ReadingScale scale) {
   if (scale.AsIs()) return t;
-  // Map pixel x is read as pixel A x: in map pixels, t is A^-1 t A.
-  Transform to_read = BlockScaling(scale.up), to_map;
-  if (scale.down > 1) Invert(BlockScaling(scale.down), &to_read);
-  Invert(to_read, &to_map);
-  return Compose(to_map, Compose(t, to_read));
+  // Map pixel x of a map is read as pixel A x (A of that map): in map pixels, t is
+  // A_dst^-1 t A_src.
+  auto to_read = [&](uint32_t pool) {
+    Transform a = BlockScaling(scale.up);
+    if (scale.down * pool > 1) Invert(BlockScaling(scale.down * pool), &a);
+    return a;
+  };
+  Transform from_dst_read;
+  Invert(to_read(scale.dst_pool), &from_dst_read);
+  return Compose(from_dst_read, Compose(t, to_read(scale.src_pool)));
 }
 
 }  // namespace mapalign

@@ -138,10 +138,11 @@ int Run(const Args& args) {
       if (!OptionsFromText(r.config, &options, &why)) {
         return Drop(kRequestsTopic, "request '" + r.job_id + "': " + why);
       }
-      const uint64_t config = InterpreterConfigVersion(options.interpreter());
-      for (const auto& [id, version] : {std::make_pair(r.src_map_id, r.src_version),
-                                        std::make_pair(r.dst_map_id, r.dst_version)}) {
-        const ArrangementKey key{id, version, config};
+      for (const MapRole role : {MapRole::kSource, MapRole::kDestination}) {
+        const ArrangementKey key =
+            role == MapRole::kSource ? SourceKey(r, options) : DestinationKey(r, options);
+        const std::string& id = key.map_id;
+        const uint64_t version = key.version;
         map_order.Use({id, version});  // a map in use stays, in case it is asked for again
         if (published.Use(key)) continue;
         const auto bad = bad_versions.find({id, version});
@@ -152,8 +153,8 @@ int Run(const Args& args) {
         bool queued = false;
         for (const Pending& p : pending) queued = queued || p.key == key;
         if (!queued) {
-          pending.push_back(
-              {key, options.interpreter(), NowMs() + r.timeout_ms, r.job_id, NowMs()});
+          pending.push_back({key, MapReadingOptions(options.interpreter(), role),
+                             NowMs() + r.timeout_ms, r.job_id, NowMs()});
         }
       }
     });

@@ -209,8 +209,8 @@ int Run(const Args& args) {
           std::to_string(out.batch_index) + " failed: " + out.error);
     };
     for (auto it = queue.begin(); it != queue.end(); ++it) {
-      const ArrangementKey src{it->src_map_id, it->src_version, it->interpreter_config};
-      const ArrangementKey dst{it->dst_map_id, it->dst_version, it->interpreter_config};
+      const ArrangementKey src{it->src_map_id, it->src_version, it->src_interpreter_config};
+      const ArrangementKey dst{it->dst_map_id, it->dst_version, it->dst_interpreter_config};
       const auto a = cache.Find(src), b = cache.Find(dst);
       if (a == nullptr || b == nullptr) continue;
       const auto pair = std::make_pair(src, dst);
@@ -282,7 +282,9 @@ int Run(const Args& args) {
         if (jt->round == kRefineRound && jt->src_map_id == it->src_map_id &&
             jt->src_version == it->src_version && jt->dst_map_id == it->dst_map_id &&
             jt->dst_version == it->dst_version &&
-            jt->interpreter_config == it->interpreter_config && jt->options == it->options) {
+            jt->src_interpreter_config == it->src_interpreter_config &&
+            jt->dst_interpreter_config == it->dst_interpreter_config &&
+            jt->options == it->options) {
           group.push_back(&*jt);
         }
       }

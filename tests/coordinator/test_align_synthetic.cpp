@@ -143,8 +143,7 @@ void ExpectAlignedAtSize(double size, ReadingScale expect, double src_scale = 1.
   options.mutable_scorer()->set_threads(2);
   const proto::InterpreterOptions& o = options.interpreter();
   const ReadingScale scale = PairReading(DetailOf(src, o), DetailOf(dst, o), o);
-  EXPECT_EQ(scale.up, expect.up);
-  EXPECT_EQ(scale.down, expect.down);
+  EXPECT_EQ(scale, expect);
   const AlignmentResult r = Align(src, dst, options);
   ASSERT_TRUE(r.aligned) << r.reason;
   Transform truth;
@@ -152,10 +151,11 @@ void ExpectAlignedAtSize(double size, ReadingScale expect, double src_scale = 1.
   const Similarity got = ToSimilarity(r.transform), want = ToSimilarity(truth);
   EXPECT_LE(RotationError(got.rotation_deg, want.rotation_deg), 1.0);
   EXPECT_NEAR(got.scale, want.scale, 0.02 * want.scale);
-  // The truth and the answer put the source's middle at most 1.5 of its pixels read apart.
+  // The truth and the answer put the source's middle at most 1.5 of the plan's pixels read
+  // apart.
   const Point middle{src.width / 2.0, src.height / 2.0};
   const Point a = r.transform.Apply(middle), b = truth.Apply(middle);
-  EXPECT_LE(std::hypot(a.x - b.x, a.y - b.y), 1.5 * expect.down);
+  EXPECT_LE(std::hypot(a.x - b.x, a.y - b.y), 1.5 * expect.down * expect.dst_pool);
 }
 
 // Rooms a few pixels across (a coarse grid, a small scan).
@@ -168,7 +168,19 @@ TEST(AlignReadingScaleTest, MapsOfLargeRoomsAreReadPooled) { ExpectAlignedAtSize
 // resolutions to tell), outside the configured window [0.5, 2]: the window about the maps' open
 // spaces takes it in.
 TEST(AlignReadingScaleTest, APlanDrawnThreeTimesAsLargeIsAligned) {
-  ExpectAlignedAtSize(2.5, {1, 1}, 1 / 3.0);
+  // The plan pooled twice on its own: a crop's rooms, cut by it, lie nearer their walls.
+  ExpectAlignedAtSize(2.5, {1, 1, 1, 2}, 1 / 3.0);
+}
+
+// The plan exported four times as large (HL4 in the README): read pooled on its own, so that
+// both maps show rooms about as large and the plan is never read whole.
+TEST(AlignReadingScaleTest, APlanDrawnFourTimesAsLargeIsReadPooledOnItsOwn) {
+  ExpectAlignedAtSize(4, {1, 1, 1, 3}, 1 / 4.0);
+}
+
+// And the other way round: a robot's map on a grid three times as fine as the plan's.
+TEST(AlignReadingScaleTest, ASourceDrawnThreeTimesAsLargeIsReadPooledOnItsOwn) {
+  ExpectAlignedAtSize(1, {1, 1, 3, 1}, 3);
 }
 
 }  // namespace

@@ -103,7 +103,8 @@ std::vector<Batch> Round0(const std::string& job_id, size_t count) {
     batch.src_version = w.src_key.version;
     batch.dst_map_id = w.dst_key.map_id;
     batch.dst_version = w.dst_key.version;
-    batch.interpreter_config = w.src_key.interpreter_config;
+    batch.src_interpreter_config = w.src_key.interpreter_config;
+    batch.dst_interpreter_config = w.dst_key.interpreter_config;
     batch.generated = w.set.generated;
     batch.hypothesize_ms = 2;
     const size_t lo = std::min(hs.size(), b * per), hi = std::min(hs.size(), lo + per);

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <string>
+#include <tuple>
+#include <utility>
 
 #include "floor_plan.h"
 #include "mapalign/interpreter.h"
@@ -160,6 +163,102 @@ TEST(InterpreterTest, APairIsPooledByItsSmallerOpenSpace) {
   EXPECT_EQ(down({90, 1e6}, {90, 1e6}, never), 1u);
 }
 
+// A map showing rooms k >= 2 times as large in pixels as the other (a plan exported large
+// against a robot's map) is pooled floor(k) times more on its own, its rooms kept at
+// downsample_open_space_px (20) or more and everything at most 8 times; never upsampled too.
+TEST(InterpreterTest, AMapOfFarLargerRoomsIsPooledOnItsOwn) {
+  const proto::InterpreterOptions o = Options();
+  auto pools = [&](MapDetail a, MapDetail b, const proto::InterpreterOptions& with) {
+    const ReadingScale scale = PairReading(a, b, with);
+    return std::tuple{scale.down, scale.src_pool, scale.dst_pool};
+  };
+  EXPECT_EQ(pools({25, 1e5}, {45, 1e5}, o), std::tuple(1u, 1u, 1u));  // under twice
+  EXPECT_EQ(pools({25, 1e5}, {80, 1e5}, o), std::tuple(1u, 1u, 3u));
+  EXPECT_EQ(pools({150, 1e5}, {30, 1e5}, o), std::tuple(1u, 5u, 1u));
+  EXPECT_EQ(pools({15, 1e5}, {35, 1e5}, o), std::tuple(1u, 1u, 1u));   // 35 / 2 is under 20
+  EXPECT_EQ(pools({50, 1e6}, {400, 1e6}, o), std::tuple(2u, 1u, 4u));  // 2 x 4 = 8 at most
+  // Upsampled pairs are read alike (the coarse map's rooms decide).
+  EXPECT_EQ(PairReading({8, 1e5}, {60, 1e5}, o), (ReadingScale{2, 1, 1, 1}));
+  proto::InterpreterOptions fixed = o;
+  fixed.set_destination_pooling(2);
+  EXPECT_EQ(pools({25, 1e5}, {25, 1e5}, fixed), std::tuple(1u, 1u, 2u));
+  EXPECT_EQ(PairReading({5, 1e5}, {25, 1e5}, fixed).up, 1u);  // set: never upsampled as well
+  fixed.set_destination_pooling(1);
+  EXPECT_EQ(pools({25, 1e5}, {80, 1e5}, fixed), std::tuple(1u, 1u, 1u));
+  proto::InterpreterOptions never = o;
+  never.set_downsample_open_space_px(0);
+  EXPECT_EQ(pools({25, 1e5}, {80, 1e5}, never), std::tuple(1u, 1u, 1u));
+}
+
+// Each map of the pair is read with its own pooling, and the arrangement's options (its key on
+// the wire) are the pair's when both are read alike.
+TEST(InterpreterTest, EachMapIsReadWithItsOwnPooling) {
+  proto::InterpreterOptions pair = Options();
+  pair.set_downsampling(2);
+  pair.set_destination_pooling(3);
+  const proto::InterpreterOptions src = MapReadingOptions(pair, MapRole::kSource);
+  const proto::InterpreterOptions dst = MapReadingOptions(pair, MapRole::kDestination);
+  EXPECT_EQ(ReadingScaleOf(src), (ReadingScale{1, 2, 1, 1}));
+  EXPECT_EQ(ReadingScaleOf(dst), (ReadingScale{1, 6, 1, 1}));
+  EXPECT_EQ(src.destination_pooling(), 0u);
+  // A map 3 x 2 times as large, read pooled 6 times, is the map read pooled twice.
+  const MapImage small = testing::Draw(testing::OfficePlan());
+  MapImage large;
+  large.width = 3 * small.width;
+  large.height = 3 * small.height;
+  large.pixels.resize(static_cast<size_t>(large.width) * large.height);
+  for (int y = 0; y < large.height; ++y) {
+    for (int x = 0; x < large.width; ++x) {
+      large.pixels[static_cast<size_t>(y) * large.width + x] =
+          small.pixels[static_cast<size_t>(y / 3) * small.width + x / 3];
+    }
+  }
+  const Arrangement a = Interpret(large, dst), b = Interpret(small, src);
+  EXPECT_GT(b.faces.size(), 3u);
+  EXPECT_EQ(a.image_width, b.image_width);
+  EXPECT_EQ(a.faces.size(), b.faces.size());
+  EXPECT_EQ(a.wall_points.size(), b.wall_points.size());
+  proto::InterpreterOptions alike = Options();
+  alike.set_downsampling(2);
+  proto::InterpreterOptions alike_set = alike;
+  alike_set.set_source_pooling(1);
+  alike_set.set_destination_pooling(1);
+  EXPECT_EQ(MapReadingOptions(alike_set, MapRole::kSource).SerializeAsString(),
+            alike.SerializeAsString());
+}
+
+// A config can set one map's pooling, but not one the interpreter cannot read.
+TEST(InterpreterTest, AMapsPoolingBeyondReadingIsRefused) {
+  auto refused = [](uint32_t up, uint32_t down, uint32_t dst_pool) {
+    proto::AlignOptions o = DefaultOptions();
+    o.mutable_interpreter()->set_upsampling(up);
+    o.mutable_interpreter()->set_downsampling(down);
+    o.mutable_interpreter()->set_destination_pooling(dst_pool);
+    try {
+      ValidateOptions(o, "cfg");
+    } catch (const Error& e) {
+      return std::string(e.what()).rfind("cfg: interpreter.destination_pooling ", 0) == 0;
+    }
+    return false;
+  };
+  EXPECT_FALSE(refused(0, 2, 4));
+  EXPECT_TRUE(refused(0, 3, 3));  // 9 times in all
+  EXPECT_TRUE(refused(2, 0, 2));  // with upsampling
+  EXPECT_FALSE(refused(2, 0, 1));
+}
+
+// With one map pooled e times more, a similarity s of the maps' pixels is s / e (the
+// destination pooled) or s e (the source) of the pixels read: the window follows.
+TEST(InterpreterTest, OneMapPooledMovesTheWindowToThePixelsRead) {
+  const proto::AlignOptions o = DefaultOptions();  // [0.5, 2]
+  const proto::HypothesizerOptions dst = ReadingOptions(o, {1, 1, 1, 4}).hypothesizer();
+  EXPECT_EQ(std::pair(dst.min_scale(), dst.max_scale()), std::pair(0.125, 0.5));
+  const proto::HypothesizerOptions src = ReadingOptions(o, {1, 2, 3, 1}).hypothesizer();
+  EXPECT_EQ(std::pair(src.min_scale(), src.max_scale()), std::pair(1.5, 6.0));
+  const proto::HypothesizerOptions alike = ReadingOptions(o, {1, 2, 1, 1}).hypothesizer();
+  EXPECT_EQ(std::pair(alike.min_scale(), alike.max_scale()), std::pair(0.5, 2.0));
+}
+
 TEST(InterpreterTest, UpsampledTheWallsAgreeWithinAsWideARadiusOfTheMapsOwnPixels) {
   const proto::AlignOptions defaults = DefaultOptions();
   const proto::AlignOptions as_read = ReadingOptions(defaults, {});
@@ -210,6 +309,15 @@ TEST(InterpreterTest, ATransformReadPooledComesBackInTheMapsPixels) {
   EXPECT_NEAR(p.y, 1.5, 1e-12);
   const Point q = InMapPixels(shift, {2, 1}).Apply({0, 0});
   EXPECT_NEAR(q.x, 0.5, 1e-12);  // upsampled twice: one read pixel is half a map pixel
+  // The destination pooled 3 times more: the identity of the pixels read takes source pixel
+  // b, read as itself, to destination pixel 3 b + 1.
+  const Point r = InMapPixels(Transform{}, {1, 1, 1, 3}).Apply({2, 5});
+  EXPECT_NEAR(r.x, 7, 1e-12);
+  EXPECT_NEAR(r.y, 16, 1e-12);
+  // And the source: source pixel 3 b + 1 is read as b, then taken to destination pixel b.
+  const Point t = InMapPixels(Transform{}, {1, 1, 3, 1}).Apply({7, 16});
+  EXPECT_NEAR(t.x, 2, 1e-12);
+  EXPECT_NEAR(t.y, 5, 1e-12);
 }
 
 TEST(InterpreterTest, AnIslandIsAHoleOfTheFaceAroundIt) {

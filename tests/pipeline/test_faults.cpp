@@ -82,7 +82,9 @@ TEST(Faults, PoisonSamplesOnEveryTopicLeaveEveryNodeAnswering) {
   // The interpreter options the pair's job carries: with the reading scale submit chose.
   defaults = PairOptions(defaults, DetailOf(src_image, defaults.interpreter()),
                          DetailOf(dst_image, defaults.interpreter()));
-  const uint64_t interpreter = wire::InterpreterConfigVersion(defaults.interpreter());
+  // The pair is read alike: both maps' arrangements have the one key.
+  const uint64_t interpreter =
+      wire::InterpreterConfigVersion(MapReadingOptions(defaults.interpreter(), MapRole::kSource));
   const uint64_t src_version = wire::ContentVersion(src_image);
   const uint64_t dst_version = wire::ContentVersion(dst_image);
 
@@ -223,7 +225,7 @@ TEST(Faults, PoisonSamplesOnEveryTopicLeaveEveryNodeAnswering) {
     w.src_version = src_version;
     w.dst_map_id = dst_id.data();
     w.dst_version = dst_version;
-    w.interpreter_config = interpreter;
+    w.src_interpreter_config = w.dst_interpreter_config = interpreter;
     w.start_scores._buffer = starts;
     w.start_scores._length = w.start_scores._maximum = 1;
     w.options = bad_config;

@@ -91,8 +91,9 @@ TEST(Pipeline, SubmitPrintsTheSameResultAsAlign) {
 }
 
 // Maps of rooms many pixels across (read pooled) and a plan three times the size of the other
-// map in pixels (searched in the window about their open spaces): the client chooses both, the
-// job carries them, and the pipeline answers as align does.
+// map in pixels (pooled on its own, its arrangement under a key of its own, and searched in the
+// window about their open spaces): the client chooses both, the job carries them, and the
+// pipeline answers as align does.
 TEST(Pipeline, PooledPairsAndWidenedWindowsGiveTheSameResultAsAlign) {
   Cluster c(68, "reading_scale");
   const MapImage full = Draw(OfficePlan());
@@ -124,8 +125,11 @@ TEST(Pipeline, PooledPairsAndWidenedWindowsGiveTheSameResultAsAlign) {
         PairOptions(o, DetailOf(src, o.interpreter()), DetailOf(plan, o.interpreter()));
     if (scale > 1) {
       EXPECT_EQ(job.interpreter().downsampling(), 2u);
+      EXPECT_EQ(job.interpreter().destination_pooling(), 1u);
     } else {
-      EXPECT_GT(job.hypothesizer().max_scale(), 3.0);
+      const uint32_t pool = job.interpreter().destination_pooling();
+      EXPECT_GT(pool, 1u);
+      EXPECT_GT(job.hypothesizer().max_scale() * pool, 3.0);  // in the maps' own pixels
     }
     const std::string want = Align(c, {src_path, plan_path});
     const Finished got = c.RunCli(Submit(c, {src_path, plan_path}));

@@ -598,7 +598,8 @@ BatchOut::BatchOut(const Batch& b) : b_(b) {
   s_.src_version = b_.src_version;
   s_.dst_map_id = Str(b_.dst_map_id);
   s_.dst_version = b_.dst_version;
-  s_.interpreter_config = b_.interpreter_config;
+  s_.src_interpreter_config = b_.src_interpreter_config;
+  s_.dst_interpreter_config = b_.dst_interpreter_config;
   s_.generated = b_.generated;
   s_.hypothesize_ms = b_.hypothesize_ms;
   s_.error = Str(b_.error);
@@ -655,7 +656,8 @@ bool FromWire(const mapalign_wire_HypothesisBatch& s, const Limits& limits, Batc
   b.src_version = s.src_version;
   b.dst_map_id = S(s.dst_map_id);
   b.dst_version = s.dst_version;
-  b.interpreter_config = s.interpreter_config;
+  b.src_interpreter_config = s.src_interpreter_config;
+  b.dst_interpreter_config = s.dst_interpreter_config;
   b.generated = s.generated;
   b.hypothesize_ms = s.hypothesize_ms;
   b.error = S(s.error);

@@ -41,6 +41,17 @@ uint64_t InterpreterConfigVersion(const proto::InterpreterOptions& options) {
   return h;
 }
 
+ArrangementKey SourceKey(const Request& r, const proto::AlignOptions& options) {
+  return {r.src_map_id, r.src_version,
+          InterpreterConfigVersion(MapReadingOptions(options.interpreter(), MapRole::kSource))};
+}
+
+ArrangementKey DestinationKey(const Request& r, const proto::AlignOptions& options) {
+  return {
+      r.dst_map_id, r.dst_version,
+      InterpreterConfigVersion(MapReadingOptions(options.interpreter(), MapRole::kDestination))};
+}
+
 std::string ArrangementKey::ToString() const {
   char buf[64];
   std::snprintf(buf, sizeof buf, "@%016llx/%016llx", static_cast<unsigned long long>(version),

@@ -64,13 +64,20 @@ AlignmentResult SelectRefined(const Arrangement& src, const Arrangement& dst,
 // (reason low_confidence), keeping the transform as an estimate.
 double Confidence(const ConfidenceFeatures& features, const proto::ConfidenceOptions& options);
 
-// Hypothesize -> plan -> score (threads) -> select, on already interpreted maps (with the
-// same interpreter options: the transform comes back from the pixels read, InMapPixels).
+// Hypothesize -> plan -> score (threads) -> select, on already interpreted maps (each read
+// with MapReadingOptions of these: the transform comes back from the pixels read, InMapPixels).
 AlignmentResult AlignArrangements(const Arrangement& src, const Arrangement& dst,
                                   const proto::AlignOptions& options);
 
-// The embedded default: interpret both maps (at the pair's reading scale, PairReading), then
-// AlignArrangements. Times every stage.
+// Whether Align takes a map's detail (DetailOf) before reading it, rather than reading it at
+// once as given (`as_given`: its MapReadingOptions) and again if its pair reads it otherwise:
+// for a map of more than 2^22 pixels, which its pair may pool and then never reads whole, or one
+// not read as it is; a smaller map is read at once, since most pairs read it so and its detail
+// costs about half its reading.
+bool DetailFirst(const MapImage& map, const proto::InterpreterOptions& as_given);
+
+// The embedded default: interpret both maps (at the pair's reading, PairOptions; DetailFirst),
+// then AlignArrangements. Times every stage.
 AlignmentResult Align(const MapImage& src, const MapImage& dst, const proto::AlignOptions& options);
 
 }  // namespace mapalign

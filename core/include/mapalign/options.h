@@ -18,4 +18,13 @@ proto::AlignOptions LoadOptions(const std::string& path);
 // Throws Error(kConfig) naming the first out-of-range field; `where` prefixes the message.
 void ValidateOptions(const proto::AlignOptions& options, const std::string& where);
 
+// Which map of a pair.
+enum class MapRole { kSource, kDestination };
+
+// The options one map of a pair is read with: the pair's downsampling times that map's own
+// pooling (interpreter.source_pooling / destination_pooling), which are cleared. Its
+// arrangement is made with them, so they are its key on the wire too; a pair read alike keeps
+// the pair's options as they are.
+proto::InterpreterOptions MapReadingOptions(const proto::InterpreterOptions& pair, MapRole role);
+
 }  // namespace mapalign

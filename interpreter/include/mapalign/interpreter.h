@@ -7,28 +7,35 @@
 namespace mapalign {
 
 // How a pair of maps is read: every pixel made `up` x `up` (rooms shown in few pixels), or every
-// `down` x `down` block pooled into one pixel (rooms shown in many); never both.
+// `down` x `down` block pooled into one pixel (rooms shown in many); never both. On top of
+// `down`, one map can be pooled further (`src_pool`, `dst_pool`) when it shows rooms far larger
+// in pixels than the other; never with `up`.
 struct ReadingScale {
   uint32_t up = 1;
   uint32_t down = 1;
-  bool operator==(const ReadingScale& o) const { return up == o.up && down == o.down; }
+  uint32_t src_pool = 1;
+  uint32_t dst_pool = 1;
+  bool operator==(const ReadingScale& o) const {
+    return up == o.up && down == o.down && src_pool == o.src_pool && dst_pool == o.dst_pool;
+  }
   bool operator!=(const ReadingScale& o) const { return !(*this == o); }
-  bool AsIs() const { return up == 1 && down == 1; }
+  bool AsIs() const { return up == 1 && down == 1 && src_pool == 1 && dst_pool == 1; }
 };
 
-// The reading scale set in the options (interpreter.upsampling, downsampling; 0 reads as 1).
+// The reading scale set in the options (interpreter.upsampling, downsampling, source_pooling,
+// destination_pooling; 0 reads as 1).
 ReadingScale ReadingScaleOf(const proto::InterpreterOptions& options);
 
 // The whole interpretation of method-notes.md section 1 (map files are read by the formats
 // library: mapalign/formats.h). A drawing's `drawn_walls` give the lines directly. Only open faces
 // (occupancy below max_face_occupancy) are kept, and area weights are fractions of their total
 // area. A map with no detectable walls yields an arrangement with no faces (never an exception).
-// The map is read at ReadingScaleOf(options), and the arrangement is in the pixels read
-// (InMapPixels brings a transform between two such back).
+// The map is read at upsampling / downsampling (a map of a pair: MapReadingOptions), and the
+// arrangement is in the pixels read (InMapPixels brings a transform between two such back).
 Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& options);
 
-// The scale a pair of maps is read at: interpreter.upsampling / downsampling where set, else
-// chosen from the two maps' details as read (ReadingScale{}).
+// The scale a pair of maps is read at: interpreter.upsampling, downsampling, source_pooling,
+// destination_pooling where set, else chosen from the two maps' details as read as they are.
 ReadingScale PairReading(const MapDetail& src, const MapDetail& dst,
                          const proto::InterpreterOptions& options);
 
@@ -36,7 +43,9 @@ ReadingScale PairReading(const MapDetail& src, const MapDetail& dst,
 // times the wall agreement radius and the structure's (refinement.agreement_px, structure_px)
 // k times as wide, so that walls that agree in the maps' own pixels still do (a bent map's
 // walls fit no similarity closely) and the confidence reads the walls as it was fitted to. A
-// pooled reading keeps them: its pixels are as coarse as those they were chosen for.
+// pooled reading keeps them: its pixels are as coarse as those they were chosen for. With one
+// map pooled further, the scale window (hypothesizer.min_scale, max_scale, of the maps' own
+// pixels) becomes the window of the pixels read.
 proto::AlignOptions ReadingOptions(const proto::AlignOptions& options, ReadingScale scale);
 
 // The scale window of a pair whose median open spaces lie more than
@@ -51,8 +60,8 @@ proto::AlignOptions WindowAboutOpenSpace(const proto::AlignOptions& options, con
 proto::AlignOptions PairOptions(const proto::AlignOptions& options, const MapDetail& src,
                                 const MapDetail& dst);
 
-// A map's detail as read as it is (without the rest of the reading), for a client that sends
-// the maps to the pipeline without interpreting them.
+// A map's detail as read as it is, whatever the reading scale in the options (without the rest
+// of the reading): what a pair's reading is chosen from before either map is read.
 MapDetail DetailOf(const MapImage& map, const proto::InterpreterOptions& options);
 
 // A transform between two maps read at `scale`, in the maps' own pixels.

@@ -183,6 +183,11 @@ struct Request {
   std::string client;
 };
 
+// The arrangement keys of a request's two maps under its parsed options (each map read with
+// MapReadingOptions).
+ArrangementKey SourceKey(const Request& request, const proto::AlignOptions& options);
+ArrangementKey DestinationKey(const Request& request, const proto::AlignOptions& options);
+
 // ---- hypothesis batches (round 0 = generated set; 1, 2 = scoring work; 3 = refinement work)
 inline constexpr uint32_t kRefineRound = 3;
 struct Batch {
@@ -196,7 +201,8 @@ struct Batch {
   uint64_t src_version = 0;
   std::string dst_map_id;
   uint64_t dst_version = 0;
-  uint64_t interpreter_config = 0;
+  uint64_t src_interpreter_config = 0;
+  uint64_t dst_interpreter_config = 0;
   uint64_t generated = 0;
   double hypothesize_ms = 0;
   std::string error;
