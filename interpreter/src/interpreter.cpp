@@ -761,10 +761,26 @@ cv::Rect KnownWindow(const MapImage& map, const cv::Mat& gray, const proto::Inte
     align = std::lcm(align, static_cast<int>(grid));
   }
   if (align > 256) return whole;
-  const cv::Mat known = (gray < static_cast<double>(o.wall_below())) |
-                        (gray >= static_cast<double>(o.occupied_below()));
-  const cv::Rect box = cv::boundingRect(known);
-  if (box.area() == 0) return whole;
+  // The box of what is known (wall or free), without images of its own (a 40 MP map's masks
+  // took a third of its detail's time): each row from either end to its first known pixel.
+  int left = gray.cols, right = -1, top = -1, bottom = -1;
+  const int wall_below = static_cast<int>(o.wall_below());
+  const int occupied_below = static_cast<int>(o.occupied_below());
+  auto known = [&](uint8_t v) { return v < wall_below || v >= occupied_below; };
+  for (int y = 0; y < gray.rows; ++y) {
+    const uint8_t* row = gray.ptr<uint8_t>(y);
+    int x0 = 0;
+    while (x0 < gray.cols && !known(row[x0])) ++x0;
+    if (x0 == gray.cols) continue;
+    int x1 = gray.cols - 1;
+    while (!known(row[x1])) --x1;
+    left = std::min(left, x0);
+    right = std::max(right, x1);
+    if (top < 0) top = y;
+    bottom = y;
+  }
+  if (right < 0) return whole;
+  const cv::Rect box(left, top, right - left + 1, bottom - top + 1);
   const int margin = 64 + static_cast<int>(std::min<uint32_t>(
                               1024, o.orientation_box_blur() + o.orientation_gaussian_blur() +
                                         o.orientation_sobel_kernel() + o.free_erode_kernel() +
@@ -848,21 +864,32 @@ MapImage Pooled(const MapImage& map, uint32_t d, const proto::InterpreterOptions
   out.height = (map.height + n - 1) / n;
   out.pixels.resize(static_cast<size_t>(out.width) * out.height);
   const uint8_t unknown = static_cast<uint8_t>(UnknownGray(o));
+  const int occupied_below = static_cast<int>(o.occupied_below());
+  const int wall_below = static_cast<int>(o.wall_below());
+  // A row of blocks at a time, the map's rows in order (a 40 MP plan is pooled in ~0.1 s).
+  std::vector<int> darkest(out.width), free(out.width);
   for (int by = 0; by < out.height; ++by) {
-    for (int bx = 0; bx < out.width; ++bx) {
-      int darkest = 255, free = 0, count = 0;
-      for (int y = by * n; y < std::min(map.height, (by + 1) * n); ++y) {
-        for (int x = bx * n; x < std::min(map.width, (bx + 1) * n); ++x) {
-          const int v = map.at(x, y);
-          darkest = std::min(darkest, v);
-          free += v >= static_cast<int>(o.occupied_below());
-          ++count;
+    std::fill(darkest.begin(), darkest.end(), 255);
+    std::fill(free.begin(), free.end(), 0);
+    const int y1 = std::min(map.height, (by + 1) * n);
+    for (int y = by * n; y < y1; ++y) {
+      const uint8_t* row = map.pixels.data() + static_cast<size_t>(y) * map.width;
+      for (int bx = 0, x = 0; bx < out.width; ++bx) {
+        int dark = darkest[bx], open = 0;
+        for (const int x1 = std::min(map.width, x + n); x < x1; ++x) {
+          dark = std::min<int>(dark, row[x]);
+          open += row[x] >= occupied_below;
         }
+        darkest[bx] = dark;
+        free[bx] += open;
       }
+    }
+    for (int bx = 0; bx < out.width; ++bx) {
+      const int count = (y1 - by * n) * (std::min(map.width, (bx + 1) * n) - bx * n);
       out.pixels[static_cast<size_t>(by) * out.width + bx] =
-          darkest < static_cast<int>(o.wall_below()) ? static_cast<uint8_t>(darkest)
-          : 2 * free >= count                        ? uint8_t{255}
-                                                     : unknown;
+          darkest[bx] < wall_below ? static_cast<uint8_t>(darkest[bx])
+          : 2 * free[bx] >= count  ? uint8_t{255}
+                                   : unknown;
     }
   }
   Transform to_read;
@@ -1040,7 +1067,17 @@ Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
 }
 
 MapDetail DetailOf(const MapImage& map, const proto::InterpreterOptions& o) {
-  return InterpretAsRead(map, o, Reading::kDetail).detail;
+  if (map.width <= 0 || map.height <= 0 ||
+      map.pixels.size() != static_cast<size_t>(map.width) * map.height) {
+    throw Error(Error::Kind::kInput, "map image has inconsistent size");
+  }
+  const double window = KnownWindow(map, AsMat(map), o).area();
+  if (window <= kDetailPreviewPixels) return InterpretAsRead(map, o, Reading::kDetail).detail;
+  const auto p = static_cast<uint32_t>(std::ceil(std::sqrt(window / kDetailPreviewPixels)));
+  MapDetail detail = InterpretAsRead(Pooled(map, p, o), o, Reading::kDetail).detail;
+  detail.open_space_median_px *= p;
+  detail.read_pixels = window;
+  return detail;
 }
 
 namespace {

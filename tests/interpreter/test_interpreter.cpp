@@ -227,6 +227,26 @@ TEST(InterpreterTest, EachMapIsReadWithItsOwnPooling) {
             alike.SerializeAsString());
 }
 
+// A map of many pixels is measured on a pooled preview: about what it measures in full.
+TEST(InterpreterTest, ALargeMapsDetailIsMeasuredOnAPreview) {
+  const MapImage small = testing::Draw(testing::OfficePlan());
+  MapImage large;
+  large.width = 9 * small.width;
+  large.height = 9 * small.height;
+  ASSERT_GT(static_cast<double>(large.width) * large.height, kDetailPreviewPixels);
+  large.pixels.resize(static_cast<size_t>(large.width) * large.height);
+  for (int y = 0; y < large.height; ++y) {
+    for (int x = 0; x < large.width; ++x) {
+      large.pixels[static_cast<size_t>(y) * large.width + x] =
+          small.pixels[static_cast<size_t>(y / 9) * small.width + x / 9];
+    }
+  }
+  const MapDetail a = DetailOf(small, Options()), b = DetailOf(large, Options());
+  ASSERT_GT(a.open_space_median_px, 5);
+  EXPECT_NEAR(b.open_space_median_px / a.open_space_median_px, 9, 0.4);
+  EXPECT_NEAR(b.read_pixels / a.read_pixels, 81, 4);
+}
+
 // A config can set one map's pooling, but not one the interpreter cannot read.
 TEST(InterpreterTest, AMapsPoolingBeyondReadingIsRefused) {
   auto refused = [](uint32_t up, uint32_t down, uint32_t dst_pool) {

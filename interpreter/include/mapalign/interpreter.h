@@ -61,7 +61,13 @@ proto::AlignOptions PairOptions(const proto::AlignOptions& options, const MapDet
                                 const MapDetail& dst);
 
 // A map's detail as read as it is, whatever the reading scale in the options (without the rest
-// of the reading): what a pair's reading is chosen from before either map is read.
+// of the reading): what a pair's reading is chosen from before either map is read. A map whose
+// known window holds more than kDetailPreviewPixels is measured on a preview pooled to about
+// that size, its median scaled back (within 1 % on the Halmstad maps x3): a 40 MP plan's detail
+// took 2 s in full, longer than reading it pooled, for a figure that only chooses how to read
+// it. Maps up to that size are measured in full, so that a reading chosen at a threshold of the
+// median (d = floor(m / 20)) is not moved by the preview's error.
+inline constexpr double kDetailPreviewPixels = 1 << 24;
 MapDetail DetailOf(const MapImage& map, const proto::InterpreterOptions& options);
 
 // A transform between two maps read at `scale`, in the maps' own pixels.
