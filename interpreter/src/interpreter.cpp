@@ -886,10 +886,10 @@ MapImage Pooled(const MapImage& map, uint32_t d, const proto::InterpreterOptions
     }
     for (int bx = 0; bx < out.width; ++bx) {
       const int count = (y1 - by * n) * (std::min(map.width, (bx + 1) * n) - bx * n);
-      out.pixels[static_cast<size_t>(by) * out.width + bx] =
-          darkest[bx] < wall_below ? static_cast<uint8_t>(darkest[bx])
-          : 2 * free[bx] >= count  ? uint8_t{255}
-                                   : unknown;
+      out.pixels[static_cast<size_t>(by) * out.width + bx] = darkest[bx] < wall_below
+                                                                 ? static_cast<uint8_t>(darkest[bx])
+                                                             : 2 * free[bx] >= count ? uint8_t{255}
+                                                                                     : unknown;
     }
   }
   Transform to_read;
