@@ -818,16 +818,33 @@ double OpenSpaceMedian(const cv::Mat& gray, uint32_t occupied_below) {
   const cv::Mat open = gray >= static_cast<double>(occupied_below);
   cv::Mat distance;
   cv::distanceTransform(open, distance, cv::DIST_L2, 3);
-  std::vector<float> values;
+  // The median exactly, without a copy of every open pixel's distance (tens of MB on a large
+  // map): the bin of 1/16 px that holds it, then the values of that bin alone.
+  constexpr int kBinsPerPx = 16, kBins = 4096 * kBinsPerPx;
+  auto bin = [](float d) { return std::min(kBins - 1, static_cast<int>(d * kBinsPerPx)); };
+  std::vector<size_t> count(kBins, 0);
+  size_t total = 0;
   for (int y = 0; y < distance.rows; ++y) {
     const uint8_t* inside = open.ptr<uint8_t>(y);
     const float* d = distance.ptr<float>(y);
     for (int x = 0; x < distance.cols; ++x) {
-      if (inside[x]) values.push_back(d[x]);
+      if (inside[x]) ++count[bin(d[x])], ++total;
     }
   }
-  if (values.empty()) return 0;
-  auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+  if (total == 0) return 0;
+  size_t rank = total / 2;  // the element nth_element would put in the middle
+  int median_bin = 0;
+  while (rank >= count[median_bin]) rank -= count[median_bin++];
+  std::vector<float> values;
+  values.reserve(count[median_bin]);
+  for (int y = 0; y < distance.rows; ++y) {
+    const uint8_t* inside = open.ptr<uint8_t>(y);
+    const float* d = distance.ptr<float>(y);
+    for (int x = 0; x < distance.cols; ++x) {
+      if (inside[x] && bin(d[x]) == median_bin) values.push_back(d[x]);
+    }
+  }
+  auto middle = values.begin() + static_cast<std::ptrdiff_t>(rank);
   std::nth_element(values.begin(), middle, values.end());
   return *middle;
 }
