@@ -883,7 +883,7 @@ MapImage Pooled(const MapImage& map, uint32_t d, const proto::InterpreterOptions
   const uint8_t unknown = static_cast<uint8_t>(UnknownGray(o));
   const int occupied_below = static_cast<int>(o.occupied_below());
   const int wall_below = static_cast<int>(o.wall_below());
-  // A row of blocks at a time, the map's rows in order (a 40 MP plan is pooled in ~0.1 s).
+  // A row of blocks at a time, reading the map's rows in memory order.
   std::vector<int> darkest(out.width), free(out.width);
   for (int by = 0; by < out.height; ++by) {
     std::fill(darkest.begin(), darkest.end(), 255);
