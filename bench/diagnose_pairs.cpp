@@ -15,6 +15,7 @@
 #include <cstdlib>
 #include <map>
 #include <string>
+#include <utility>
 
 #include "evaluation.h"
 #include "mapalign/coordinator.h"
@@ -65,12 +66,26 @@ int main(int argc, char** argv) {
   try {
     const proto::AlignOptions options = config.empty() ? DefaultOptions() : LoadOptions(config);
     const cli::GroundTruth gt = cli::LoadGroundTruth(gt_path);
-    std::map<std::string, Arrangement> arrangements;
-    auto interpreted = [&](const std::string& name) -> const Arrangement& {
-      auto it = arrangements.find(name);
+    // Each pair is read as `align` reads it (PairOptions, MapReadingOptions): maps by name,
+    // their arrangements by name and reading.
+    std::map<std::string, LoadedMap> maps;
+    std::map<std::string, MapDetail> details;
+    std::map<std::pair<std::string, std::pair<uint32_t, uint32_t>>, Arrangement> arrangements;
+    auto loaded = [&](const std::string& name) -> const LoadedMap& {
+      auto it = maps.find(name);
+      if (it == maps.end()) {
+        it = maps.emplace(name, LoadMapFile(gt.MapPath(name), options)).first;
+        details.emplace(name, DetailOf(it->second.image, options.interpreter()));
+      }
+      return it->second;
+    };
+    auto interpreted = [&](const std::string& name,
+                           const proto::InterpreterOptions& reading) -> const Arrangement& {
+      const ReadingScale scale = ReadingScaleOf(reading);
+      const auto key = std::make_pair(name, std::make_pair(scale.up, scale.down));
+      auto it = arrangements.find(key);
       if (it == arrangements.end()) {
-        const MapImage image = LoadMapFile(gt.MapPath(name), options).image;
-        it = arrangements.emplace(name, Interpret(image, options.interpreter())).first;
+        it = arrangements.emplace(key, Interpret(loaded(name).image, reading)).first;
       }
       return it->second;
     };
@@ -81,21 +96,31 @@ int main(int argc, char** argv) {
                 "w.fwd", "t.qual", "w.qual", "near", "n.shift", "faces");
     for (const cli::GtPair& pair : cli::SelectPairs(gt, which)) {
       if (!env.empty() && pair.env != env) continue;
-      const Arrangement& src = interpreted(pair.src);
-      const Arrangement& dst = interpreted(pair.dst);
-      const AlignmentResult result = AlignArrangements(src, dst, options);
+      const LoadedMap &src_map = loaded(pair.src), &dst_map = loaded(pair.dst);
+      const proto::AlignOptions job =
+          PairOptions(OptionsForFrames(options, src_map.frame, dst_map.frame), details.at(pair.src),
+                      details.at(pair.dst));
+      const ReadingScale scale = ReadingScaleOf(job.interpreter());
+      const Arrangement& src =
+          interpreted(pair.src, MapReadingOptions(job.interpreter(), MapRole::kSource));
+      const Arrangement& dst =
+          interpreted(pair.dst, MapReadingOptions(job.interpreter(), MapRole::kDestination));
+      const AlignmentResult result = AlignArrangements(src, dst, job);  // in the maps' pixels
       const bool right = result.has_estimate && cli::Judge(pair, result.transform).success;
       ++pairs;
       if (right && !all) {
         ++verdicts["right"];
         continue;
       }
-      const HypothesisSet set = Hypothesize(src, dst, options.hypothesizer());
+      // Hypotheses, scores and walls are of the pixels read; verdicts of the maps' own.
+      const HypothesisSet set = Hypothesize(src, dst, job.hypothesizer());
       const ScoringContext scoring(src, dst);
       const std::vector<MatchScore> scores = ScoreAll(scoring, set.hypotheses, 0);
       std::vector<std::pair<double, bool>> ranked;  // (score, right)
       for (size_t i = 0; i < set.hypotheses.size(); ++i) {
-        ranked.emplace_back(scores[i].score, cli::Judge(pair, set.hypotheses[i].transform).success);
+        ranked.emplace_back(
+            scores[i].score,
+            cli::Judge(pair, InMapPixels(set.hypotheses[i].transform, scale)).success);
       }
       std::sort(ranked.begin(), ranked.end(),
                 [](const auto& a, const auto& b) { return a.first > b.first; });
@@ -107,11 +132,12 @@ int main(int argc, char** argv) {
         ++right_count;
       }
       // The truth: the least-squares similarity of the keypoints.
-      Transform truth;
-      FitSimilarity(pair.src_keypoints, pair.dst_keypoints, &truth);
-      const RefinementContext walls(src, dst, options.refinement());
+      Transform truth_in_map;
+      FitSimilarity(pair.src_keypoints, pair.dst_keypoints, &truth_in_map);
+      const Transform truth = InReadPixels(truth_in_map, scale);
+      const RefinementContext walls(src, dst, job.refinement());
       const auto truth_fit = walls.MeasureWalls(truth);
-      const auto winner_fit = walls.MeasureWalls(result.transform);
+      const auto winner_fit = walls.MeasureWalls(InReadPixels(result.transform, scale));
       // What refinement would make of the truth: does it outrank the winner's quality?
       const RefinedCandidate truth_refined =
           walls.Refine(scoring, 0, truth, scoring.MatchScore(truth));
@@ -128,7 +154,8 @@ int main(int argc, char** argv) {
             std::abs(hs.scale / ts.scale - 1) > 0.03)
           continue;
         ++near;
-        const Point a = h.transform.Apply(centre), b = truth.Apply(centre);
+        const Point a = InMapPixels(h.transform, scale).Apply(centre),
+                    b = truth_in_map.Apply(centre);
         const double d = std::hypot(a.x - b.x, a.y - b.y);
         if (near_shift < 0 || d < near_shift) near_shift = d;
       }

@@ -1183,18 +1183,30 @@ proto::AlignOptions PairOptions(const proto::AlignOptions& options, const MapDet
                         PairReading(src, dst, options.interpreter()));
 }
 
+namespace {
+
+// Map pixel x of one map of the pair is read as pixel A x.
+Transform ToReadPixels(ReadingScale scale, uint32_t pool) {
+  Transform a = BlockScaling(scale.up);
+  if (scale.down * pool > 1) Invert(BlockScaling(scale.down * pool), &a);
+  return a;
+}
+
+}  // namespace
+
 Transform InMapPixels(const Transform& t, ReadingScale scale) {
   if (scale.AsIs()) return t;
-  // Map pixel x of a map is read as pixel A x (A of that map): in map pixels, t is
-  // A_dst^-1 t A_src.
-  auto to_read = [&](uint32_t pool) {
-    Transform a = BlockScaling(scale.up);
-    if (scale.down * pool > 1) Invert(BlockScaling(scale.down * pool), &a);
-    return a;
-  };
+  // In map pixels, t is A_dst^-1 t A_src.
   Transform from_dst_read;
-  Invert(to_read(scale.dst_pool), &from_dst_read);
-  return Compose(from_dst_read, Compose(t, to_read(scale.src_pool)));
+  Invert(ToReadPixels(scale, scale.dst_pool), &from_dst_read);
+  return Compose(from_dst_read, Compose(t, ToReadPixels(scale, scale.src_pool)));
+}
+
+Transform InReadPixels(const Transform& t, ReadingScale scale) {
+  if (scale.AsIs()) return t;
+  Transform from_src_read;
+  Invert(ToReadPixels(scale, scale.src_pool), &from_src_read);
+  return Compose(ToReadPixels(scale, scale.dst_pool), Compose(t, from_src_read));
 }
 
 }  // namespace mapalign

@@ -338,6 +338,13 @@ TEST(InterpreterTest, ATransformReadPooledComesBackInTheMapsPixels) {
   const Point t = InMapPixels(Transform{}, {1, 1, 3, 1}).Apply({7, 16});
   EXPECT_NEAR(t.x, 2, 1e-12);
   EXPECT_NEAR(t.y, 5, 1e-12);
+  // InReadPixels undoes it.
+  Transform turn;
+  turn.m = {0.6, -0.8, 12, 0.8, 0.6, -7};
+  for (const ReadingScale scale : {ReadingScale{2, 1, 1, 1}, ReadingScale{1, 2, 3, 1}}) {
+    const Transform back = InReadPixels(InMapPixels(turn, scale), scale);
+    for (int i = 0; i < 6; ++i) EXPECT_NEAR(back.m[i], turn.m[i], 1e-9) << i;
+  }
 }
 
 TEST(InterpreterTest, AnIslandIsAHoleOfTheFaceAroundIt) {

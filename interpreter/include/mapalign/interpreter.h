@@ -70,7 +70,8 @@ proto::AlignOptions PairOptions(const proto::AlignOptions& options, const MapDet
 inline constexpr double kDetailPreviewPixels = 1 << 24;
 MapDetail DetailOf(const MapImage& map, const proto::InterpreterOptions& options);
 
-// A transform between two maps read at `scale`, in the maps' own pixels.
+// A transform between two maps read at `scale`, in the maps' own pixels; and back.
 Transform InMapPixels(const Transform& read, ReadingScale scale);
+Transform InReadPixels(const Transform& in_map, ReadingScale scale);
 
 }  // namespace mapalign
