@@ -14,6 +14,7 @@
 #include "evaluation.h"
 #include "floor_plan.h"
 #include "mapalign/formats.h"
+#include "mapalign/interpreter.h"
 
 namespace mapalign::testing {
 namespace {
@@ -128,7 +129,8 @@ TEST(Fleet, RobotsOnRosAndOwnTopicsEndWithOnePlacementEachForTheirLastVersion) {
 
 // A robot mapping at 0.05 m placed in a plan drawn at 0.02 m a pixel (both ROS maps): a robot
 // pixel is 2.5 plan pixels, beyond the scale window about 1; each job carries the window about
-// the ratio of its two maps' resolutions.
+// the ratio of its two maps' resolutions, and reads the plan, whose rooms span 2.5 times as many
+// pixels, pooled on its own (interpreter.destination_pooling), the window moved with it.
 TEST(Fleet, RobotMappingAtAnotherResolutionIsPlaced) {
   Cluster c(59, "fleet_resolution");
   const std::string dir = c.dir();
@@ -143,8 +145,12 @@ TEST(Fleet, RobotMappingAtAnotherResolutionIsPlaced) {
   MapFrame plan_frame, robot_frame;
   plan_frame.resolution = 0.02;
   robot_frame.resolution = 0.05, robot_frame.origin_x = -4;
-  WriteRosMap(dir + "/plan.yaml", Distort(Draw(OfficePlan()), plan), plan_frame);
-  WriteRosMap(dir + "/robot.yaml", Distort(Draw(OfficePlan()), robot), robot_frame);
+  const MapImage plan_image = Distort(Draw(OfficePlan()), plan);
+  const MapImage robot_image = Distort(Draw(OfficePlan()), robot);
+  WriteRosMap(dir + "/plan.yaml", plan_image, plan_frame);
+  WriteRosMap(dir + "/robot.yaml", robot_image, robot_frame);
+  const proto::InterpreterOptions o = DefaultOptions().interpreter();
+  EXPECT_EQ(PairReading(DetailOf(robot_image, o), DetailOf(plan_image, o), o).dst_pool, 2u);
   c.StartPipeline(2);
   c.Start("mapalign-fleet", {"--reference", dir + "/plan.yaml", "--min-interval", "0"}, "fleet");
   const Finished p = c.RunCli({"publish", "--robot", "coarse", dir + "/robot.yaml", "--ros",
