@@ -74,14 +74,14 @@ int RunEval(const EvalFlags& f) {
 
   // Each map is looked at once and interpreted once per reading its pairs need; a pair's time
   // is what `mapalign align` would spend on it (both maps read as they are, or their details
-  // taken first: DetailFirst; each read again as the pair reads it if that is otherwise; then
+  // taken first: LookAt; each read again as the pair reads it if that is otherwise; then
   // hypothesize, score, select), without reading the files. A map that cannot be read fails
   // its pairs (null matrix) without stopping the others; the exit code says so at the end.
   struct Looked {
     MapDetail detail;
     std::optional<MapFrame> frame;  // for the scale window (OptionsForFrames)
     double seconds = 0;             // the detail, or the reading as given
-    bool read = false;              // read as given (not DetailFirst)
+    bool read = false;              // read as given (LookAt)
   };
   // By map and how it is read (PairReading).
   using Reading = std::pair<std::string, std::pair<uint32_t, uint32_t>>;
@@ -122,14 +122,12 @@ int RunEval(const EvalFlags& f) {
     if (it != looked.end()) return &it->second;
     const std::optional<LoadedMap> map = load(name);
     if (!map) return nullptr;
-    Looked l{{}, map->frame, 0, !DetailFirst(map->image, as_given)};
+    const auto start = Clock::now();
+    FirstLook look = LookAt(map->image, as_given);
+    Looked l{look.detail, map->frame, SecondsSince(start), look.arrangement.has_value()};
     if (l.read) {
-      l.detail = interpret(name, map->image, as_given)->detail;
-      l.seconds = interpret_seconds.at(key(name, as_given));
-    } else {
-      const auto start = Clock::now();
-      l.detail = DetailOf(map->image, as_given);
-      l.seconds = SecondsSince(start);
+      interpret_seconds[key(name, as_given)] = l.seconds;
+      cache.emplace(key(name, as_given), std::move(*look.arrangement));
     }
     return &looked.emplace(key(name, as_given), std::move(l)).first->second;
   };

@@ -723,30 +723,17 @@ AlignmentResult AlignArrangements(const Arrangement& src, const Arrangement& dst
   return result;
 }
 
-bool DetailFirst(const MapImage& map, const proto::InterpreterOptions& as_given) {
-  constexpr double kDetailFirstPixels = 1 << 22;
-  return static_cast<double>(map.width) * map.height > kDetailFirstPixels ||
-         !ReadingScaleOf(as_given).AsIs();
-}
-
 namespace {
 
-// One map of the pair: its detail, and its arrangement once read.
+// One map of the pair: its first look, and the time spent reading it.
 struct MapReading {
-  MapDetail detail;
-  std::optional<Arrangement> arrangement;  // read as given (before the pair's reading is known)
+  FirstLook look;
   double ms = 0;
 };
 
-MapReading FirstLook(const MapImage& map, const proto::InterpreterOptions& as_given) {
-  MapReading r;
+MapReading FirstLookAt(const MapImage& map, const proto::InterpreterOptions& as_given) {
   const auto start = Clock::now();
-  if (DetailFirst(map, as_given)) {
-    r.detail = DetailOf(map, as_given);
-  } else {
-    r.arrangement = Interpret(map, as_given);
-    r.detail = r.arrangement->detail;
-  }
+  MapReading r{LookAt(map, as_given), 0};
   r.ms = MsSince(start);
   return r;
 }
@@ -754,8 +741,8 @@ MapReading FirstLook(const MapImage& map, const proto::InterpreterOptions& as_gi
 // The map's arrangement as the pair reads it: the one read first if the pair reads it so.
 Arrangement ReadAs(const MapImage& map, const proto::InterpreterOptions& as_given,
                    const proto::InterpreterOptions& reading, MapReading* r) {
-  if (r->arrangement && ReadingScaleOf(reading) == ReadingScaleOf(as_given)) {
-    return std::move(*r->arrangement);
+  if (r->look.arrangement && ReadingScaleOf(reading) == ReadingScaleOf(as_given)) {
+    return std::move(*r->look.arrangement);
   }
   const auto start = Clock::now();
   Arrangement a = Interpret(map, reading);
@@ -774,8 +761,9 @@ AlignmentResult Align(const MapImage& src, const MapImage& dst,
       MapReadingOptions(options.interpreter(), MapRole::kSource);
   const proto::InterpreterOptions dst_as_given =
       MapReadingOptions(options.interpreter(), MapRole::kDestination);
-  MapReading src_read = FirstLook(src, src_as_given), dst_read = FirstLook(dst, dst_as_given);
-  const proto::AlignOptions job = PairOptions(options, src_read.detail, dst_read.detail);
+  MapReading src_read = FirstLookAt(src, src_as_given);
+  MapReading dst_read = FirstLookAt(dst, dst_as_given);
+  const proto::AlignOptions job = PairOptions(options, src_read.look.detail, dst_read.look.detail);
   const Arrangement a =
       ReadAs(src, src_as_given, MapReadingOptions(job.interpreter(), MapRole::kSource), &src_read);
   const Arrangement b = ReadAs(

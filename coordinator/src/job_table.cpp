@@ -139,8 +139,8 @@ void JobTable::AddJob(const Request& r, double start_ms, double deadline_ms) {
   if (job.request.config.find_first_not_of(" \t\r\n") == std::string::npos) {
     job.request.config = wire::OptionsToText(job.options);
   }
-  job.src_key = wire::SourceKey(r, job.options);
-  job.dst_key = wire::DestinationKey(r, job.options);
+  job.src_key = wire::ArrangementKeyOf(r, job.options, MapRole::kSource);
+  job.dst_key = wire::ArrangementKeyOf(r, job.options, MapRole::kDestination);
   job.start_ms = start_ms;
   job.deadline_ms = deadline_ms;
   job.seq = next_seq_++;

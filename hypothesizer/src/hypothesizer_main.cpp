@@ -94,8 +94,8 @@ int Run(const Args& args) {
       }
       const Request& q = job.request;
       if (done.count(q.job_id) || jobs.count(q.job_id)) return;
-      job.src = SourceKey(q, job.options);
-      job.dst = DestinationKey(q, job.options);
+      job.src = ArrangementKeyOf(q, job.options, MapRole::kSource);
+      job.dst = ArrangementKeyOf(q, job.options, MapRole::kDestination);
       job.deadline_ms = NowMs() + q.timeout_ms;
       job.start_ms = NowMs();
       const std::string id = q.job_id;

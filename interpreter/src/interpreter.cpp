@@ -920,19 +920,21 @@ MapImage Pooled(const MapImage& map, uint32_t d, const proto::InterpreterOptions
 // How far a reading goes: the map's detail alone (DetailOf: no lines, no arrangement), or all.
 enum class Reading { kDetail, kWhole };
 
-Arrangement InterpretAsRead(const MapImage& map, const proto::InterpreterOptions& o,
-                            Reading reading = Reading::kWhole) {
-  Arrangement arrangement;
-  arrangement.image_width = map.width;
-  arrangement.image_height = map.height;
+void CheckSize(const MapImage& map) {
   if (map.width <= 0 || map.height <= 0 ||
       map.pixels.size() != static_cast<size_t>(map.width) * map.height) {
     throw Error(Error::Kind::kInput, "map image has inconsistent size");
   }
+}
+
+// A map mostly unknown (a fixed-size grid a robot mapped a corner of) is read in the window of
+// what it shows (KnownWindow); every result is in the map's own coordinates, as if read whole.
+Arrangement InterpretWindow(const MapImage& map, const cv::Rect& window,
+                            const proto::InterpreterOptions& o, Reading reading) {
+  Arrangement arrangement;
+  arrangement.image_width = map.width;
+  arrangement.image_height = map.height;
   const cv::Mat whole = AsMat(map);
-  // A map mostly unknown (a fixed-size grid a robot mapped a corner of) is read in the window
-  // of what it shows; every result is in the map's own coordinates, as if read whole.
-  const cv::Rect window = KnownWindow(map, whole, o);
   const cv::Point at = window.tl();
   const cv::Size size(map.width, map.height);
   const double outside = static_cast<double>(whole.total()) - static_cast<double>(window.area());
@@ -1067,6 +1069,10 @@ Arrangement InterpretAsRead(const MapImage& map, const proto::InterpreterOptions
   return arrangement;
 }
 
+Arrangement InterpretAsRead(const MapImage& map, const proto::InterpreterOptions& o) {
+  return InterpretWindow(map, KnownWindow(map, AsMat(map), o), o, Reading::kWhole);
+}
+
 }  // namespace
 
 ReadingScale ReadingScaleOf(const proto::InterpreterOptions& o) {
@@ -1078,23 +1084,39 @@ ReadingScale ReadingScaleOf(const proto::InterpreterOptions& o) {
 Arrangement Interpret(const MapImage& map, const proto::InterpreterOptions& o) {
   const uint32_t up = std::max<uint32_t>(1, o.upsampling());
   const uint32_t down = std::max<uint32_t>(1, o.downsampling());
+  CheckSize(map);
   if (up > 1) return InterpretAsRead(Upsampled(map, up, o), o);
   if (down > 1) return InterpretAsRead(Pooled(map, down, o), o);
   return InterpretAsRead(map, o);
 }
 
 MapDetail DetailOf(const MapImage& map, const proto::InterpreterOptions& o) {
-  if (map.width <= 0 || map.height <= 0 ||
-      map.pixels.size() != static_cast<size_t>(map.width) * map.height) {
-    throw Error(Error::Kind::kInput, "map image has inconsistent size");
+  CheckSize(map);
+  const cv::Rect known = KnownWindow(map, AsMat(map), o);
+  const double window = known.area();
+  if (window <= kDetailPreviewPixels) {
+    return InterpretWindow(map, known, o, Reading::kDetail).detail;
   }
-  const double window = KnownWindow(map, AsMat(map), o).area();
-  if (window <= kDetailPreviewPixels) return InterpretAsRead(map, o, Reading::kDetail).detail;
   const auto p = static_cast<uint32_t>(std::ceil(std::sqrt(window / kDetailPreviewPixels)));
-  MapDetail detail = InterpretAsRead(Pooled(map, p, o), o, Reading::kDetail).detail;
+  const MapImage preview = Pooled(map, p, o);
+  MapDetail detail =
+      InterpretWindow(preview, KnownWindow(preview, AsMat(preview), o), o, Reading::kDetail).detail;
   detail.open_space_median_px *= p;
   detail.read_pixels = window;
   return detail;
+}
+
+FirstLook LookAt(const MapImage& map, const proto::InterpreterOptions& as_given) {
+  constexpr double kReadAtOncePixels = 1 << 22;
+  FirstLook look;
+  if (static_cast<double>(map.width) * map.height > kReadAtOncePixels ||
+      !ReadingScaleOf(as_given).AsIs()) {
+    look.detail = DetailOf(map, as_given);
+  } else {
+    look.arrangement = Interpret(map, as_given);
+    look.detail = look.arrangement->detail;
+  }
+  return look;
 }
 
 namespace {

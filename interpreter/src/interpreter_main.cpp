@@ -139,8 +139,7 @@ int Run(const Args& args) {
         return Drop(kRequestsTopic, "request '" + r.job_id + "': " + why);
       }
       for (const MapRole role : {MapRole::kSource, MapRole::kDestination}) {
-        const ArrangementKey key =
-            role == MapRole::kSource ? SourceKey(r, options) : DestinationKey(r, options);
+        const ArrangementKey key = ArrangementKeyOf(r, options, role);
         const std::string& id = key.map_id;
         const uint64_t version = key.version;
         map_order.Use({id, version});  // a map in use stays, in case it is asked for again

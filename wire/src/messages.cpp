@@ -41,15 +41,10 @@ uint64_t InterpreterConfigVersion(const proto::InterpreterOptions& options) {
   return h;
 }
 
-ArrangementKey SourceKey(const Request& r, const proto::AlignOptions& options) {
-  return {r.src_map_id, r.src_version,
-          InterpreterConfigVersion(MapReadingOptions(options.interpreter(), MapRole::kSource))};
-}
-
-ArrangementKey DestinationKey(const Request& r, const proto::AlignOptions& options) {
-  return {
-      r.dst_map_id, r.dst_version,
-      InterpreterConfigVersion(MapReadingOptions(options.interpreter(), MapRole::kDestination))};
+ArrangementKey ArrangementKeyOf(const Request& r, const proto::AlignOptions& options, MapRole role) {
+  const bool source = role == MapRole::kSource;
+  return {source ? r.src_map_id : r.dst_map_id, source ? r.src_version : r.dst_version,
+          InterpreterConfigVersion(MapReadingOptions(options.interpreter(), role))};
 }
 
 std::string ArrangementKey::ToString() const {

@@ -69,15 +69,8 @@ double Confidence(const ConfidenceFeatures& features, const proto::ConfidenceOpt
 AlignmentResult AlignArrangements(const Arrangement& src, const Arrangement& dst,
                                   const proto::AlignOptions& options);
 
-// Whether Align takes a map's detail (DetailOf) before reading it, rather than reading it at
-// once as given (`as_given`: its MapReadingOptions) and again if its pair reads it otherwise:
-// for a map of more than 2^22 pixels, which its pair may pool and then never reads whole (and
-// whose detail may be measured on a preview, DetailOf), or one not read as it is; a smaller map
-// is read at once, since most pairs read it so and its detail costs about half its reading.
-bool DetailFirst(const MapImage& map, const proto::InterpreterOptions& as_given);
-
-// The embedded default: interpret both maps (at the pair's reading, PairOptions; DetailFirst),
-// then AlignArrangements. Times every stage.
+// The embedded default: interpret both maps (each first looked at, LookAt; then read at the
+// pair's reading, PairOptions), then AlignArrangements. Times every stage.
 AlignmentResult Align(const MapImage& src, const MapImage& dst, const proto::AlignOptions& options);
 
 }  // namespace mapalign

@@ -22,9 +22,11 @@ void ValidateOptions(const proto::AlignOptions& options, const std::string& wher
 enum class MapRole { kSource, kDestination };
 
 // The options one map of a pair is read with: the pair's downsampling times that map's own
-// pooling (interpreter.source_pooling / destination_pooling), which are cleared. Its
-// arrangement is made with them, so they are its key on the wire too; a pair read alike keeps
-// the pair's options as they are.
+// pooling (interpreter.source_pooling / destination_pooling), and both pooling fields cleared.
+// Its arrangement is made with them, so they are its key on the wire too. A map pooled no
+// further than its pair (pooling 0 or 1) gets the pair's downsampling as it is, so its key does
+// not depend on how the other map is read. Here rather than in the interpreter: every node
+// keys arrangements with it.
 proto::InterpreterOptions MapReadingOptions(const proto::InterpreterOptions& pair, MapRole role);
 
 }  // namespace mapalign

@@ -1,6 +1,8 @@
 // Interpretation: an occupancy map -> the pruned arrangement of its wall lines (regions).
 #pragma once
 
+#include <optional>
+
 #include "mapalign/core.h"
 #include "mapalign/options.h"
 
@@ -69,6 +71,17 @@ proto::AlignOptions PairOptions(const proto::AlignOptions& options, const MapDet
 // median (d = floor(m / 20)) is not moved by the preview's error.
 inline constexpr double kDetailPreviewPixels = 1 << 24;
 MapDetail DetailOf(const MapImage& map, const proto::InterpreterOptions& options);
+
+// A map's first look, before its pair's reading is known: its detail, and its arrangement read
+// as given (`as_given`: the map's MapReadingOptions) when that is the cheaper way to the detail.
+// A map of more than 2^22 pixels, which its pair may pool and then never reads whole, or one
+// not read as it is, has its detail taken alone (DetailOf); a smaller one is read at once, since
+// most pairs read it as it is and its detail alone costs about half its reading.
+struct FirstLook {
+  MapDetail detail;
+  std::optional<Arrangement> arrangement;
+};
+FirstLook LookAt(const MapImage& map, const proto::InterpreterOptions& as_given);
 
 // A transform between two maps read at `scale`, in the maps' own pixels; and back.
 Transform InMapPixels(const Transform& read, ReadingScale scale);

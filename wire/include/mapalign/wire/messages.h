@@ -183,10 +183,10 @@ struct Request {
   std::string client;
 };
 
-// The arrangement keys of a request's two maps under its parsed options (each map read with
-// MapReadingOptions).
-ArrangementKey SourceKey(const Request& request, const proto::AlignOptions& options);
-ArrangementKey DestinationKey(const Request& request, const proto::AlignOptions& options);
+// The arrangement key of one of a request's two maps under its parsed options: the map is read
+// with MapReadingOptions(options, role), so the two maps of a pair may be read differently.
+ArrangementKey ArrangementKeyOf(const Request& request, const proto::AlignOptions& options,
+                                MapRole role);
 
 // ---- hypothesis batches (round 0 = generated set; 1, 2 = scoring work; 3 = refinement work)
 inline constexpr uint32_t kRefineRound = 3;
