@@ -41,7 +41,8 @@ uint64_t InterpreterConfigVersion(const proto::InterpreterOptions& options) {
   return h;
 }
 
-ArrangementKey ArrangementKeyOf(const Request& r, const proto::AlignOptions& options, MapRole role) {
+ArrangementKey ArrangementKeyOf(const Request& r, const proto::AlignOptions& options,
+                                MapRole role) {
   const bool source = role == MapRole::kSource;
   return {source ? r.src_map_id : r.dst_map_id, source ? r.src_version : r.dst_version,
           InterpreterConfigVersion(MapReadingOptions(options.interpreter(), role))};
