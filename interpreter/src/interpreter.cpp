@@ -715,6 +715,13 @@ cv::Mat SolidFill(double depth, const proto::InterpreterOptions& o, const cv::Ma
   cv::Mat around;
   cv::boxFilter(occupied / 255, around, CV_8U, cv::Size(3, 3), cv::Point(-1, -1), false);
   occupied |= (around >= 7) & ~occupied;
+  // The 3 x 3 chamfer's steps cost at most 1.3693, so a pixel deeper than `depth` has nothing
+  // unoccupied within depth / 1.37 of it along either axis: where an erosion by that box
+  // leaves nothing, there is no fill, found without the distance transform (most maps).
+  const int reach = static_cast<int>(depth / 1.37);
+  cv::Mat deep;
+  cv::erode(occupied, deep, cv::Mat::ones(2 * reach + 1, 2 * reach + 1, CV_8U));
+  if (cv::countNonZero(deep) == 0) return {};
   cv::Mat inside;
   cv::distanceTransform(occupied, inside, cv::DIST_L2, cv::DIST_MASK_3, CV_32F);
   const cv::Mat core = inside > depth;
