@@ -38,39 +38,75 @@ class PointGrid {
   }
 
   // Index of the nearest point within `radius`, or -1. Ties go to the lower index so that the
-  // result does not depend on the grid's layout. A query looks at most kMaxRings cells away,
-  // which bounds its cost whatever the radius (the refinement's radii fit in 4).
+  // result does not depend on the grid's layout.
   int Nearest(Point p, double radius, double* distance2) const {
     int best = -1;
     double best_d2 = radius * radius;
-    *distance2 = best_d2;
-    // Far outside the grid (or not finite): no point within the radius, and no int overflow.
-    const double rings = std::min(kMaxRings, std::ceil(radius / cell_));
-    const double fx = std::floor((p.x - ox_) / cell_), fy = std::floor((p.y - oy_) / cell_);
-    if (!(rings >= 0 && fx >= -rings && fx < nx_ + rings && fy >= -rings && fy < ny_ + rings)) {
-      return -1;
-    }
-    const int cx = static_cast<int>(fx), cy = static_cast<int>(fy);
-    const int reach = static_cast<int>(rings);
-    for (int y = std::max(0, cy - reach); y <= std::min(ny_ - 1, cy + reach); ++y) {
-      for (int x = std::max(0, cx - reach); x <= std::min(nx_ - 1, cx + reach); ++x) {
-        const size_t c = size_t(y) * nx_ + x;
-        for (uint32_t k = start_[c]; k < start_[c + 1]; ++k) {
-          const uint32_t i = index_[k];
-          const double ex = points_[i].x - p.x, ey = points_[i].y - p.y;
-          const double d2 = ex * ex + ey * ey;
+    VisitRings(
+        p, radius,
+        [&](uint32_t i, double d2) {
           if (d2 < best_d2 || (d2 == best_d2 && best >= 0 && static_cast<int>(i) < best)) {
             best_d2 = d2;
             best = static_cast<int>(i);
           }
-        }
-      }
-    }
+          return false;
+        },
+        [&](double beyond) { return !(best >= 0 && beyond * beyond > best_d2); });
     *distance2 = best_d2;
     return best;
   }
 
+  // Whether a point lies within `radius` (what Nearest finds, without which one).
+  bool AnyWithin(Point p, double radius) const {
+    const double r2 = radius * radius;
+    bool found = false;
+    VisitRings(
+        p, radius, [&](uint32_t, double d2) { return found = d2 < r2; },
+        [](double) { return true; });
+    return found;
+  }
+
  private:
+  // Visits the points of the cells within `radius` of `p` (squared distance to each), ring of
+  // cells by ring outwards, until `visit` says it is done or `further(d)` that nothing beyond d
+  // is wanted: every cell of ring k + 1 lies more than k cells away. At most kMaxRings rings,
+  // which bounds a query's cost whatever the radius (the refinement's radii fit in 4).
+  template <typename Visit, typename Further>
+  void VisitRings(Point p, double radius, Visit visit, Further further) const {
+    // Far outside the grid (or not finite): no point within the radius, and no int overflow.
+    const double rings = std::min(kMaxRings, std::ceil(radius / cell_));
+    const double fx = std::floor((p.x - ox_) / cell_), fy = std::floor((p.y - oy_) / cell_);
+    if (!(rings >= 0 && fx >= -rings && fx < nx_ + rings && fy >= -rings && fy < ny_ + rings)) {
+      return;
+    }
+    const int cx = static_cast<int>(fx), cy = static_cast<int>(fy);
+    const int reach = static_cast<int>(rings);
+    auto cell = [&](int x, int y) {
+      const size_t c = size_t(y) * nx_ + x;
+      for (uint32_t k = start_[c]; k < start_[c + 1]; ++k) {
+        const uint32_t i = index_[k];
+        const double ex = points_[i].x - p.x, ey = points_[i].y - p.y;
+        if (visit(i, ex * ex + ey * ey)) return true;
+      }
+      return false;
+    };
+    for (int ring = 0; ring <= reach; ++ring) {
+      const int y0 = std::max(0, cy - ring), y1 = std::min(ny_ - 1, cy + ring);
+      const int x0 = std::max(0, cx - ring), x1 = std::min(nx_ - 1, cx + ring);
+      for (int y = y0; y <= y1; ++y) {
+        if (y == cy - ring || y == cy + ring) {
+          for (int x = x0; x <= x1; ++x) {
+            if (cell(x, y)) return;
+          }
+        } else {
+          if (cx - ring >= 0 && cx - ring < nx_ && cell(cx - ring, y)) return;
+          if (ring > 0 && cx + ring >= 0 && cx + ring < nx_ && cell(cx + ring, y)) return;
+        }
+      }
+      if (!further(ring * cell_ * (1 - 1e-9))) return;
+    }
+  }
+
   size_t CellIndex(const Point& p) const {
     const int x = std::clamp(static_cast<int>((p.x - ox_) / cell_), 0, nx_ - 1);
     const int y = std::clamp(static_cast<int>((p.y - oy_) / cell_), 0, ny_ - 1);
@@ -161,8 +197,7 @@ double WallAgreement(const std::vector<Point>& src_points, const PointGrid& dst_
     const Point q = t.Apply(p);
     if (q.x < 0 || q.y < 0 || q.x >= dst.image_width || q.y >= dst.image_height) continue;
     ++inside;
-    double d2 = 0;
-    if (dst_grid.Nearest(q, radius, &d2) >= 0) ++agreeing;
+    if (dst_grid.AnyWithin(q, radius)) ++agreeing;
   }
   if (inside_count != nullptr) *inside_count = inside;
   return inside == 0 ? 0.0 : static_cast<double>(agreeing) / static_cast<double>(inside);
@@ -179,9 +214,13 @@ class ExploredRegion {
         b.x1 = std::max(b.x1, p.x), b.y1 = std::max(b.y1, p.y);
       }
       boxes_.push_back(b);
+      all_.x0 = std::min(all_.x0, b.x0), all_.y0 = std::min(all_.y0, b.y0);
+      all_.x1 = std::max(all_.x1, b.x1), all_.y1 = std::max(all_.y1, b.y1);
     }
   }
   bool Contains(Point p) const {
+    // Most of a large destination lies beyond a partial map's rooms: one test for all of them.
+    if (p.x < all_.x0 || p.y < all_.y0 || p.x > all_.x1 || p.y > all_.y1) return false;
     for (size_t i = 0; i < faces_.size(); ++i) {
       const Box& b = boxes_[i];
       if (p.x < b.x0 || p.y < b.y0 || p.x > b.x1 || p.y > b.y1) continue;
@@ -196,6 +235,7 @@ class ExploredRegion {
   };
   const std::vector<Face>& faces_;
   std::vector<Box> boxes_;
+  Box all_{1e300, 1e300, -1e300, -1e300};  // the boxes' box
 };
 
 // The reverse view: among destination wall points that land inside a room the source explored,
@@ -209,9 +249,7 @@ double ReverseWallAgreement(const std::vector<Point>& dst_points, const PointGri
   uint64_t tested = 0, agreeing = 0;
   for (const Point& q : dst_points) {
     const Point p = inverse.Apply(q);
-    double d2 = 0;
-    const bool near_wall = src_grid.Nearest(p, radius, &d2) >= 0;
-    if (near_wall) {
+    if (src_grid.AnyWithin(p, radius)) {
       ++tested, ++agreeing;
     } else if (src_rooms.Contains(p)) {
       ++tested;
@@ -374,8 +412,7 @@ std::vector<Point> RefinementContext::AgreeingWallPoints(const Transform& t) con
   std::vector<Point> out;
   if (c.dst.wall_points.empty()) return out;
   for (const Point& p : c.src.wall_points) {
-    double d2 = 0;
-    if (c.dst_grid.Nearest(t.Apply(p), c.options.agreement_px(), &d2) >= 0) out.push_back(p);
+    if (c.dst_grid.AnyWithin(t.Apply(p), c.options.agreement_px())) out.push_back(p);
   }
   return out;
 }
@@ -441,8 +478,7 @@ Transform RefinementContext::Compromise(const Transform& t) const {
     const Transform fit = RefineByWalls(part, c.dst_grid, c.dst.wall_points, t, part_options);
     size_t on_walls = 0;
     for (const Point& p : part) {
-      double d2 = 0;
-      if (c.dst_grid.Nearest(fit.Apply(p), c.options.final_gate_px(), &d2) >= 0) ++on_walls;
+      if (c.dst_grid.AnyWithin(fit.Apply(p), c.options.final_gate_px())) ++on_walls;
     }
     if (on_walls < kMinPartOnWalls * static_cast<double>(part.size())) continue;
     for (size_t k = 0; k < on_walls; ++k) {
