@@ -9,13 +9,13 @@ namespace mapalign {
 namespace {
 
 // Nearest-neighbour lookups among one map's wall points within a radius: a dense uniform grid
-// (compressed rows); a query looks at the cells within the radius. Points are stored in
-// ascending index order per cell.
+// (compressed rows) holding copies of the points, cell after cell; a query looks at the cells
+// within the radius, nearest rings first.
 class PointGrid {
  public:
   static constexpr double kMaxCells = 1 << 22;
   static constexpr double kMaxRings = 8;
-  PointGrid(const std::vector<Point>& points, double cell) : points_(points), cell_(cell) {
+  PointGrid(const std::vector<Point>& points, double cell) : cell_(cell) {
     double x0 = 0, y0 = 0, x1 = 1, y1 = 1;
     for (const Point& p : points) {
       x0 = std::min(x0, p.x), y0 = std::min(y0, p.y), x1 = std::max(x1, p.x),
@@ -32,9 +32,13 @@ class PointGrid {
     start_.assign(size_t(nx_) * ny_ + 1, 0);
     for (const Point& p : points) ++start_[CellIndex(p) + 1];
     for (size_t c = 1; c < start_.size(); ++c) start_[c] += start_[c - 1];
-    index_.resize(points.size());
+    // The points themselves, cell after cell (ascending index within a cell): a query reads
+    // them in a row, not through an index into the arrangement's points.
+    by_cell_.resize(points.size());
     std::vector<uint32_t> fill(start_.begin(), start_.end() - 1);
-    for (uint32_t i = 0; i < points.size(); ++i) index_[fill[CellIndex(points[i])]++] = i;
+    for (uint32_t i = 0; i < points.size(); ++i) {
+      by_cell_[fill[CellIndex(points[i])]++] = {points[i].x, points[i].y, i};
+    }
   }
 
   // Index of the nearest point within `radius`, or -1. Ties go to the lower index so that the
@@ -84,9 +88,9 @@ class PointGrid {
     auto cell = [&](int x, int y) {
       const size_t c = size_t(y) * nx_ + x;
       for (uint32_t k = start_[c]; k < start_[c + 1]; ++k) {
-        const uint32_t i = index_[k];
-        const double ex = points_[i].x - p.x, ey = points_[i].y - p.y;
-        if (visit(i, ex * ex + ey * ey)) return true;
+        const CellPoint& q = by_cell_[k];
+        const double ex = q.x - p.x, ey = q.y - p.y;
+        if (visit(q.index, ex * ex + ey * ey)) return true;
       }
       return false;
     };
@@ -113,11 +117,15 @@ class PointGrid {
     return size_t(y) * nx_ + x;
   }
 
-  const std::vector<Point>& points_;
+  struct CellPoint {
+    double x, y;
+    uint32_t index;  // in the points given
+  };
   double cell_;
   double ox_ = 0, oy_ = 0;
   int nx_ = 1, ny_ = 1;
-  std::vector<uint32_t> start_, index_;
+  std::vector<uint32_t> start_;
+  std::vector<CellPoint> by_cell_;
 };
 
 struct Match {
