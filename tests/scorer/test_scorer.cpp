@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 #include "arrangement_builders.h"
 #include "mapalign/hypothesizer.h"
@@ -248,6 +249,44 @@ TEST(Refinement, DestinationStructureIsTheWallPointsOnItsKeptWalls) {
   EXPECT_NEAR(RefinementContext(src, dst, o).DestinationStructure(), expected, 1e-12);
   dst.walls.clear();
   EXPECT_EQ(RefinementContext(src, dst, o).DestinationStructure(), 0.0);
+}
+
+// The walls' agreement is what a search of every point gives: the point grid stops early (rings
+// of cells nearest first, and at the first point within reach) but must miss none: near its
+// cells' edges, off the grid, at three scales.
+TEST(Refinement, WallAgreementIsTheBruteForceCount) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> coordinate(-20, 420);
+  Arrangement src = MakeArrangement(400, 400, {RectFace(0, 0, 400, 400)});
+  Arrangement dst = MakeArrangement(400, 400, {RectFace(0, 0, 400, 400)});
+  for (int k = 0; k < 1500; ++k) src.wall_points.push_back({coordinate(rng), coordinate(rng)});
+  for (int k = 0; k < 1500; ++k) dst.wall_points.push_back({coordinate(rng), coordinate(rng)});
+  const proto::RefinementOptions o = DefaultOptions().refinement();
+  const double r = o.agreement_px();
+  const RefinementContext context(src, dst, o);
+  auto near_wall = [&](Point q) {
+    for (const Point& w : dst.wall_points) {
+      if ((w.x - q.x) * (w.x - q.x) + (w.y - q.y) * (w.y - q.y) < r * r) return true;
+    }
+    return false;
+  };
+  for (const double scale : {0.5, 1.0, 1.7}) {
+    const double c = scale * std::cos(0.3), s = scale * std::sin(0.3);
+    const Transform t{{c, -s, 30, s, c, -25}};
+    size_t inside = 0, inside_near = 0, near = 0;
+    for (const Point& p : src.wall_points) {
+      const Point q = t.Apply(p);
+      const bool in = q.x >= 0 && q.y >= 0 && q.x < dst.image_width && q.y < dst.image_height;
+      inside += in;
+      inside_near += in && near_wall(q);
+      near += near_wall(q);
+    }
+    ASSERT_GT(inside, 100u);
+    ASSERT_GT(inside_near, 0u);
+    ASSERT_LT(inside_near, inside);
+    EXPECT_EQ(context.MeasureWalls(t).forward, double(inside_near) / double(inside)) << scale;
+    EXPECT_EQ(context.AgreeingWallPoints(t).size(), near) << scale;
+  }
 }
 
 }  // namespace
