@@ -277,9 +277,10 @@ TEST(Refinement, WallAgreementIsTheBruteForceCount) {
     for (const Point& p : src.wall_points) {
       const Point q = t.Apply(p);
       const bool in = q.x >= 0 && q.y >= 0 && q.x < dst.image_width && q.y < dst.image_height;
+      const bool on_wall = near_wall(q);
       inside += in;
-      inside_near += in && near_wall(q);
-      near += near_wall(q);
+      inside_near += in && on_wall;
+      near += on_wall;
     }
     ASSERT_GT(inside, 100u);
     ASSERT_GT(inside_near, 0u);
