@@ -66,26 +66,34 @@ int main(int argc, char** argv) {
   try {
     const proto::AlignOptions options = config.empty() ? DefaultOptions() : LoadOptions(config);
     const cli::GroundTruth gt = cli::LoadGroundTruth(gt_path);
-    // Each pair is read as `align` reads it (PairOptions, MapReadingOptions): maps by name,
-    // their arrangements by name and reading.
+    // Each pair is read as `align` reads it (LookAt, PairOptions, MapReadingOptions): maps by
+    // name, their first looks and arrangements by name and reading.
+    using Reading = std::pair<std::string, std::pair<uint32_t, uint32_t>>;
+    auto key = [](const std::string& name, const proto::InterpreterOptions& reading) {
+      const ReadingScale scale = ReadingScaleOf(reading);
+      return Reading{name, {scale.up, scale.down}};
+    };
     std::map<std::string, LoadedMap> maps;
-    std::map<std::string, MapDetail> details;
-    std::map<std::pair<std::string, std::pair<uint32_t, uint32_t>>, Arrangement> arrangements;
+    std::map<Reading, MapDetail> details;
+    std::map<Reading, Arrangement> arrangements;
     auto loaded = [&](const std::string& name) -> const LoadedMap& {
       auto it = maps.find(name);
-      if (it == maps.end()) {
-        it = maps.emplace(name, LoadMapFile(gt.MapPath(name), options)).first;
-        details.emplace(name, DetailOf(it->second.image, options.interpreter()));
-      }
+      if (it == maps.end()) it = maps.emplace(name, LoadMapFile(gt.MapPath(name), options)).first;
       return it->second;
+    };
+    auto detail = [&](const std::string& name, MapRole role) -> const MapDetail& {
+      const proto::InterpreterOptions as_given = MapReadingOptions(options.interpreter(), role);
+      auto it = details.find(key(name, as_given));
+      if (it != details.end()) return it->second;
+      FirstLook look = LookAt(loaded(name).image, as_given);
+      if (look.arrangement) arrangements.emplace(key(name, as_given), std::move(*look.arrangement));
+      return details.emplace(key(name, as_given), look.detail).first->second;
     };
     auto interpreted = [&](const std::string& name,
                            const proto::InterpreterOptions& reading) -> const Arrangement& {
-      const ReadingScale scale = ReadingScaleOf(reading);
-      const auto key = std::make_pair(name, std::make_pair(scale.up, scale.down));
-      auto it = arrangements.find(key);
+      auto it = arrangements.find(key(name, reading));
       if (it == arrangements.end()) {
-        it = arrangements.emplace(key, Interpret(loaded(name).image, reading)).first;
+        it = arrangements.emplace(key(name, reading), Interpret(loaded(name).image, reading)).first;
       }
       return it->second;
     };
@@ -98,8 +106,8 @@ int main(int argc, char** argv) {
       if (!env.empty() && pair.env != env) continue;
       const LoadedMap &src_map = loaded(pair.src), &dst_map = loaded(pair.dst);
       const proto::AlignOptions job =
-          PairOptions(OptionsForFrames(options, src_map.frame, dst_map.frame), details.at(pair.src),
-                      details.at(pair.dst));
+          PairOptions(OptionsForFrames(options, src_map.frame, dst_map.frame),
+                      detail(pair.src, MapRole::kSource), detail(pair.dst, MapRole::kDestination));
       const ReadingScale scale = ReadingScaleOf(job.interpreter());
       const Arrangement& src =
           interpreted(pair.src, MapReadingOptions(job.interpreter(), MapRole::kSource));

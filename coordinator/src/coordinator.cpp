@@ -184,7 +184,10 @@ Ranking Rank(const Arrangement& src, const Arrangement& dst,
 // The best `candidates` distinct hypotheses with a positive score, best first; then those of
 // the best `wall_pool` distinct ones whose walls agree better than any of these, up to
 // `wall_candidates` more, best agreement first (ties -> the better ranked); then as many as
-// `profile_candidates` of the wall-profile hypotheses (no face pair) alike.
+// `profile_candidates` of the wall-profile hypotheses (no face pair) alike. Agreement here is
+// that of all the source's walls, those landing off the destination counting as disagreeing:
+// of hundreds of placements, those that lay most of the source off the plan would otherwise
+// agree best on the few walls left on it.
 std::vector<MatchScore> DistinctCandidates(const Arrangement& src, const Ranking& r,
                                            const proto::RefinementOptions& re,
                                            const RefinementContext& walls) {
@@ -218,8 +221,8 @@ std::vector<MatchScore> DistinctCandidates(const Arrangement& src, const Ranking
   if (by_walls.empty() && profiles.empty()) return out;
   auto agreement = [&](const MatchScore& c) {
     const RefinementContext::WallFit fit =
-        walls.MeasureWalls(r.by_id.at(c.hypothesis_id)->transform);
-    return fit.Agreement(re.reverse_check());
+        walls.ScreenWalls(r.by_id.at(c.hypothesis_id)->transform);
+    return fit.Agreement(re.reverse_check()) * fit.inside;
   };
   // Only walls that agree better than every candidate's by score are worth refining: where the
   // best by score already fit the walls best, region overlap and walls agree.
@@ -389,7 +392,8 @@ void ApplyConfidence(const Arrangement& src, const Arrangement& dst, const Ranki
 // walls: of the candidates other than `best` (beyond four times the distinct tolerance) whose
 // quality is within free_tie of its, the one of least conflict (ties -> the better quality,
 // then the earlier), if that is under free_tie_ratio x the best's. Candidates are in ranking
-// order. A sensor map's open space meets a plan's walls a little at the right place too.
+// order; none under which no regions overlap (Outranks) if `best` has some. A sensor map's open
+// space meets a plan's walls a little at the right place too.
 const RefinedCandidate* BreakNearTie(const Arrangement& src,
                                      const std::vector<const RefinedCandidate*>& considered,
                                      const RefinedCandidate* best,
@@ -404,6 +408,7 @@ const RefinedCandidate* BreakNearTie(const Arrangement& src,
   const RefinedCandidate* chosen = best;
   for (const RefinedCandidate* c : considered) {
     if (!(c->quality >= floor) || !(c->conflict < ceiling) ||
+        (best->score > 0 && !(c->score > 0)) ||
         SameCandidate(c->transform, best->transform, probes, near)) {
       continue;
     }
@@ -413,6 +418,14 @@ const RefinedCandidate* BreakNearTie(const Arrangement& src,
     }
   }
   return chosen;
+}
+
+// Whether `a` ranks above `b` by quality, a candidate under which some regions overlap (score
+// > 0) above one under which none do: walls alone can agree closely with the source shrunk
+// onto a few of them or laid over the destination's walls, and Confidence rejects such a winner.
+bool Outranks(const RefinedCandidate& a, const RefinedCandidate& b) {
+  if ((a.score > 0) != (b.score > 0)) return a.score > 0;
+  return a.quality > b.quality;
 }
 
 // The candidate of best quality wins (ties -> the better ranked), but for near-ties broken by
@@ -430,7 +443,7 @@ AlignmentResult ApplyRefined(const Arrangement& src, const Arrangement& dst, Ran
     const auto it = refined_of.find(c.hypothesis_id);
     if (it == refined_of.end()) continue;
     ranked.push_back(it->second);
-    if (best == nullptr || it->second->quality > best->quality) best = it->second;
+    if (best == nullptr || Outranks(*it->second, *best)) best = it->second;
   }
   best = BreakNearTie(src, ranked, best, options.refinement());
   AlignmentResult result = r.result;

@@ -101,7 +101,7 @@ proto::AlignOptions DefaultOptions() {
   re->set_distinct_px(8);
   re->set_distinct_deg(1.5);
   re->set_reverse_check(true);
-  re->set_wall_pool(48);
+  re->set_wall_pool(256);
   re->set_wall_candidates(4);
   re->set_free_tie(0.1);
   re->set_free_conflict_px(2);

@@ -358,6 +358,19 @@ double GridCell(const proto::RefinementOptions& o) {
   return std::max(std::min(common, o.gate_px()), std::max(o.gate_px(), common) / 4);
 }
 
+// ScreenWalls' sample of each map's walls: its agreements are within about 1.5 % of the full
+// measure's (binomial), well under what tells hundreds of placements apart.
+constexpr size_t kScreenPoints = 1024;
+
+// Every k-th point, k the least that leaves at most `n`, in the points' order.
+std::vector<Point> EvenSample(const std::vector<Point>& points, size_t n) {
+  const size_t stride = std::max<size_t>(1, (points.size() + n - 1) / n);
+  std::vector<Point> out;
+  out.reserve(points.size() / stride + 1);
+  for (size_t i = 0; i < points.size(); i += stride) out.push_back(points[i]);
+  return out;
+}
+
 }  // namespace
 
 struct RefinementContext::Impl {
@@ -367,12 +380,29 @@ struct RefinementContext::Impl {
         options(o),
         dst_grid(dst.wall_points, GridCell(o)),
         src_grid(src.wall_points, GridCell(o)),
-        src_rooms(src) {}
+        src_rooms(src),
+        src_sample(EvenSample(src.wall_points, kScreenPoints)),
+        dst_sample(EvenSample(dst.wall_points, kScreenPoints)) {}
   const Arrangement& src;
   const Arrangement& dst;
   const proto::RefinementOptions options;
   const PointGrid dst_grid, src_grid;
   const ExploredRegion src_rooms;
+  const std::vector<Point> src_sample, dst_sample;  // for ScreenWalls
+
+  // WallFit of `src_points` (source walls) and `dst_points` (destination walls) under `t`.
+  WallFit Measure(const std::vector<Point>& src_points, const std::vector<Point>& dst_points,
+                  const Transform& t) const {
+    WallFit fit;
+    if (src_points.empty() || dst_points.empty()) return fit;
+    const double radius = options.agreement_px();
+    uint64_t inside = 0;
+    fit.forward = WallAgreement(src_points, dst_grid, dst, t, radius, &inside);
+    fit.inside = static_cast<double>(inside) / static_cast<double>(src_points.size());
+    fit.reverse =
+        ReverseWallAgreement(dst_points, src_grid, src_rooms, t, InSourcePixels(radius, t));
+    return fit;
+  }
 };
 
 RefinementContext::RefinementContext(const Arrangement& src, const Arrangement& dst,
@@ -403,16 +433,11 @@ double RefinementContext::Quality(double score, const WallFit& fit) const {
 }
 
 RefinementContext::WallFit RefinementContext::MeasureWalls(const Transform& t) const {
-  const Impl& c = *impl_;
-  WallFit fit;
-  if (c.src.wall_points.empty() || c.dst.wall_points.empty()) return fit;
-  const double radius = c.options.agreement_px();
-  uint64_t inside = 0;
-  fit.forward = WallAgreement(c.src.wall_points, c.dst_grid, c.dst, t, radius, &inside);
-  fit.inside = static_cast<double>(inside) / static_cast<double>(c.src.wall_points.size());
-  fit.reverse = ReverseWallAgreement(c.dst.wall_points, c.src_grid, c.src_rooms, t,
-                                     InSourcePixels(radius, t));
-  return fit;
+  return impl_->Measure(impl_->src.wall_points, impl_->dst.wall_points, t);
+}
+
+RefinementContext::WallFit RefinementContext::ScreenWalls(const Transform& t) const {
+  return impl_->Measure(impl_->src_sample, impl_->dst_sample, t);
 }
 
 std::vector<Point> RefinementContext::AgreeingWallPoints(const Transform& t) const {

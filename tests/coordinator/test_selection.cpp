@@ -152,6 +152,76 @@ TEST(SelectRefined, NearTieGoesToThePlacementWhoseOpenSpaceMeetsNoWall) {
   EXPECT_EQ(winner(0.6, 0.6, off), 1u);  // equal quality: the better ranked
 }
 
+// Under the open placement of the corridor end (NearTieGoes...) no region overlaps: score 0. A
+// candidate so placed, however well its walls agree, neither outranks one under which regions
+// overlap nor takes a near-tie from it (Confidence would rate it 0); it wins only once its
+// score is positive.
+TEST(SelectRefined, ACandidateUnderWhichNoRegionOverlapsNeverWins) {
+  Arrangement src = MakeArrangement(150, 100, {RectFace(0, 0, 140, 96)});
+  AddWall({0, 0}, {140, 0}, 4, &src.wall_points);
+  AddWall({0, 96}, {140, 96}, 4, &src.wall_points);
+  AddWall({0, 0}, {0, 96}, 4, &src.wall_points);
+  for (double y = 8; y < 90; y += 8) {
+    for (double x = 8; x <= 136; x += 8) src.free_points.push_back({x, y});
+  }
+  Arrangement dst = MakeArrangement(300, 100, {RectFace(0, 0, 96, 96), RectFace(96, 0, 288, 96)});
+  AddWall({0, 0}, {288, 0}, 4, &dst.wall_points);
+  AddWall({0, 96}, {288, 96}, 4, &dst.wall_points);
+  for (double x : {0.0, 96.0, 288.0}) AddWall({x, 0}, {x, 96}, 4, &dst.wall_points);
+  proto::AlignOptions options = DefaultOptions();
+  options.mutable_confidence()->set_threshold(0);
+  const std::vector<Hypothesis> hs = {MakeHypothesis(1, 0), MakeHypothesis(2, 96)};
+  const RefinementContext walls(src, dst, options.refinement());
+  auto winner = [&](double open_score, double quality_closed, double quality_open) {
+    RefinedCandidate closed, open;
+    closed.hypothesis_id = 1, open.hypothesis_id = 2;
+    closed.transform = hs[0].transform, open.transform = hs[1].transform;
+    closed.score = 0.8, open.score = open_score;
+    closed.quality = quality_closed, open.quality = quality_open;
+    closed.conflict = walls.OpenSpaceOnWalls(hs[0].transform);
+    open.conflict = walls.OpenSpaceOnWalls(hs[1].transform);
+    const std::vector<MatchScore> scores = {{1, 0.8}, {2, 0.8}};
+    const AlignmentResult ab = SelectRefined(src, dst, hs, scores, {closed, open}, walls, options);
+    const AlignmentResult ba = SelectRefined(src, dst, hs, scores, {open, closed}, walls, options);
+    EXPECT_EQ(ab.hypothesis_id, ba.hypothesis_id);
+    return ab.hypothesis_id;
+  };
+  EXPECT_EQ(winner(0, 0.5, 0.9), 1u);    // better walls, no region overlapping
+  EXPECT_EQ(winner(0, 0.6, 0.6), 1u);    // a near-tie its clear open space would take
+  EXPECT_EQ(winner(0.2, 0.5, 0.9), 2u);  // regions overlap: quality decides
+  EXPECT_EQ(winner(0.2, 0.6, 0.6), 2u);  // and the near-tie goes to the open space
+}
+
+// Refinement also takes placements far down the ranking by region score whose walls agree
+// (RefinementOptions.wall_pool): a room placed right, scored below 200 distinct placements off
+// the plan, is refined with the default pool and not with a pool of the first 48.
+TEST(RefinementCandidates, AWallFitFarDownTheRankingIsRefined) {
+  Arrangement room = MakeArrangement(8000, 200, {RectFace(0, 0, 100, 100)});
+  const std::vector<Point> corners = {{0, 0}, {100, 0}, {100, 100}, {0, 100}, {0, 0}};
+  for (size_t k = 0; k + 1 < corners.size(); ++k) {
+    AddWall(corners[k], corners[k + 1], 2, &room.wall_points);
+  }
+  std::vector<Hypothesis> hs;
+  std::vector<MatchScore> scores;
+  for (uint32_t k = 0; k <= 200; ++k) {
+    hs.push_back(MakeHypothesis(k, k < 200 ? 300 + 30.0 * k : 0));
+    hs.back().src_face = hs.back().dst_face = 0;  // region fits, not wall-profile ones
+    scores.push_back({k, k < 200 ? 0.9 - 0.001 * k : 0.1});
+  }
+  auto refined = [&](uint32_t pool) {
+    proto::AlignOptions options = DefaultOptions();
+    if (pool > 0) options.mutable_refinement()->set_wall_pool(pool);
+    const RefinementContext walls(room, room, options.refinement());
+    for (const MatchScore& c : RefinementCandidates(room, room, hs, scores, walls, options)) {
+      if (c.hypothesis_id == 200) return true;
+    }
+    return false;
+  };
+  ASSERT_GT(DefaultOptions().refinement().wall_pool(), 201u);
+  EXPECT_TRUE(refined(0));
+  EXPECT_FALSE(refined(48));
+}
+
 // The runner-up confidence reads is another answer, not the winner told twice: a candidate 40 px
 // off in a room of 1000 px (beyond 4 x distinct_px at the corners) moves the walls seen on the
 // plan's walls by less than same_answer_fraction of their radius (~580 px), so there is no

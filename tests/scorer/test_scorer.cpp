@@ -290,5 +290,33 @@ TEST(Refinement, WallAgreementIsTheBruteForceCount) {
   }
 }
 
+// The screen of hundreds of placements measures walls on a sample: the full measure itself
+// while both maps have at most 1024 wall points, within a few percent of it with more.
+TEST(Refinement, ScreenWallsIsTheMeasureOfAnEvenSample) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> coordinate(-20, 420);
+  auto map_of = [&](int points) {
+    Arrangement a = MakeArrangement(400, 400, {RectFace(0, 0, 400, 400)});
+    for (int k = 0; k < points; ++k) a.wall_points.push_back({coordinate(rng), coordinate(rng)});
+    return a;
+  };
+  const proto::RefinementOptions o = DefaultOptions().refinement();
+  const Transform t{{std::cos(0.2), -std::sin(0.2), 15, std::sin(0.2), std::cos(0.2), -10}};
+  const Arrangement small_src = map_of(1000), small_dst = map_of(1024);
+  const RefinementContext small(small_src, small_dst, o);
+  const RefinementContext::WallFit full = small.MeasureWalls(t), screened = small.ScreenWalls(t);
+  ASSERT_GT(full.forward, 0.1);
+  ASSERT_LT(full.forward, 0.9);
+  EXPECT_EQ(screened.forward, full.forward);
+  EXPECT_EQ(screened.reverse, full.reverse);
+  EXPECT_EQ(screened.inside, full.inside);
+  const Arrangement large_src = map_of(20000), large_dst = map_of(1000);
+  const RefinementContext large(large_src, large_dst, o);
+  const RefinementContext::WallFit all = large.MeasureWalls(t), sample = large.ScreenWalls(t);
+  EXPECT_NE(sample.forward, all.forward);  // a sample, not every point
+  EXPECT_NEAR(sample.forward, all.forward, 0.05);
+  EXPECT_NEAR(sample.inside, all.inside, 0.05);
+}
+
 }  // namespace
 }  // namespace mapalign

@@ -73,6 +73,9 @@ class RefinementContext {
     }
   };
   WallFit MeasureWalls(const Transform& t) const;
+  // MeasureWalls on an even sample of each map's wall points (at most 1024 of each): cheap
+  // enough to rank hundreds of placements for refinement, not to rate one.
+  WallFit ScreenWalls(const Transform& t) const;
 
   // What selection ranks by: score ^ score_exponent x the walls' agreement. Furniture and crops
   // cut the right placement's rooms up and lower its region score far more than its walls'.
