@@ -739,21 +739,21 @@ AlignmentResult AlignArrangements(const Arrangement& src, const Arrangement& dst
 namespace {
 
 // One map of the pair: its first look, and the time spent reading it.
-struct MapReading {
+struct TimedLook {
   FirstLook look;
   double ms = 0;
 };
 
-MapReading FirstLookAt(const MapImage& map, const proto::InterpreterOptions& as_given) {
+TimedLook TimedLookAt(const MapImage& map, const proto::InterpreterOptions& as_given) {
   const auto start = Clock::now();
-  MapReading r{LookAt(map, as_given), 0};
+  TimedLook r{LookAt(map, as_given), 0};
   r.ms = MsSince(start);
   return r;
 }
 
 // The map's arrangement as the pair reads it: the one read first if the pair reads it so.
 Arrangement ReadAs(const MapImage& map, const proto::InterpreterOptions& as_given,
-                   const proto::InterpreterOptions& reading, MapReading* r) {
+                   const proto::InterpreterOptions& reading, TimedLook* r) {
   if (r->look.arrangement && ReadingScaleOf(reading) == ReadingScaleOf(as_given)) {
     return std::move(*r->look.arrangement);
   }
@@ -774,8 +774,8 @@ AlignmentResult Align(const MapImage& src, const MapImage& dst,
       MapReadingOptions(options.interpreter(), MapRole::kSource);
   const proto::InterpreterOptions dst_as_given =
       MapReadingOptions(options.interpreter(), MapRole::kDestination);
-  MapReading src_read = FirstLookAt(src, src_as_given);
-  MapReading dst_read = FirstLookAt(dst, dst_as_given);
+  TimedLook src_read = TimedLookAt(src, src_as_given);
+  TimedLook dst_read = TimedLookAt(dst, dst_as_given);
   const proto::AlignOptions job = PairOptions(options, src_read.look.detail, dst_read.look.detail);
   const Arrangement a =
       ReadAs(src, src_as_given, MapReadingOptions(job.interpreter(), MapRole::kSource), &src_read);

@@ -87,12 +87,8 @@ void AddWall(Point a, Point b, double step, std::vector<Point>* out) {
 }
 
 // A corridor end seen open (source: walls left, top and bottom, open space to x = 140) and a
-// plan of a closed room 0..96 beside a long one 96..288. At x = 0 and at x = 96 the source's
-// walls all lie on the plan's; at x = 0 its open end crosses the wall at x = 96, at x = 96 it
-// runs on into the long room. With equal quality the open placement wins, whichever is ranked
-// first; a real difference in quality (beyond free_tie) still decides, and so does a conflict
-// not clearly less (above free_tie_ratio x the other's); free_tie 0 is the ranking alone.
-TEST(SelectRefined, NearTieGoesToThePlacementWhoseOpenSpaceMeetsNoWall) {
+// plan of a closed room 0..96 beside a long one 96..288.
+std::pair<Arrangement, Arrangement> CorridorEndAndPlan() {
   Arrangement src = MakeArrangement(150, 100, {RectFace(0, 0, 140, 96)});
   AddWall({0, 0}, {140, 0}, 4, &src.wall_points);
   AddWall({0, 96}, {140, 96}, 4, &src.wall_points);
@@ -104,7 +100,17 @@ TEST(SelectRefined, NearTieGoesToThePlacementWhoseOpenSpaceMeetsNoWall) {
   AddWall({0, 0}, {288, 0}, 4, &dst.wall_points);
   AddWall({0, 96}, {288, 96}, 4, &dst.wall_points);
   for (double x : {0.0, 96.0, 288.0}) AddWall({x, 0}, {x, 96}, 4, &dst.wall_points);
+  return {std::move(src), std::move(dst)};
+}
 
+// The corridor end and the plan (CorridorEndAndPlan). At x = 0 and at x = 96 the source's
+// walls all lie on the plan's; at x = 0 its open end crosses the wall at x = 96, at x = 96 it
+// runs on into the long room. With equal quality the open placement wins, whichever is ranked
+// first; a real difference in quality (beyond free_tie) still decides, and so does a conflict
+// not clearly less (above free_tie_ratio x the other's); free_tie 0 is the ranking alone.
+TEST(SelectRefined, NearTieGoesToThePlacementWhoseOpenSpaceMeetsNoWall) {
+  const std::pair<Arrangement, Arrangement> maps = CorridorEndAndPlan();
+  const Arrangement &src = maps.first, &dst = maps.second;
   proto::AlignOptions options = DefaultOptions();
   options.mutable_confidence()->set_threshold(0);
   const double tie = options.refinement().free_tie();
@@ -157,17 +163,8 @@ TEST(SelectRefined, NearTieGoesToThePlacementWhoseOpenSpaceMeetsNoWall) {
 // overlap nor takes a near-tie from it (Confidence would rate it 0); it wins only once its
 // score is positive.
 TEST(SelectRefined, ACandidateUnderWhichNoRegionOverlapsNeverWins) {
-  Arrangement src = MakeArrangement(150, 100, {RectFace(0, 0, 140, 96)});
-  AddWall({0, 0}, {140, 0}, 4, &src.wall_points);
-  AddWall({0, 96}, {140, 96}, 4, &src.wall_points);
-  AddWall({0, 0}, {0, 96}, 4, &src.wall_points);
-  for (double y = 8; y < 90; y += 8) {
-    for (double x = 8; x <= 136; x += 8) src.free_points.push_back({x, y});
-  }
-  Arrangement dst = MakeArrangement(300, 100, {RectFace(0, 0, 96, 96), RectFace(96, 0, 288, 96)});
-  AddWall({0, 0}, {288, 0}, 4, &dst.wall_points);
-  AddWall({0, 96}, {288, 96}, 4, &dst.wall_points);
-  for (double x : {0.0, 96.0, 288.0}) AddWall({x, 0}, {x, 96}, 4, &dst.wall_points);
+  const std::pair<Arrangement, Arrangement> maps = CorridorEndAndPlan();
+  const Arrangement &src = maps.first, &dst = maps.second;
   proto::AlignOptions options = DefaultOptions();
   options.mutable_confidence()->set_threshold(0);
   const std::vector<Hypothesis> hs = {MakeHypothesis(1, 0), MakeHypothesis(2, 96)};
