@@ -388,12 +388,23 @@ void ApplyConfidence(const Arrangement& src, const Arrangement& dst, const Ranki
   }
 }
 
+// Whether any region overlaps under a refined candidate (score > 0). Walls alone can agree closely
+// with the source shrunk onto a few of them or laid over the destination's walls, and
+// Confidence rates a winner without overlap 0: such a candidate never beats one with overlap.
+bool Overlaps(const RefinedCandidate& c) { return c.score > 0; }
+
+// Whether `a` ranks above `b`: overlap first (Overlaps), then quality.
+bool Outranks(const RefinedCandidate& a, const RefinedCandidate& b) {
+  if (Overlaps(a) != Overlaps(b)) return Overlaps(a);
+  return a.quality > b.quality;
+}
+
 // Near-ties in quality go to the placement whose source open space lies least on destination
 // walls: of the candidates other than `best` (beyond four times the distinct tolerance) whose
 // quality is within free_tie of its, the one of least conflict (ties -> the better quality,
 // then the earlier), if that is under free_tie_ratio x the best's. Candidates are in ranking
-// order; none under which no regions overlap (Outranks) if `best` has some. A sensor map's open
-// space meets a plan's walls a little at the right place too.
+// order; none without overlap if `best` has some (Overlaps). A sensor map's open space meets a
+// plan's walls a little at the right place too.
 const RefinedCandidate* BreakNearTie(const Arrangement& src,
                                      const std::vector<const RefinedCandidate*>& considered,
                                      const RefinedCandidate* best,
@@ -407,8 +418,7 @@ const RefinedCandidate* BreakNearTie(const Arrangement& src,
   const double ceiling = options.free_tie_ratio() * best->conflict;
   const RefinedCandidate* chosen = best;
   for (const RefinedCandidate* c : considered) {
-    if (!(c->quality >= floor) || !(c->conflict < ceiling) ||
-        (best->score > 0 && !(c->score > 0)) ||
+    if (!(c->quality >= floor) || !(c->conflict < ceiling) || (Overlaps(*best) && !Overlaps(*c)) ||
         SameCandidate(c->transform, best->transform, probes, near)) {
       continue;
     }
@@ -418,14 +428,6 @@ const RefinedCandidate* BreakNearTie(const Arrangement& src,
     }
   }
   return chosen;
-}
-
-// Whether `a` ranks above `b` by quality, a candidate under which some regions overlap (score
-// > 0) above one under which none do: walls alone can agree closely with the source shrunk
-// onto a few of them or laid over the destination's walls, and Confidence rejects such a winner.
-bool Outranks(const RefinedCandidate& a, const RefinedCandidate& b) {
-  if ((a.score > 0) != (b.score > 0)) return a.score > 0;
-  return a.quality > b.quality;
 }
 
 // The candidate of best quality wins (ties -> the better ranked), but for near-ties broken by

@@ -103,6 +103,19 @@ std::pair<Arrangement, Arrangement> CorridorEndAndPlan() {
   return {std::move(src), std::move(dst)};
 }
 
+// Hypothesis `h` as refinement would leave it unmoved, rated `score` and `quality`, its
+// conflict measured by `walls`.
+RefinedCandidate RefinedAt(const Hypothesis& h, double score, double quality,
+                           const RefinementContext& walls) {
+  RefinedCandidate c;
+  c.hypothesis_id = h.id;
+  c.transform = h.transform;
+  c.score = score;
+  c.quality = quality;
+  c.conflict = walls.OpenSpaceOnWalls(h.transform);
+  return c;
+}
+
 // The corridor end and the plan (CorridorEndAndPlan). At x = 0 and at x = 96 the source's
 // walls all lie on the plan's; at x = 0 its open end crosses the wall at x = 96, at x = 96 it
 // runs on into the long room. With equal quality the open placement wins, whichever is ranked
@@ -122,13 +135,7 @@ TEST(SelectRefined, NearTieGoesToThePlacementWhoseOpenSpaceMeetsNoWall) {
   ASSERT_EQ(closed.forward, 1.0);
   ASSERT_EQ(open.forward, 1.0);
   auto refined = [&](const Hypothesis& h, double quality) {
-    RefinedCandidate c;
-    c.hypothesis_id = h.id;
-    c.transform = h.transform;
-    c.score = 0.8;
-    c.quality = quality;
-    c.conflict = walls.OpenSpaceOnWalls(h.transform);
-    return c;
+    return RefinedAt(h, 0.8, quality, walls);
   };
   const double crossing = refined(hs[0], 1).conflict;
   ASSERT_GT(crossing, 0.04);
@@ -170,13 +177,8 @@ TEST(SelectRefined, ACandidateUnderWhichNoRegionOverlapsNeverWins) {
   const std::vector<Hypothesis> hs = {MakeHypothesis(1, 0), MakeHypothesis(2, 96)};
   const RefinementContext walls(src, dst, options.refinement());
   auto winner = [&](double open_score, double quality_closed, double quality_open) {
-    RefinedCandidate closed, open;
-    closed.hypothesis_id = 1, open.hypothesis_id = 2;
-    closed.transform = hs[0].transform, open.transform = hs[1].transform;
-    closed.score = 0.8, open.score = open_score;
-    closed.quality = quality_closed, open.quality = quality_open;
-    closed.conflict = walls.OpenSpaceOnWalls(hs[0].transform);
-    open.conflict = walls.OpenSpaceOnWalls(hs[1].transform);
+    const RefinedCandidate closed = RefinedAt(hs[0], 0.8, quality_closed, walls);
+    const RefinedCandidate open = RefinedAt(hs[1], open_score, quality_open, walls);
     const std::vector<MatchScore> scores = {{1, 0.8}, {2, 0.8}};
     const AlignmentResult ab = SelectRefined(src, dst, hs, scores, {closed, open}, walls, options);
     const AlignmentResult ba = SelectRefined(src, dst, hs, scores, {open, closed}, walls, options);
